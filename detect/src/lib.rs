@@ -15,6 +15,7 @@ pub mod label;
 pub mod synth;
 
 pub use label::{Class, DefectSide, Label};
+pub mod gbdt;
 pub mod model;
 pub mod training;
 pub mod trees;

@@ -1,28 +1,29 @@
 //! The defect classifier and weld-height estimator, and its versioned JSON model file.
 //!
-//! Classifier: a random forest of CART trees grown with a random feature subset at every
-//! split (√d of the d features; [`crate::trees`]), each on a bootstrap sample of the feature
-//! vectors *and their left–right mirror images*, and asked about a record and its mirror image
-//! (so the model is symmetric by construction); the vote share is the probability.
+//! Classifier: softmax gradient boosting of histogram trees ([`crate::gbdt`]) on the feature
+//! vectors *and their left–right mirror images*, asked about a record and its mirror image
+//! (so the model is symmetric by construction); the two views' probabilities are averaged.
+//! It replaced a random forest of exact CART trees (held-out balanced accuracy on 24000
+//! training records 86.3 → 89.8 %; data/synthetic/README.md).
 //! Weld height and length: gradient-boosted regression trees (squared error on ln|δ| and ln λ)
 //! on one side's view of the features (the vector mirrored for the right side) plus the signs
 //! the class gives both rails; the sign of δ comes from the class.
 
 use rand::seq::SliceRandom;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::DetectError;
 use crate::features::{ANTISYMMETRIC, SCHEMA_VERSION, feature_names};
 use crate::label::{Class, DefectSide, Label};
-use crate::trees::{Columns, Grow, Tree, classification_tree, regression_tree};
+use crate::gbdt::{GrowHist, Regression, Softmax};
+use crate::trees::Tree;
 
 /// What the model file says it is.
 pub const MODEL_FORMAT: &str = "weldcheck-classifier";
 /// Version of the model file layout.
-pub const MODEL_FORMAT_VERSION: u32 = 2;
+pub const MODEL_FORMAT_VERSION: u32 = 3;
 
 /// One training example: a feature vector with its labels.
 #[derive(Clone, Debug)]
@@ -38,24 +39,43 @@ pub struct Sample {
 /// Training settings.
 #[derive(Clone, Debug)]
 pub struct TrainOptions {
-    /// Trees in the classification forest.
-    pub trees: usize,
-    /// Depth limit of the forest's trees.
-    pub max_depth: usize,
+    /// Boosting rounds of the classifier (one tree per label a round).
+    pub class_rounds: usize,
+    /// Leaves of each classifier tree.
+    pub class_leaves: usize,
+    /// Learning rate of the classifier.
+    pub class_rate: f64,
+    /// Seed of the cross-validation folds.
     pub seed: u64,
-    /// Boosting rounds of each regression (δ, λ).
-    pub boost_rounds: usize,
-    /// Depth of the boosted regression trees.
-    pub boost_depth: usize,
-    /// Learning rate of the boosting.
-    pub learning_rate: f64,
-    /// Features drawn at each split of the forest's trees (None: √d).
-    pub mtry: Option<usize>,
+    /// Boosting rounds of each regression (ln|δ|, ln λ).
+    pub regression_rounds: usize,
+    /// Leaves of each regression tree.
+    pub regression_leaves: usize,
+    /// Learning rate of the regressions.
+    pub regression_rate: f64,
 }
+
+/// Fewest training rows in a classifier leaf (LightGBM's and scikit-learn's default).
+const CLASS_MIN_LEAF: usize = 20;
+/// L2 penalty on classifier leaf values, in hessian units (XGBoost's default): keeps a leaf
+/// of nearly pure rows (hessian → 0) from taking a huge Newton step.
+const CLASS_L2: f64 = 1.0;
+/// Fewest training sides in a regression leaf, and the L2 penalty on its mean residual (in
+/// rows, the hessian being 1): the same defaults as the classifier's.
+const REGRESSION_MIN_LEAF: usize = 20;
+const REGRESSION_L2: f64 = 1.0;
 
 impl Default for TrainOptions {
     fn default() -> Self {
-        TrainOptions { trees: 60, max_depth: 12, seed: 1, boost_rounds: 200, boost_depth: 4, learning_rate: 0.08, mtry: None }
+        TrainOptions {
+            class_rounds: 400,
+            class_leaves: 31,
+            class_rate: 0.1,
+            seed: 1,
+            regression_rounds: 200,
+            regression_leaves: 16,
+            regression_rate: 0.08,
+        }
     }
 }
 
@@ -72,52 +92,11 @@ impl Schema {
     }
 }
 
-/// Gradient-boosted regression trees: base + rate · Σ tree(x).
-#[derive(Clone, Debug)]
-struct Boosted {
-    base: f64,
-    rate: f64,
-    trees: Vec<Tree>,
-}
-
-impl Boosted {
-    fn fit(x: &[Vec<f64>], y: &[f64], opts: &TrainOptions, stream: u64) -> Result<Boosted, DetectError> {
-        let n = x.len();
-        if n < 10 {
-            return Err(DetectError::Training(format!("{n} defective sides to fit the weld height on, expected at least 10")));
-        }
-        let d = x[0].len();
-        let cols: Vec<Vec<f64>> = (0..d).map(|j| x.iter().map(|r| r[j]).collect()).collect();
-        let data = Columns { cols: &cols };
-        let base = y.iter().sum::<f64>() / n as f64;
-        let mut pred = vec![base; n];
-        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-        rng.set_stream(stream);
-        let g = Grow { max_depth: opts.boost_depth, min_leaf: 5, mtry: (d * 2).div_ceil(3) };
-        let mut trees = Vec::with_capacity(opts.boost_rounds);
-        for _ in 0..opts.boost_rounds {
-            let resid: Vec<f64> = y.iter().zip(&pred).map(|(a, b)| a - b).collect();
-            // Stochastic boosting: each round sees 70 % of the rows.
-            let idx: Vec<usize> = (0..n).filter(|_| rng.gen_bool(0.7)).collect();
-            let t = regression_tree(&data, &resid, idx, &g, &mut rng);
-            for (p, r) in pred.iter_mut().zip(x) {
-                *p += opts.learning_rate * t.eval(r) as f64;
-            }
-            trees.push(t);
-        }
-        Ok(Boosted { base, rate: opts.learning_rate, trees })
-    }
-
-    fn predict(&self, x: &[f64]) -> f64 {
-        self.base + self.rate * self.trees.iter().map(|t| t.eval(x) as f64).sum::<f64>()
-    }
-}
-
 /// What the model says about one record.
 #[derive(Clone, Debug)]
 pub struct Prediction {
     pub label: Label,
-    /// Vote share of each of [`Label::all`].
+    /// Probability of each of [`Label::all`].
     pub probabilities: Vec<f64>,
     /// Signed weld height per side, mm (0 where the class says smooth).
     pub delta_mm: [f64; 2],
@@ -137,13 +116,13 @@ pub struct Model {
     pub impute: Vec<f64>,
     /// Label names, index = tree output.
     pub labels: Vec<String>,
-    /// Call a record smooth when the smooth vote share reaches this, even if another label
-    /// has more votes (chosen by cross-validation on the training set to hold smooth false
-    /// alarms down; None: the plain majority vote).
+    /// Call a record smooth when the smooth probability reaches this, even if another label
+    /// is more probable (chosen by cross-validation on the training set to hold smooth false
+    /// alarms down; None: the most probable label).
     pub smooth_threshold: Option<f64>,
-    forest: Vec<Tree>,
-    delta: Boosted,
-    lambda: Boosted,
+    classifier: Softmax,
+    delta: Regression,
+    lambda: Regression,
 }
 
 /// The model file's layout (trees as packed hex strings).
@@ -157,15 +136,21 @@ struct ModelFile {
     labels: Vec<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     smooth_threshold: Option<f64>,
-    forest: Vec<String>,
-    delta: BoostedFile,
-    lambda: BoostedFile,
+    classifier: SoftmaxFile,
+    delta: RegressionFile,
+    lambda: RegressionFile,
 }
 
 #[derive(Serialize, Deserialize)]
-struct BoostedFile {
+struct SoftmaxFile {
+    base: Vec<f64>,
+    /// Per round, one tree per label.
+    rounds: Vec<Vec<String>>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RegressionFile {
     base: f64,
-    rate: f64,
     trees: Vec<String>,
 }
 
@@ -237,12 +222,12 @@ impl Model {
         if let Some(s) = samples.iter().find(|s| s.values.len() != d) {
             return Err(DetectError::Training(format!("a feature vector has {} values, expected {d}", s.values.len())));
         }
-        if opts.trees == 0 {
-            return Err(DetectError::Training("a forest of 0 trees, expected at least 1".into()));
+        if opts.class_rounds == 0 || opts.class_leaves < 2 {
+            return Err(DetectError::Training("a classifier of 0 rounds or fewer than 2 leaves a tree, expected more".into()));
         }
         let fill = medians(&samples.iter().map(|s| s.values.clone()).collect::<Vec<_>>());
         let labels = Label::all();
-        // Rows and their mirror images, column-major.
+        // Rows and their mirror images.
         let mut rows: Vec<Vec<f64>> = Vec::with_capacity(2 * samples.len());
         let mut ys: Vec<usize> = Vec::with_capacity(2 * samples.len());
         for s in samples {
@@ -252,19 +237,9 @@ impl Model {
             rows.push(x);
             ys.push(s.label.index().ok_or_else(|| DetectError::Training("unknown label".into()))?);
         }
-        let cols: Vec<Vec<f64>> = (0..d).map(|j| rows.iter().map(|r| r[j]).collect()).collect();
-        let data = Columns { cols: &cols };
-        let g = Grow { max_depth: opts.max_depth, min_leaf: 1, mtry: opts.mtry.unwrap_or((d as f64).sqrt().round() as usize).clamp(1, d) };
-        let n = rows.len();
-        let forest: Vec<Tree> = (0..opts.trees)
-            .into_par_iter()
-            .map(|t| {
-                let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-                rng.set_stream(t as u64);
-                let pick: Vec<usize> = (0..n).map(|_| rng.gen_range(0..n)).collect();
-                classification_tree(&data, &ys, labels.len(), pick, &g, &mut rng)
-            })
-            .collect();
+        let grow = GrowHist { max_leaves: opts.class_leaves, min_leaf: CLASS_MIN_LEAF, l2: CLASS_L2, shrink: opts.class_rate };
+        let classifier = Softmax::fit(&rows, &ys, labels.len(), opts.class_rounds, &grow);
+        drop(rows);
         // Regressions on every defective side, seen as the left side.
         let (mut xd, mut yd, mut yl) = (Vec::new(), Vec::new(), Vec::new());
         for s in samples {
@@ -279,7 +254,12 @@ impl Model {
                 }
             }
         }
-        let (delta, lambda) = rayon::join(|| Boosted::fit(&xd, &yd, opts, 1_000_001), || Boosted::fit(&xd, &yl, opts, 1_000_002));
+        if xd.len() < 10 {
+            return Err(DetectError::Training(format!("{} defective sides to fit the weld height on, expected at least 10", xd.len())));
+        }
+        let grow = GrowHist { max_leaves: opts.regression_leaves, min_leaf: REGRESSION_MIN_LEAF, l2: REGRESSION_L2, shrink: opts.regression_rate };
+        let (delta, lambda) =
+            rayon::join(|| Regression::fit(&xd, &yd, opts.regression_rounds, &grow), || Regression::fit(&xd, &yl, opts.regression_rounds, &grow));
         Ok(Model {
             format: MODEL_FORMAT.into(),
             format_version: MODEL_FORMAT_VERSION,
@@ -288,38 +268,29 @@ impl Model {
             impute: fill,
             labels: labels.iter().map(|l| l.name()).collect(),
             smooth_threshold: None,
-            forest,
-            delta: delta?,
-            lambda: lambda?,
+            classifier,
+            delta,
+            lambda,
         })
     }
 
-    /// Nodes in all the model's trees (forest, δ and λ regressions).
+    /// Nodes in all the model's trees (classifier, δ and λ regressions).
     pub fn node_count(&self) -> usize {
-        self.forest.iter().chain(&self.delta.trees).chain(&self.lambda.trees).map(Tree::len).sum()
+        self.classifier.rounds.iter().flatten().chain(&self.delta.trees).chain(&self.lambda.trees).map(Tree::len).sum()
     }
 
-    fn votes(&self, x: &[f64], into: &mut [f64], mirrored: bool) {
-        let all = Label::all();
-        for t in &self.forest {
-            let k = t.eval(x) as usize;
-            let k = if mirrored { all.get(k).and_then(|l| l.mirrored().index()).unwrap_or(k) } else { k };
-            if let Some(v) = into.get_mut(k) {
-                *v += 1.0;
-            }
-        }
-    }
 
     /// Predicts class, side, probabilities, δ and λ from a feature vector (NaN = missing).
     pub fn predict(&self, values: &[f64]) -> Prediction {
         let x = impute(values, &self.impute);
         let m = mirror(&x);
         let all = Label::all();
-        let mut p = vec![0.0; all.len()];
-        self.votes(&x, &mut p, false);
-        self.votes(&m, &mut p, true);
-        let total: f64 = p.iter().sum::<f64>().max(1.0);
-        p.iter_mut().for_each(|v| *v /= total);
+        // The mirror image's label k is label k mirrored.
+        let mut p = self.classifier.probabilities(&x);
+        for (k, q) in self.classifier.probabilities(&m).into_iter().enumerate() {
+            p[all[k].mirrored().index().unwrap_or(k)] += q;
+        }
+        p.iter_mut().for_each(|v| *v *= 0.5);
         let mut best = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
         let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index().unwrap_or(0);
         if self.smooth_threshold.is_some_and(|t| p[smooth] >= t) {
@@ -342,7 +313,7 @@ impl Model {
 
     /// The model as JSON text (trees as packed hex strings).
     pub fn to_json(&self) -> String {
-        let b = |m: &Boosted| BoostedFile { base: m.base, rate: m.rate, trees: m.trees.iter().map(Tree::to_hex).collect() };
+        let b = |m: &Regression| RegressionFile { base: m.base, trees: m.trees.iter().map(Tree::to_hex).collect() };
         let file = ModelFile {
             format: self.format.clone(),
             format_version: self.format_version,
@@ -351,7 +322,10 @@ impl Model {
             impute: self.impute.clone(),
             labels: self.labels.clone(),
             smooth_threshold: self.smooth_threshold,
-            forest: self.forest.iter().map(Tree::to_hex).collect(),
+            classifier: SoftmaxFile {
+                base: self.classifier.base.clone(),
+                rounds: self.classifier.rounds.iter().map(|r| r.iter().map(Tree::to_hex).collect()).collect(),
+            },
             delta: b(&self.delta),
             lambda: b(&self.lambda),
         };
@@ -388,8 +362,13 @@ impl Model {
         }
         let f: ModelFile = serde_json::from_str(text).map_err(|e| err(format!("model file is damaged: {e}")))?;
         let d = current.names.len();
-        if f.impute.len() != d || f.labels.len() != Label::all().len() || f.forest.is_empty() {
+        let k = Label::all().len();
+        let c = &f.classifier;
+        if f.impute.len() != d || f.labels.len() != k || c.base.len() != k || c.rounds.is_empty() || c.rounds.iter().any(|r| r.len() != k) {
             return Err(err("model file is damaged: impute, label or tree list has the wrong length".into()));
+        }
+        if c.base.iter().any(|b| !b.is_finite()) {
+            return Err(err("model file is damaged: a classifier base score is not a number".into()));
         }
         let trees = |v: &[String], features: usize, what: &str| -> Result<Vec<Tree>, DetectError> {
             v.iter()
@@ -397,13 +376,13 @@ impl Model {
                 .map(|(i, s)| Tree::from_hex(s, features).map_err(|e| err(format!("model file is damaged: {what} tree {i}: {e}"))))
                 .collect()
         };
-        let forest = trees(&f.forest, d, "forest")?;
-        let classes = Label::all().len() as f32;
-        if forest.iter().any(|t| (0..t.len()).any(|i| t.leaf_value(i).is_some_and(|v| v < 0.0 || v >= classes || v.fract() != 0.0))) {
-            return Err(err("model file is damaged: a forest leaf names no label".into()));
-        }
-        let boosted = |b: &BoostedFile, what: &str| -> Result<Boosted, DetectError> {
-            Ok(Boosted { base: b.base, rate: b.rate, trees: trees(&b.trees, d + 2, what)? })
+        let rounds = c.rounds.iter().map(|r| trees(r, d, "classifier")).collect::<Result<Vec<_>, _>>()?;
+        let classifier = Softmax { base: c.base.clone(), rounds };
+        let boosted = |b: &RegressionFile, what: &str| -> Result<Regression, DetectError> {
+            if !b.base.is_finite() {
+                return Err(err(format!("model file is damaged: the {what} base is not a number")));
+            }
+            Ok(Regression { base: b.base, trees: trees(&b.trees, d + 2, what)? })
         };
         Ok(Model {
             format: f.format,
@@ -413,7 +392,7 @@ impl Model {
             impute: f.impute,
             labels: f.labels,
             smooth_threshold: f.smooth_threshold.filter(|t| t.is_finite() && *t > 0.0 && *t <= 1.0),
-            forest,
+            classifier,
             delta: boosted(&f.delta, "δ")?,
             lambda: boosted(&f.lambda, "λ")?,
         })
@@ -510,7 +489,7 @@ pub fn out_of_fold(samples: &[Sample], k: usize, opts: &TrainOptions) -> Result<
 /// The smooth threshold chosen from out-of-fold predictions (made without a threshold).
 #[derive(Clone, Copy, Debug)]
 pub struct SmoothThreshold {
-    /// Smooth vote share at or above which a record is called smooth.
+    /// Smooth probability at or above which a record is called smooth.
     pub threshold: f64,
     /// Out-of-fold share of smooth records called defective, without and with the threshold.
     pub false_alarm: (f64, f64),
@@ -541,7 +520,7 @@ pub fn choose_smooth_threshold(samples: &[Sample], oof: &[Prediction], target: f
     if ns == 0 {
         return None;
     }
-    // Candidate thresholds: the smooth vote shares of the smooth records (highest first).
+    // Candidate thresholds: the smooth probabilities of the smooth records (highest first).
     let mut cand: Vec<f64> = samples
         .iter()
         .zip(oof)

@@ -19,7 +19,7 @@ fn samples() -> Vec<Sample> {
 
 #[test]
 fn round_trip_predicts_and_other_schema_is_refused() {
-    let m = Model::train(&samples(), &TrainOptions { trees: 5, ..Default::default() }, "test").unwrap();
+    let m = Model::train(&samples(), &TrainOptions { class_rounds: 20, regression_rounds: 20, ..Default::default() }, "test").unwrap();
     let text = m.to_json();
     let back = Model::from_json(&text, std::path::Path::new("m.json")).unwrap();
     let s = samples();
@@ -34,7 +34,7 @@ fn round_trip_predicts_and_other_schema_is_refused() {
 }
 
 #[test]
-fn smooth_threshold_is_kept_and_chosen_from_out_of_fold_votes() {
+fn smooth_threshold_is_kept_and_chosen_from_out_of_fold_probabilities() {
     use weldcheck_detect::model::{choose_smooth_threshold, out_of_fold};
     let d = feature_names().len();
     let up = feature_names().iter().position(|n| n == "left.first_sign").unwrap();
@@ -45,7 +45,7 @@ fn smooth_threshold_is_kept_and_chosen_from_out_of_fold_votes() {
         values[up] = 0.0;
         s.push(Sample { values, label: Label { class: Class::Smooth, side: DefectSide::None }, delta_mm: [0.0; 2], lambda_m: [0.1; 2] });
     }
-    let opts = TrainOptions { trees: 5, boost_rounds: 5, ..Default::default() };
+    let opts = TrainOptions { class_rounds: 20, regression_rounds: 5, ..Default::default() };
     let oof = out_of_fold(&s, 3, &opts).unwrap();
     assert_eq!(oof.len(), s.len());
     let t = choose_smooth_threshold(&s, &oof, 0.0).unwrap();
@@ -67,5 +67,33 @@ fn smooth_threshold_is_kept_and_chosen_from_out_of_fold_votes() {
     assert_eq!(back.smooth_threshold, None);
     for x in &s {
         assert_eq!(back.predict(&x.values).label, m.predict(&x.values).label);
+    }
+}
+
+#[test]
+fn prediction_of_the_mirror_image_is_the_mirrored_prediction() {
+    use weldcheck_detect::model::mirror;
+    let d = feature_names().len();
+    let up = feature_names().iter().position(|n| n == "left.first_sign").unwrap();
+    // One-sided welds on the left only, so the model itself has a side to get wrong.
+    let s: Vec<Sample> = (0..60)
+        .map(|i| {
+            let mut values: Vec<f64> = (0..d).map(|j| ((i * 31 + j * 17) % 23) as f64).collect();
+            let convex = i % 2 == 0;
+            values[up] = if convex { 1.0 } else { -1.0 };
+            let class = if convex { Class::OneSidedConvex } else { Class::OneSidedConcave };
+            Sample { values, label: Label { class, side: DefectSide::Left }, delta_mm: [if convex { 0.2 } else { -0.3 }, 0.0], lambda_m: [0.1, 0.0] }
+        })
+        .collect();
+    let m = Model::train(&s, &TrainOptions { class_rounds: 20, regression_rounds: 10, ..Default::default() }, "test").unwrap();
+    let all = Label::all();
+    for x in s.iter().map(|x| &x.values).chain([&vec![3.0; d]]) {
+        let (p, q) = (m.predict(x), m.predict(&mirror(x)));
+        assert_eq!(q.label, p.label.mirrored());
+        for (k, l) in all.iter().enumerate() {
+            let km = l.mirrored().index().unwrap();
+            assert!((p.probabilities[k] - q.probabilities[km]).abs() < 1e-12);
+        }
+        assert!((p.delta_mm[0] - q.delta_mm[1]).abs() < 1e-12 && (p.delta_mm[1] - q.delta_mm[0]).abs() < 1e-12);
     }
 }

@@ -25,19 +25,19 @@ pub struct Args {
     /// Folds of the cross-validation (0: skip it).
     #[arg(long, default_value_t = 5)]
     folds: usize,
-    /// Trees in the forest.
-    #[arg(long, default_value_t = 60)]
-    trees: usize,
-    /// Depth limit of the forest's trees.
-    #[arg(long, default_value_t = 20)]
-    depth: usize,
-    /// Features drawn at each split of the forest's trees (default: √d).
-    #[arg(long)]
-    mtry: Option<usize>,
-    /// Seed of the bootstrap and the folds.
+    /// Boosting rounds of the classifier (one tree per label a round).
+    #[arg(long, default_value_t = 400)]
+    rounds: usize,
+    /// Leaves of each classifier tree.
+    #[arg(long, default_value_t = 31)]
+    leaves: usize,
+    /// Learning rate of the classifier's boosting (0–1].
+    #[arg(long, default_value_t = 0.1)]
+    rate: f64,
+    /// Seed of the folds and of the weld-height regressions' row sampling.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Folds of the cross-validation that chooses the smooth threshold (0: plain majority vote).
+    /// Folds of the cross-validation that chooses the smooth threshold (0: the most probable label).
     #[arg(long, default_value_t = 5)]
     smooth_folds: usize,
     /// Largest cross-validated share of smooth records called defective the smooth threshold
@@ -60,11 +60,14 @@ fn print_report(title: &str, r: &CvReport) {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    if args.depth == 0 {
-        return Err(CliError::Usage("--depth 0: expected at least 1".into()));
+    if args.rounds == 0 {
+        return Err(CliError::Usage("--rounds 0: expected at least 1".into()));
     }
-    if args.trees == 0 {
-        return Err(CliError::Usage("--trees 0: expected at least 1".into()));
+    if args.leaves < 2 {
+        return Err(CliError::Usage(format!("--leaves {}: expected at least 2", args.leaves)));
+    }
+    if !(args.rate > 0.0 && args.rate <= 1.0) {
+        return Err(CliError::Usage(format!("--rate {}: expected a learning rate in (0, 1]", args.rate)));
     }
     if !(0.0..=1.0).contains(&args.smooth_false_alarm) {
         return Err(CliError::Usage(format!("--smooth-false-alarm {}: expected 0–1", args.smooth_false_alarm)));
@@ -79,16 +82,18 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let names: Vec<String> =
         args.dirs.iter().map(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()).collect();
-    let opts = TrainOptions { trees: args.trees, seed: args.seed, max_depth: args.depth, mtry: args.mtry, ..TrainOptions::default() };
+    let opts =
+        TrainOptions { class_rounds: args.rounds, class_leaves: args.leaves, class_rate: args.rate, seed: args.seed, ..TrainOptions::default() };
     if args.folds > 0 {
         let cv = cross_validate(&samples, args.folds, &opts).map_err(other)?;
         print_report(&format!("{}-fold cross-validation:", args.folds), &cv);
     }
     let how = format!(
-        "weldcheck train {} --trees {} --depth {} --seed {} --smooth-folds {} --smooth-false-alarm {} ({} records)",
+        "weldcheck train {} --rounds {} --leaves {} --rate {} --seed {} --smooth-folds {} --smooth-false-alarm {} ({} records)",
         names.join(" "),
-        args.trees,
-        args.depth,
+        args.rounds,
+        args.leaves,
+        args.rate,
         args.seed,
         args.smooth_folds,
         args.smooth_false_alarm,
