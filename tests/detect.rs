@@ -31,6 +31,11 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
     // Classes cycle: six records, six classes.
     let classes: std::collections::BTreeSet<&str> = whole[1..].iter().map(|r| r.split(',').nth(1).unwrap()).collect();
     assert_eq!(classes.len(), 6, "{classes:?}");
+    // The set's folder is judged as generate wrote it: one verdict a record, manifests skipped.
+    for dir in [&full, &shards] {
+        let r = weldcheck(&["detect", path_str(dir), "--json"]).expect_code(0);
+        assert_eq!(r.stdout.lines().count(), 6, "{}{}", r.stdout, r.stderr);
+    }
 }
 
 #[test]

@@ -82,6 +82,27 @@ fn list_a_folder_sorted_csv_only() {
 }
 
 #[test]
+fn list_a_generated_set_leaves_its_manifests_out() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["rec_000000.csv", "manifest.csv", "manifest_0_of_4.csv", "manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv"] {
+        write_file(dir.path(), name, "x");
+    }
+    let got: Vec<String> = list_records(dir.path())
+        .unwrap()
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "rec_000000.csv"]);
+    // Named as a file, a manifest is read like any file (and rejected by the reader).
+    let m = dir.path().join("manifest.csv");
+    assert_eq!(list_records(&m).unwrap(), [m]);
+    // A folder holding only a manifest has no records.
+    let only = tempfile::tempdir().unwrap();
+    write_file(only.path(), "manifest.csv", "x");
+    assert!(matches!(list_records(only.path()).unwrap_err(), RecordError::NoRecords { .. }));
+}
+
+#[test]
 fn list_an_empty_folder() {
     let dir = tempfile::tempdir().unwrap();
     write_file(dir.path(), "notes.txt", "x");

@@ -34,7 +34,7 @@ pub struct Args {
     /// Learning rate of the classifier's boosting (0–1].
     #[arg(long, default_value_t = 0.1)]
     rate: f64,
-    /// Seed of the folds and of the weld-height regressions' row sampling.
+    /// Seed of the cross-validation folds (the boosting itself draws nothing at random).
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Folds of the cross-validation that chooses the smooth threshold (0: the most probable label).
