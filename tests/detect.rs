@@ -39,6 +39,33 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
 }
 
 #[test]
+fn generate_draws_its_cases_on_top_of_a_config_file() {
+    let d = scratch();
+    let cfg = d.path().join("vehicle.toml");
+    std::fs::write(&cfg, "[vehicle.wheelset]\naxle_box_mass_kg = 150.0\n[left]\nmeasured = { position_m = [0.0, 0.05, 0.1], height_mm = [0.0, 0.3, 0.0] }\n").unwrap();
+    let out = d.path().join("set");
+    weldcheck(&["generate", "--count", "2", "--seed", "11", "--fast", "--config", path_str(&cfg), "--out", path_str(&out)]).expect_code(0);
+    let plain = d.path().join("plain");
+    weldcheck(&["generate", "--count", "2", "--seed", "11", "--fast", "--out", path_str(&plain)]).expect_code(0);
+    let text = std::fs::read_to_string(out.join("rec_000001.csv")).unwrap();
+    assert!(text.contains("# param.vehicle.wheelset.axle_box_mass_kg = 150"), "the base file's vehicle is used");
+    assert!(text.contains("# param.left.measured = none"), "the drawn weld replaces a measured one");
+    // Same drawn cases (labels), another vehicle (records).
+    let labels = |p: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(p.join("manifest.csv")).unwrap().lines().map(|l| l.split(',').take(8).collect::<Vec<_>>().join(",")).collect()
+    };
+    assert_eq!(labels(&out), labels(&plain));
+    assert_ne!(std::fs::read(out.join("rec_000001.csv")).unwrap(), std::fs::read(plain.join("rec_000001.csv")).unwrap());
+    // A base file out of range fails once, up front, naming the parameter; nothing is written.
+    std::fs::write(&cfg, "[vehicle.wheelset]\naxle_box_mass_kg = -1.0\n").unwrap();
+    let bad = d.path().join("bad");
+    let r = weldcheck(&["generate", "--count", "2", "--seed", "11", "--config", path_str(&cfg), "--out", path_str(&bad)]).expect_code(2);
+    let line = r.one_line_error();
+    assert!(line.contains("vehicle.toml") && line.contains("axle_box_mass_kg"), "{line}");
+    assert!(!bad.exists(), "no folder for a set that cannot be made");
+}
+
+#[test]
 fn json_has_the_documented_keys() {
     let r = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--json"]).expect_code(0);
     let lines: Vec<&str> = r.stdout.lines().collect();

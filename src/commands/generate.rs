@@ -47,6 +47,12 @@ pub struct Args {
     /// Coarser rail elements (0.0325 m, about twice as fast, peaks within about 2.5 %).
     #[arg(long)]
     fast: bool,
+    /// A parameter file (TOML or JSON, as for `simulate --config`) for what the set does not
+    /// vary: vehicle, wheelset, track, contact, numerics. Each record draws its speed, welds,
+    /// roughness, weld position, fastener stiffness, wheel load (a factor on this file's sprung
+    /// mass) and sample rate on top of it. Default: the reference system.
+    #[arg(long)]
+    config: Option<PathBuf>,
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
@@ -60,11 +66,13 @@ fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
     Ok((k, n))
 }
 
-/// The solver parameters of a case.
-pub fn run_params(case: &Case, fast: bool) -> RunParams {
-    let mut p = RunParams::default();
+/// The solver parameters of a case, drawn on top of `base`.
+pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
+    let mut p = base.clone();
     p.speed_kmh = case.speed_kmh;
     for (k, rail) in [&mut p.left, &mut p.right].into_iter().enumerate() {
+        // The drawn cosine weld is the label: a measured profile in the base file would hide it.
+        rail.measured = None;
         rail.weld_mm = case.delta_mm[k];
         rail.wavelength_m = case.lambda_m[k];
         let (x, h) = &case.roughness[k];
@@ -82,9 +90,9 @@ pub fn run_params(case: &Case, fast: bool) -> RunParams {
 }
 
 /// Makes record `index` of set `seed` and writes it to `dir`; returns its manifest row.
-pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool) -> Result<String, CliError> {
+pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, base: &RunParams) -> Result<String, CliError> {
     let case = synth::draw(seed, index);
-    let params = run_params(&case, fast)
+    let params = run_params(&case, fast, base)
         .validate()
         .map_err(|e| CliError::Other(format!("record {index}: {e}")))?;
     let sim = simulate(&params).map_err(|e| CliError::Other(format!("record {index}: {e}")))?;
@@ -129,6 +137,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
+    let base = match &args.config {
+        Some(path) => crate::commands::simulate::read_config(path)?,
+        None => RunParams::default(),
+    };
+    // A bad file fails here, once, naming its parameter, before any record is made.
+    base.clone().validate().map_err(|e| CliError::Usage(format!("{}: {e}", args.config.as_deref().unwrap_or(std::path::Path::new("defaults")).display())))?;
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::file(&args.out, format!("cannot create folder: {e}")))?;
     let indices: Vec<u64> = (k..args.count).step_by(n as usize).collect();
     let bar = if std::io::stderr().is_terminal() {
@@ -149,7 +163,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             if stop.load(Ordering::Relaxed) {
                 return Err(CliError::Other("stopped".into()));
             }
-            let r = make_one(args.seed, i, &args.out, args.fast);
+            let r = make_one(args.seed, i, &args.out, args.fast, &base);
             if r.is_err() {
                 stop.store(true, Ordering::Relaxed);
             }

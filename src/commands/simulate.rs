@@ -175,7 +175,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn read_config(path: &Path) -> Result<RunParams, CliError> {
+/// A whole parameter file: JSON by its extension, else TOML.
+pub fn read_config(path: &Path) -> Result<RunParams, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| CliError::file(path, format!("cannot read: {e}")))?;
     let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     if is_json {
