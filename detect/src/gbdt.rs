@@ -180,14 +180,10 @@ fn best_split(b: &Binned, hist: &Hist, g: f64, h: f64, n: usize, p: &GrowHist) -
     best
 }
 
-/// Grows one tree on gradients `grad` and hessians `hess` of every row of `b`.
-pub fn grow(b: &Binned, grad: &[f64], hess: &[f64], p: &GrowHist) -> Tree {
-    grow_with_outputs(b, grad, hess, p).0
-}
-
-/// [`grow`], with the tree's output for every training row (read off the partition instead
-/// of evaluating the tree again).
-fn grow_with_outputs(b: &Binned, grad: &[f64], hess: &[f64], p: &GrowHist) -> (Tree, Vec<f64>) {
+/// Grows one tree on gradients `grad` and hessians `hess` of every row of `b`; also returns
+/// the tree's output for every training row (read off the partition instead of evaluating
+/// the tree again).
+pub fn grow(b: &Binned, grad: &[f64], hess: &[f64], p: &GrowHist) -> (Tree, Vec<f64>) {
     let n = b.rows();
     let mut order: Vec<u32> = (0..n as u32).collect();
     let mut nodes: Vec<Node> = vec![Node::Leaf(0.0)];
@@ -292,7 +288,7 @@ impl Softmax {
                 .map(|k| {
                     let grad: Vec<f64> = (0..n).map(|i| prob[i * classes + k] - f64::from(u8::from(y[i] == k))).collect();
                     let hess: Vec<f64> = (0..n).map(|i| (prob[i * classes + k] * (1.0 - prob[i * classes + k])).max(1e-12)).collect();
-                    grow_with_outputs(&b, &grad, &hess, p)
+                    grow(&b, &grad, &hess, p)
                 })
                 .collect();
             for (k, (_, out)) in grown.iter().enumerate() {
@@ -333,17 +329,16 @@ pub struct Regression {
 }
 
 impl Regression {
-    /// Fits `rounds` rounds on rows `x` (finite) with targets `y` (gradient: prediction −
+    /// Fits `rounds` rounds on binned rows `b` with targets `y` (gradient: prediction −
     /// target, hessian 1, so a leaf holds the shrunk mean residual, damped by `l2` rows).
-    pub fn fit(x: &[Vec<f64>], y: &[f64], rounds: usize, p: &GrowHist) -> Regression {
-        let b = Binned::new(x);
+    pub fn fit(b: &Binned, y: &[f64], rounds: usize, p: &GrowHist) -> Regression {
         let base = y.iter().sum::<f64>() / y.len().max(1) as f64;
         let mut pred = vec![base; y.len()];
         let hess = vec![1.0; y.len()];
         let mut trees = Vec::with_capacity(rounds);
         for _ in 0..rounds {
             let grad: Vec<f64> = pred.iter().zip(y).map(|(p, t)| p - t).collect();
-            let (t, out) = grow_with_outputs(&b, &grad, &hess, p);
+            let (t, out) = grow(b, &grad, &hess, p);
             pred.iter_mut().zip(&out).for_each(|(p, o)| *p += o);
             trees.push(t);
         }
@@ -398,17 +393,17 @@ mod tests {
         let b = Binned::new(&x);
         let grad: Vec<f64> = target.iter().map(|t| -t).collect();
         let hess = vec![1.0; 200];
-        let t = grow(&b, &grad, &hess, &GrowHist { max_leaves: 2, min_leaf: 5, l2: 0.0, shrink: 1.0 });
+        let (t, _) = grow(&b, &grad, &hess, &GrowHist { max_leaves: 2, min_leaf: 5, l2: 0.0, shrink: 1.0 });
         assert_eq!(t.len(), 3);
         assert!((t.eval(&[10.0, 0.0]) + 1.0).abs() < 1e-6);
         assert!((t.eval(&[150.0, 0.0]) - 2.0).abs() < 1e-6);
         // min_leaf of half the rows: the only split allowed is 100 | 100, past the step.
-        let t = grow(&b, &grad, &hess, &GrowHist { max_leaves: 2, min_leaf: 100, l2: 0.0, shrink: 1.0 });
+        let (t, _) = grow(&b, &grad, &hess, &GrowHist { max_leaves: 2, min_leaf: 100, l2: 0.0, shrink: 1.0 });
         assert_eq!(t.len(), 3);
         assert!(t.eval(&[99.0, 0.0]) < 0.0 && t.eval(&[100.0, 0.0]) > 0.0);
         // The outputs read off the partition are what the stored tree gives, row by row.
         let wobbly: Vec<f64> = x.iter().map(|r| (r[0] * 0.37).sin() + 0.1 * r[1]).collect();
-        let (t, out) = grow_with_outputs(&b, &wobbly, &hess, &GrowHist { max_leaves: 12, min_leaf: 3, l2: 1.0, shrink: 0.5 });
+        let (t, out) = grow(&b, &wobbly, &hess, &GrowHist { max_leaves: 12, min_leaf: 3, l2: 1.0, shrink: 0.5 });
         assert!(t.len() > 15);
         for (r, o) in x.iter().zip(&out) {
             assert_eq!(t.eval(r) as f64, *o);
@@ -419,7 +414,7 @@ mod tests {
     fn regression_fits_a_smooth_function() {
         let x: Vec<Vec<f64>> = (0..400).map(|i| vec![i as f64 / 400.0, ((i * 11) % 17) as f64]).collect();
         let y: Vec<f64> = x.iter().map(|r| (6.0 * r[0]).sin()).collect();
-        let m = Regression::fit(&x, &y, 200, &GrowHist { max_leaves: 8, min_leaf: 5, l2: 1.0, shrink: 0.1 });
+        let m = Regression::fit(&Binned::new(&x), &y, 200, &GrowHist { max_leaves: 8, min_leaf: 5, l2: 1.0, shrink: 0.1 });
         let rms = (x.iter().zip(&y).map(|(r, t)| (m.predict(r) - t).powi(2)).sum::<f64>() / 400.0).sqrt();
         assert!(rms < 0.03, "rms {rms}");
         // Between training rows too.

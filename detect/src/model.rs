@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::DetectError;
 use crate::features::{ANTISYMMETRIC, SCHEMA_VERSION, feature_names};
 use crate::label::{Class, DefectSide, Label};
-use crate::gbdt::{GrowHist, Regression, Softmax};
+use crate::gbdt::{Binned, GrowHist, Regression, Softmax};
 use crate::trees::Tree;
 
 /// What the model file says it is.
@@ -258,8 +258,12 @@ impl Model {
             return Err(DetectError::Training(format!("{} defective sides to fit the weld height on, expected at least 10", xd.len())));
         }
         let grow = GrowHist { max_leaves: opts.regression_leaves, min_leaf: REGRESSION_MIN_LEAF, l2: REGRESSION_L2, shrink: opts.regression_rate };
-        let (delta, lambda) =
-            rayon::join(|| Regression::fit(&xd, &yd, opts.regression_rounds, &grow), || Regression::fit(&xd, &yl, opts.regression_rounds, &grow));
+        // One binning serves both targets (same rows).
+        let binned = Binned::new(&xd);
+        let (delta, lambda) = rayon::join(
+            || Regression::fit(&binned, &yd, opts.regression_rounds, &grow),
+            || Regression::fit(&binned, &yl, opts.regression_rounds, &grow),
+        );
         Ok(Model {
             format: MODEL_FORMAT.into(),
             format_version: MODEL_FORMAT_VERSION,
