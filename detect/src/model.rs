@@ -278,12 +278,6 @@ impl Model {
         })
     }
 
-    /// Nodes in all the model's trees (classifier, δ and λ regressions).
-    pub fn node_count(&self) -> usize {
-        self.classifier.rounds.iter().flatten().chain(&self.delta.trees).chain(&self.lambda.trees).map(Tree::len).sum()
-    }
-
-
     /// Predicts class, side, probabilities, δ and λ from a feature vector (NaN = missing).
     pub fn predict(&self, values: &[f64]) -> Prediction {
         let x = impute(values, &self.impute);

@@ -138,11 +138,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         None => (0, 1),
     };
     let base = match &args.config {
-        Some(path) => crate::commands::simulate::read_config(path)?,
+        Some(path) => {
+            let base = crate::commands::simulate::read_config(path)?;
+            // A bad file fails here, once, naming its parameter, before any record is made.
+            base.clone().validate().map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+            base
+        }
         None => RunParams::default(),
     };
-    // A bad file fails here, once, naming its parameter, before any record is made.
-    base.clone().validate().map_err(|e| CliError::Usage(format!("{}: {e}", args.config.as_deref().unwrap_or(std::path::Path::new("defaults")).display())))?;
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::file(&args.out, format!("cannot create folder: {e}")))?;
     let indices: Vec<u64> = (k..args.count).step_by(n as usize).collect();
     let bar = if std::io::stderr().is_terminal() {
