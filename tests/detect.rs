@@ -43,19 +43,38 @@ fn generate_draws_its_cases_on_top_of_a_config_file() {
     let d = scratch();
     let cfg = d.path().join("vehicle.toml");
     std::fs::write(&cfg, "[vehicle.wheelset]\naxle_box_mass_kg = 150.0\n[left]\nmeasured = { position_m = [0.0, 0.05, 0.1], height_mm = [0.0, 0.3, 0.0] }\n").unwrap();
-    let out = d.path().join("set");
-    weldcheck(&["generate", "--count", "2", "--seed", "11", "--fast", "--config", path_str(&cfg), "--out", path_str(&out)]).expect_code(0);
-    let plain = d.path().join("plain");
-    weldcheck(&["generate", "--count", "2", "--seed", "11", "--fast", "--out", path_str(&plain)]).expect_code(0);
-    let text = std::fs::read_to_string(out.join("rec_000001.csv")).unwrap();
-    assert!(text.contains("# param.vehicle.wheelset.axle_box_mass_kg = 150"), "the base file's vehicle is used");
+    let make = |name: &str, extra: &[&str]| {
+        let out = d.path().join(name);
+        let mut args = vec!["generate", "--count", "2", "--seed", "11", "--fast", "--out", path_str(&out)];
+        args.extend_from_slice(extra);
+        weldcheck(&args).expect_code(0);
+        out
+    };
+    let fixed = make("fixed", &["--config", path_str(&cfg), "--fixed-system"]);
+    let varied = make("varied", &["--config", path_str(&cfg)]);
+    let plain = make("plain", &[]);
+    let header = |dir: &std::path::Path, key: &str| -> f64 {
+        let text = std::fs::read_to_string(dir.join("rec_000001.csv")).unwrap();
+        let line = text.lines().find(|l| l.starts_with(&format!("# param.{key} = "))).unwrap_or_else(|| panic!("{key} not in the header"));
+        line.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    assert_eq!(header(&fixed, "vehicle.wheelset.axle_box_mass_kg"), 150.0, "the base file's vehicle is used");
+    assert_eq!(header(&fixed, "track.fastener_damping_ns_per_m"), 200e3, "a fixed system keeps the track");
+    // By default the system is drawn about the base file's: axle boxes 0.7–1.5 × 150 kg.
+    let m = header(&varied, "vehicle.wheelset.axle_box_mass_kg");
+    assert!(m != 150.0 && (105.0..=225.0).contains(&m), "{m}");
+    assert_ne!(header(&varied, "track.fastener_damping_ns_per_m"), 200e3);
+    let text = std::fs::read_to_string(fixed.join("rec_000001.csv")).unwrap();
     assert!(text.contains("# param.left.measured = none"), "the drawn weld replaces a measured one");
-    // Same drawn cases (labels), another vehicle (records).
+    // Same drawn cases (labels) in all three, other vehicles (records).
     let labels = |p: &std::path::Path| -> Vec<String> {
         std::fs::read_to_string(p.join("manifest.csv")).unwrap().lines().map(|l| l.split(',').take(8).collect::<Vec<_>>().join(",")).collect()
     };
-    assert_eq!(labels(&out), labels(&plain));
-    assert_ne!(std::fs::read(out.join("rec_000001.csv")).unwrap(), std::fs::read(plain.join("rec_000001.csv")).unwrap());
+    assert_eq!(labels(&fixed), labels(&plain));
+    assert_eq!(labels(&varied), labels(&plain));
+    let rec = |p: &std::path::Path| std::fs::read(p.join("rec_000001.csv")).unwrap();
+    assert_ne!(rec(&fixed), rec(&plain));
+    assert_ne!(rec(&varied), rec(&fixed));
     // A base file out of range fails once, up front, naming the parameter; nothing is written.
     std::fs::write(&cfg, "[vehicle.wheelset]\naxle_box_mass_kg = -1.0\n").unwrap();
     let bad = d.path().join("bad");

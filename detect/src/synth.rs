@@ -59,6 +59,68 @@ pub struct Case {
     pub sample_rate_hz: f64,
     /// Seed of this case's sensor-noise generator.
     pub noise_seed: u64,
+    /// Factors on the base vehicle and track (all 1 in a set made with a fixed system).
+    pub system: SystemFactors,
+}
+
+/// Factors on the base file's vehicle and track that each case draws, so that a classifier
+/// trained on the set learns the weld and not one wheelset on one track (domain
+/// randomisation). Each is dimensionless, a multiplier on the base value; the ranges, in
+/// [`SystemFactors::draw`], span what high-speed hardware in service shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SystemFactors {
+    pub axle_box_mass: f64,
+    pub wheel_web_stiffness: f64,
+    /// On the Hertz contact constant G (of the base contact model at the drawn radius).
+    pub contact_constant: f64,
+    pub wheel_radius: f64,
+    pub wheelset_mass: f64,
+    pub suspension_stiffness: f64,
+    pub suspension_damping: f64,
+    pub fastener_damping: f64,
+    pub mortar_modulus: f64,
+}
+
+impl SystemFactors {
+    /// The base system itself.
+    pub const NOMINAL: SystemFactors = SystemFactors {
+        axle_box_mass: 1.0,
+        wheel_web_stiffness: 1.0,
+        contact_constant: 1.0,
+        wheel_radius: 1.0,
+        wheelset_mass: 1.0,
+        suspension_stiffness: 1.0,
+        suspension_damping: 1.0,
+        fastener_damping: 1.0,
+        mortar_modulus: 1.0,
+    };
+
+    /// Draws the factors; about the reference system they span:
+    /// - axle box 70–150 kg: housing and a 130 mm tapered-roller unit, with or without
+    ///   covers, sensors and earthing gear;
+    /// - wheel web 5–20 GN/m (log-uniform): straight to curved webs of 860 mm wheels, the
+    ///   range the default 10 GN/m is only known within;
+    /// - contact constant 0.9–1.25 × Zhai's worn-type G: his conical-tread constant is 1.22 ×
+    ///   at R = 0.43 m, and tread and rail-head curvatures change with wear and grinding;
+    /// - wheel radius 0.92–1 × (860 mm new to the 790 mm turning limit);
+    /// - wheelset mass 0.9–1.1 × (axle type, discs, wheels turned down);
+    /// - primary suspension stiffness 0.75–1.35 × (0.66–1.19 MN/m a box side) and damping
+    ///   0.5–2 × (2–8 kN·s/m), the spread over high-speed trailer bogies;
+    /// - fastener damping 0.5–1.5 × (100–300 kN·s/m: pad type, temperature, frequency);
+    /// - CA mortar modulus 0.5–1.25 × (4–10 GPa, the high-modulus mortars of slab track).
+    pub fn draw(rng: &mut ChaCha8Rng) -> SystemFactors {
+        SystemFactors {
+            axle_box_mass: rng.gen_range(0.7..=1.5),
+            wheel_web_stiffness: 2f64.powf(rng.gen_range(-1.0..=1.0)),
+            contact_constant: rng.gen_range(0.9..=1.25),
+            wheel_radius: rng.gen_range(0.92..=1.0),
+            wheelset_mass: rng.gen_range(0.9..=1.1),
+            suspension_stiffness: rng.gen_range(0.75..=1.35),
+            suspension_damping: 2f64.powf(rng.gen_range(-1.0..=1.0)),
+            fastener_damping: rng.gen_range(0.5..=1.5),
+            mortar_modulus: rng.gen_range(0.5..=1.25),
+        }
+    }
 }
 
 /// The generator of case `index` of the set with this seed.
@@ -68,8 +130,10 @@ pub fn case_rng(seed: u64, index: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Draws case `index` of the set `seed`.
-pub fn draw(seed: u64, index: u64) -> Case {
+/// Draws case `index` of the set `seed`; `vary_system`: also draw [`SystemFactors`] (else
+/// nominal). The system is drawn after everything else, so the other draws of a case are the
+/// same either way.
+pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     let mut rng = case_rng(seed, index);
     let class = CLASS_CYCLE[(index % CLASS_CYCLE.len() as u64) as usize];
     let mag = |rng: &mut ChaCha8Rng| rng.gen_range(0.05..=0.5);
@@ -96,6 +160,7 @@ pub fn draw(seed: u64, index: u64) -> Case {
     let noise_rms = rng.gen_range(0.5..=5.0);
     let sample_rate_hz = SAMPLE_RATES_HZ[rng.gen_range(0..SAMPLE_RATES_HZ.len())];
     let noise_seed = rng.gen_range(0..u64::MAX);
+    let system = if vary_system { SystemFactors::draw(&mut rng) } else { SystemFactors::NOMINAL };
     Case {
         index,
         class,
@@ -110,6 +175,7 @@ pub fn draw(seed: u64, index: u64) -> Case {
         noise_rms,
         sample_rate_hz,
         noise_seed,
+        system,
     }
 }
 
@@ -162,15 +228,29 @@ mod tests {
 
     #[test]
     fn case_depends_only_on_seed_and_index() {
-        assert_eq!(draw(7, 123), draw(7, 123));
-        assert_ne!(draw(7, 123), draw(8, 123));
-        assert_ne!(draw(7, 123).speed_kmh, draw(7, 124).speed_kmh);
+        assert_eq!(draw(7, 123, true), draw(7, 123, true));
+        assert_ne!(draw(7, 123, true), draw(8, 123, true));
+        assert_ne!(draw(7, 123, true).speed_kmh, draw(7, 124, true).speed_kmh);
+    }
+
+    #[test]
+    fn the_system_is_drawn_last_and_only_when_asked() {
+        for i in 0..50 {
+            let (fixed, varied) = (draw(5, i, false), draw(5, i, true));
+            assert_eq!(fixed.system, SystemFactors::NOMINAL);
+            assert_ne!(varied.system, SystemFactors::NOMINAL);
+            assert_eq!(Case { system: SystemFactors::NOMINAL, ..varied }, fixed, "the other draws are the same");
+            let f = varied.system;
+            assert!((0.7..=1.5).contains(&f.axle_box_mass) && (0.5..=2.0).contains(&f.wheel_web_stiffness));
+            assert!((0.9..=1.25).contains(&f.contact_constant) && (0.92..=1.0).contains(&f.wheel_radius));
+            assert!((0.5..=2.0).contains(&f.suspension_damping) && (0.5..=1.25).contains(&f.mortar_modulus));
+        }
     }
 
     #[test]
     fn classes_cycle_and_ranges_hold() {
         for i in 0..600u64 {
-            let c = draw(1, i);
+            let c = draw(1, i, true);
             assert_eq!(c.class, CLASS_CYCLE[(i % 6) as usize]);
             assert!((160.0..=420.0).contains(&c.speed_kmh));
             assert!(c.weld_position_m.abs() <= 0.325);

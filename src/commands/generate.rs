@@ -1,5 +1,7 @@
 //! `weldcheck generate`: a synthetic training set of solver records with their labels.
 //!
+//! Each record draws its case (weld, speed, track, sensor) and, unless `--fixed-system`, factors
+//! on the base vehicle and track (`synth::SystemFactors`).
 //! Record *i* depends only on (seed, i) (see `weldcheck_detect::synth`); `--shard K/N` makes
 //! records K, K+N, K+2N, … so a set can be made by a job array. An unsharded run writes
 //! `DIR/manifest.csv`; shard K of N writes `DIR/manifest_K_of_N.csv`. To join shards made in one
@@ -15,9 +17,9 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
-use weldcheck_detect::synth::{self, Case};
+use weldcheck_detect::synth::{self, Case, SystemFactors};
 use weldcheck_record::{write_atomic, write_record};
-use weldcheck_solver::params::Profile;
+use weldcheck_solver::params::{ContactModel, Profile};
 use weldcheck_solver::{RunParams, simulate};
 
 use crate::error::CliError;
@@ -50,9 +52,17 @@ pub struct Args {
     /// A parameter file (TOML or JSON, as for `simulate --config`) for what the set does not
     /// vary: vehicle, wheelset, track, contact, numerics. Each record draws its speed, welds,
     /// roughness, weld position, fastener stiffness, wheel load (a factor on this file's sprung
-    /// mass) and sample rate on top of it. Default: the reference system.
+    /// mass) and sample rate on top of it, and factors on its vehicle and track (see
+    /// --fixed-system). Default: the reference system.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Keep the base vehicle and track as they are. By default each record also draws factors
+    /// on the axle-box and wheelset masses, wheel web stiffness, wheel radius, contact constant,
+    /// primary suspension, fastener damping and mortar modulus, so a classifier trained on the
+    /// set does not learn one wheelset on one track. With this flag a record's other draws are
+    /// the same as without it: the same cases on exactly the base system.
+    #[arg(long)]
+    fixed_system: bool,
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
@@ -82,6 +92,7 @@ pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
     p.end_after_weld_m = END_AFTER_WELD_M;
     p.track.fastener_stiffness_n_per_m = case.fastener_stiffness_n_per_m;
     p.vehicle.sprung_mass_kg *= case.load_factor;
+    apply_system(&case.system, &mut p);
     p.numerics.sample_rate_hz = case.sample_rate_hz;
     if fast {
         p.numerics.element_length_m = 0.0325;
@@ -89,9 +100,28 @@ pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
     p
 }
 
+/// Scales the vehicle and track by the case's factors. The contact constant becomes the base
+/// model's G at the drawn wheel radius times its factor.
+fn apply_system(f: &SystemFactors, p: &mut RunParams) {
+    if *f == SystemFactors::NOMINAL {
+        return;
+    }
+    let v = &mut p.vehicle;
+    v.wheel_radius_m *= f.wheel_radius;
+    v.wheelset_mass_kg *= f.wheelset_mass;
+    v.suspension_stiffness_n_per_m *= f.suspension_stiffness;
+    v.suspension_damping_ns_per_m *= f.suspension_damping;
+    v.wheelset.axle_box_mass_kg *= f.axle_box_mass;
+    v.wheelset.wheel_web_stiffness_n_per_m *= f.wheel_web_stiffness;
+    let g = p.contact.model.g_m_per_n23(v.wheel_radius_m) * f.contact_constant;
+    p.contact.model = ContactModel::Custom { g_m_per_n23: g };
+    p.track.fastener_damping_ns_per_m *= f.fastener_damping;
+    p.track.mortar_youngs_modulus_pa *= f.mortar_modulus;
+}
+
 /// Makes record `index` of set `seed` and writes it to `dir`; returns its manifest row.
-pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, base: &RunParams) -> Result<String, CliError> {
-    let case = synth::draw(seed, index);
+pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, vary_system: bool, base: &RunParams) -> Result<String, CliError> {
+    let case = synth::draw(seed, index, vary_system);
     let params = run_params(&case, fast, base)
         .validate()
         .map_err(|e| CliError::Other(format!("record {index}: {e}")))?;
@@ -166,7 +196,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             if stop.load(Ordering::Relaxed) {
                 return Err(CliError::Other("stopped".into()));
             }
-            let r = make_one(args.seed, i, &args.out, args.fast, &base);
+            let r = make_one(args.seed, i, &args.out, args.fast, !args.fixed_system, &base);
             if r.is_err() {
                 stop.store(true, Ordering::Relaxed);
             }
