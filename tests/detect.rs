@@ -85,6 +85,19 @@ fn generate_draws_its_cases_on_top_of_a_config_file() {
 }
 
 #[test]
+fn generate_names_the_record_that_could_not_be_made() {
+    // Valid as a base, but a wheel load factor above 40/39 takes the sprung mass past its range.
+    let d = scratch();
+    let cfg = d.path().join("heavy.toml");
+    std::fs::write(&cfg, "[vehicle]\nsprung_mass_kg = 39000.0\n").unwrap();
+    let out = d.path().join("set");
+    let r = weldcheck(&["generate", "--count", "12", "--seed", "11", "--fast", "--config", path_str(&cfg), "--out", path_str(&out)]).expect_code(2);
+    let line = r.one_line_error();
+    assert!(line.contains("record ") && line.contains("vehicle.sprung_mass_kg"), "the failure itself, not that others stopped: {line}");
+    assert!(!out.join("manifest.csv").exists(), "no manifest for a set that was not made whole");
+}
+
+#[test]
 fn json_has_the_documented_keys() {
     let r = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--json"]).expect_code(0);
     let lines: Vec<&str> = r.stdout.lines().collect();

@@ -88,7 +88,9 @@ pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
         let (x, h) = &case.roughness[k];
         rail.roughness = Some(Profile { position_m: x.clone(), height_mm: h.clone() });
     }
-    p.weld_position_m = case.weld_position_m;
+    // Drawn over the reference's 0.65 m bay; a base file's other seat spacing scales it, so the
+    // weld still ranges over its whole bay (×1 exactly for the reference).
+    p.weld_position_m = case.weld_position_m * (base.track.seat_spacing_m / synth::REFERENCE_SEAT_SPACING_M);
     p.end_after_weld_m = END_AFTER_WELD_M;
     p.track.fastener_stiffness_n_per_m = case.fastener_stiffness_n_per_m;
     p.vehicle.sprung_mass_kg *= case.load_factor;
@@ -190,24 +192,25 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     let stop = AtomicBool::new(false);
     let started = std::time::Instant::now();
-    let rows: Vec<Result<String, CliError>> = indices
+    // After a failure the remaining records are skipped (None); the failure itself is reported.
+    let rows: Vec<Option<Result<String, CliError>>> = indices
         .par_iter()
         .map(|&i| {
             if stop.load(Ordering::Relaxed) {
-                return Err(CliError::Other("stopped".into()));
+                return None;
             }
             let r = make_one(args.seed, i, &args.out, args.fast, !args.fixed_system, &base);
             if r.is_err() {
                 stop.store(true, Ordering::Relaxed);
             }
             bar.inc(1);
-            r
+            Some(r)
         })
         .collect();
     bar.finish_and_clear();
     let mut text = String::from(MANIFEST_HEADER);
     text.push('\n');
-    for row in rows {
+    for row in rows.into_iter().flatten() {
         let row = row?;
         let _ = writeln!(text, "{row}");
     }
