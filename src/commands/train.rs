@@ -26,16 +26,16 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     folds: usize,
     /// Boosting rounds of the classifier (one tree per label a round).
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = TrainOptions::default().class_rounds)]
     rounds: usize,
     /// Leaves of each classifier tree.
-    #[arg(long, default_value_t = 31)]
+    #[arg(long, default_value_t = TrainOptions::default().class_leaves)]
     leaves: usize,
     /// Learning rate of the classifier's boosting (0–1].
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = TrainOptions::default().class_rate)]
     rate: f64,
     /// Seed of the cross-validation folds (the boosting itself draws nothing at random).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = TrainOptions::default().seed)]
     seed: u64,
     /// Folds of the cross-validation that chooses the smooth threshold (0: the most probable label).
     #[arg(long, default_value_t = 5)]
