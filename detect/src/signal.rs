@@ -21,21 +21,33 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
     y
 }
 
-/// A second-order Butterworth high-pass section (bilinear transform, Q = 1/√2).
+/// A second-order Butterworth section (bilinear transform, Q = 1/√2), high- or low-pass.
 #[derive(Clone, Copy, Debug)]
-pub struct HighPass {
+pub struct Biquad {
     b: [f64; 3],
     a: [f64; 2],
+    /// Gain at 0 Hz: 0 for the high-pass, 1 for the low-pass.
+    dc_gain: f64,
 }
 
-impl HighPass {
-    pub fn new(sample_rate_hz: f64, cutoff_hz: f64) -> Self {
+impl Biquad {
+    pub fn high_pass(sample_rate_hz: f64, cutoff_hz: f64) -> Self {
+        let (cos, alpha, a0) = Self::prewarp(sample_rate_hz, cutoff_hz);
+        let g = 0.5 * (1.0 + cos) / a0;
+        Biquad { b: [g, -2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 0.0 }
+    }
+
+    pub fn low_pass(sample_rate_hz: f64, cutoff_hz: f64) -> Self {
+        let (cos, alpha, a0) = Self::prewarp(sample_rate_hz, cutoff_hz);
+        let g = 0.5 * (1.0 - cos) / a0;
+        Biquad { b: [g, 2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 1.0 }
+    }
+
+    fn prewarp(sample_rate_hz: f64, cutoff_hz: f64) -> (f64, f64, f64) {
         let w0 = std::f64::consts::TAU * cutoff_hz / sample_rate_hz;
         let (sin, cos) = w0.sin_cos();
         let alpha = sin / std::f64::consts::SQRT_2;
-        let a0 = 1.0 + alpha;
-        let g = 0.5 * (1.0 + cos) / a0;
-        HighPass { b: [g, -2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0] }
+        (cos, alpha, 1.0 + alpha)
     }
 
     /// Filters `L` channels (one per lane) in place, forward or backward in time. The pass
@@ -51,7 +63,8 @@ impl HighPass {
         let mut acc = [0.0; L];
         let start = integrate_dt.map_or(first, |dt| first.map(|v| 0.5 * (v + v) * dt));
         let (mut x1, mut x2) = (start, start);
-        let (mut y1, mut y2) = ([0.0; L], [0.0; L]);
+        let dc = self.dc_gain;
+        let (mut y1, mut y2) = (start.map(|v| v * dc), start.map(|v| v * dc));
         let mut step = |v: &mut [f64; L]| {
             let mut input = *v;
             if let Some(dt) = integrate_dt {
@@ -77,10 +90,10 @@ impl HighPass {
     }
 }
 
-/// [`HighPass`] at `cutoff_hz` run forward and then backward over one channel (zero phase,
+/// [`Biquad::high_pass`] at `cutoff_hz` run forward and then backward over one channel (zero phase,
 /// fourth-order magnitude).
 pub fn high_pass_zero_phase(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
-    let hp = HighPass::new(sample_rate_hz, cutoff_hz);
+    let hp = Biquad::high_pass(sample_rate_hz, cutoff_hz);
     let mut y: Vec<[f64; 1]> = x.iter().map(|&v| [v]).collect();
     hp.run(&mut y, false, None);
     hp.run(&mut y, true, None);
@@ -181,7 +194,7 @@ mod tests {
         assert!((gain(20.0 * fc) - 1.0).abs() < 0.01, "{}", gain(20.0 * fc));
         assert!(gain(0.2 * fc) < 0.002, "{}", gain(0.2 * fc));
         // Two lanes give each channel exactly what one lane gives it.
-        let hp = HighPass::new(fs, fc);
+        let hp = Biquad::high_pass(fs, fc);
         let a: Vec<f64> = (0..500).map(|i| ((i * 37) % 11) as f64).collect();
         let b: Vec<f64> = (0..500).map(|i| ((i * 13) % 7) as f64 - 3.0).collect();
         let mut two: Vec<[f64; 2]> = a.iter().zip(&b).map(|(&x, &y)| [x, y]).collect();
@@ -191,6 +204,29 @@ mod tests {
             hp.run(&mut one, backward, Some(1e-4));
         }
         assert!(two.iter().zip(&one).all(|(t, o)| t[1] == o[0]));
+    }
+
+    #[test]
+    fn butterworth_low_pass_keeps_offsets_and_halves_power_at_cutoff() {
+        let (fs, fc) = (10_000.0, 500.0);
+        let lp = Biquad::low_pass(fs, fc);
+        let run = |x: &[f64]| {
+            let mut y: Vec<[f64; 1]> = x.iter().map(|&v| [v]).collect();
+            lp.run(&mut y, false, None);
+            lp.run(&mut y, true, None);
+            y.into_iter().map(|[v]| v).collect::<Vec<f64>>()
+        };
+        // A constant comes through unchanged from the first sample on (no edge transient).
+        assert!(run(&[3.0; 400]).iter().all(|v| (v - 3.0).abs() < 1e-9));
+        let gain = |f: f64| {
+            let x: Vec<f64> = (0..20_000).map(|i| (std::f64::consts::TAU * f * i as f64 / fs).sin()).collect();
+            let y = run(&x);
+            let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+            rms(&y[5000..15_000]) / rms(&x[5000..15_000])
+        };
+        assert!((gain(fc) - 0.5).abs() < 0.01, "{}", gain(fc));
+        assert!((gain(0.05 * fc) - 1.0).abs() < 0.01, "{}", gain(0.05 * fc));
+        assert!(gain(5.0 * fc) < 0.002, "{}", gain(5.0 * fc));
     }
 
     #[test]

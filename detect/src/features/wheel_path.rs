@@ -18,7 +18,7 @@
 //! so slow car-body motion and integration drift go, and bumps up to about half a metre keep
 //! their shape.
 
-use crate::signal::{HighPass, robust_sigma};
+use crate::signal::{Biquad, robust_sigma};
 
 /// Longest wavelength the path keeps, m: twice the longest weld of physics.md (0.5 m).
 pub const PATH_HIGHPASS_WAVELENGTH_M: f64 = 1.0;
@@ -35,10 +35,10 @@ pub const FALLBACK_SPEED_KMH: f64 = 300.0;
 /// The vertical paths of the axle boxes, m, sample by sample, for each side with a channel.
 pub fn box_paths(aba: [Option<&[f64]>; 2], sample_rate_hz: f64, speed_kmh: Option<f64>) -> [Option<Vec<f64>>; 2] {
     let v = speed_kmh.unwrap_or(FALLBACK_SPEED_KMH) / 3.6;
-    let hp = HighPass::new(sample_rate_hz, (v / PATH_HIGHPASS_WAVELENGTH_M).min(0.2 * sample_rate_hz));
+    let hp = Biquad::high_pass(sample_rate_hz, (v / PATH_HIGHPASS_WAVELENGTH_M).min(0.2 * sample_rate_hz));
     let dt = 1.0 / sample_rate_hz;
     // Offset off, then integrate and high-pass twice; both sides in one pass (two lanes).
-    fn chain<const L: usize>(x: &mut [[f64; L]], hp: &HighPass, dt: f64) {
+    fn chain<const L: usize>(x: &mut [[f64; L]], hp: &Biquad, dt: f64) {
         hp.run(x, false, None);
         hp.run(x, true, None);
         for _ in 0..2 {
