@@ -4,7 +4,7 @@
 //! as the CLI does once per process (its parse is timed on its own as `model_parse`).
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
-use weldcheck_detect::{ImpactOptions, Model, extract};
+use weldcheck_detect::{ImpactOptions, Model, extract_with};
 use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string};
 
 const MODEL: &str = include_str!("../../data/synthetic/classifier.json");
@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("detect_1s_2ch_25k6_parse_features_predict", |b| {
         b.iter(|| {
             let rec = parse_record(black_box(&text), "bench.csv", &ReadOptions::default()).expect("parses");
-            let f = extract(&rec, &ImpactOptions::default()).expect("features");
+            let f = extract_with(&rec, &ImpactOptions::default(), model.matched_filters.as_ref()).expect("features");
             black_box(model.predict(&f.values))
         })
     });
@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
     let rec = parse_record(&text, "bench.csv", &ReadOptions::default()).expect("parses");
     c.bench_function("features_predict_only", |b| {
         b.iter(|| {
-            let f = extract(black_box(&rec), &ImpactOptions::default()).expect("features");
+            let f = extract_with(black_box(&rec), &ImpactOptions::default(), model.matched_filters.as_ref()).expect("features");
             black_box(model.predict(&f.values))
         })
     });

@@ -10,7 +10,7 @@ pub use error::DetectError;
 pub use impact::{Impact, ImpactOptions, WindowPeaks, find_impacts, window_peaks};
 pub mod features;
 
-pub use features::{Features, SCHEMA_VERSION, extract, feature_names};
+pub use features::{Features, SCHEMA_VERSION, extract, extract_with, feature_names};
 pub mod label;
 pub mod synth;
 

@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::DetectError;
+use crate::features::matched::FilterBank;
 use crate::features::{ANTISYMMETRIC, SCHEMA_VERSION, feature_names};
 use crate::label::{Class, DefectSide, Label};
 use crate::gbdt::{Binned, GrowHist, Regression, Softmax};
@@ -120,6 +121,9 @@ pub struct Model {
     /// is more probable (chosen by cross-validation on the training set to hold smooth false
     /// alarms down; None: the most probable label).
     pub smooth_threshold: Option<f64>,
+    /// The matched filters whose features the model reads (None: those features are
+    /// missing, imputed).
+    pub matched_filters: Option<FilterBank>,
     classifier: Softmax,
     delta: Regression,
     lambda: Regression,
@@ -136,6 +140,8 @@ struct ModelFile {
     labels: Vec<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     smooth_threshold: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    matched_filters: Option<FilterBank>,
     classifier: SoftmaxFile,
     delta: RegressionFile,
     lambda: RegressionFile,
@@ -272,6 +278,7 @@ impl Model {
             impute: fill,
             labels: labels.iter().map(|l| l.name()).collect(),
             smooth_threshold: None,
+            matched_filters: None,
             classifier,
             delta,
             lambda,
@@ -320,6 +327,7 @@ impl Model {
             impute: self.impute.clone(),
             labels: self.labels.clone(),
             smooth_threshold: self.smooth_threshold,
+            matched_filters: self.matched_filters.clone(),
             classifier: SoftmaxFile {
                 base: self.classifier.base.clone(),
                 rounds: self.classifier.rounds.iter().map(|r| r.iter().map(Tree::to_hex).collect()).collect(),
@@ -365,6 +373,9 @@ impl Model {
         if f.impute.len() != d || f.labels.len() != k || c.base.len() != k || c.rounds.is_empty() || c.rounds.iter().any(|r| r.len() != k) {
             return Err(err("model file is damaged: impute, label or tree list has the wrong length".into()));
         }
+        if let Some(bank) = &f.matched_filters {
+            bank.check().map_err(|e| err(format!("model file is damaged: {e}")))?;
+        }
         if c.base.iter().any(|b| !b.is_finite()) {
             return Err(err("model file is damaged: a classifier base score is not a number".into()));
         }
@@ -390,6 +401,7 @@ impl Model {
             impute: f.impute,
             labels: f.labels,
             smooth_threshold: f.smooth_threshold.filter(|t| t.is_finite() && *t > 0.0 && *t <= 1.0),
+            matched_filters: f.matched_filters,
             classifier,
             delta: boosted(&f.delta, "δ")?,
             lambda: boosted(&f.lambda, "λ")?,

@@ -7,7 +7,8 @@ use weldcheck_record::{ReadOptions, read_record};
 
 use crate::error::DetectError;
 use crate::evaluate::RecordInfo;
-use crate::features::extract;
+use crate::features::matched::{Example, FilterBank, Trace};
+use crate::features::{extract, matched_input, set_matched};
 use crate::impact::ImpactOptions;
 use crate::label::{Class, DefectSide, Label};
 use crate::model::Sample;
@@ -76,6 +77,34 @@ pub fn load_set(dir: &Path, opts: &ImpactOptions) -> Result<Vec<(String, Sample)
 /// [`load_set`] with what each record was made with (speed from the manifest, sensor noise
 /// from the record's `label.noise_rms_mps2`; NaN where absent).
 pub fn load_set_info(dir: &Path, opts: &ImpactOptions) -> Result<Vec<(String, Sample, RecordInfo)>, DetectError> {
+    Ok(load(dir, opts, false)?.into_iter().map(|l| (l.file, l.sample, l.info)).collect())
+}
+
+/// What the matched filters need of a training record.
+pub struct MatchedInput {
+    pub trace: Trace,
+    pub speed_kmh: f64,
+    /// Track positions from the record's first sample, m: the impact the features were cut
+    /// around, and the weld centre (the record's `weld_time_s`; None where absent).
+    pub impact_m: f64,
+    pub weld_m: Option<f64>,
+}
+
+/// One record of a set, read for training.
+pub struct Loaded {
+    pub file: String,
+    pub sample: Sample,
+    pub info: RecordInfo,
+    pub matched: Option<MatchedInput>,
+}
+
+/// Reads every record of a set, its features (the matched filters' still missing) and what
+/// the matched filters need, in parallel; sorted by file.
+pub fn load_set_full(dir: &Path, opts: &ImpactOptions) -> Result<Vec<Loaded>, DetectError> {
+    load(dir, opts, true)
+}
+
+fn load(dir: &Path, opts: &ImpactOptions, with_traces: bool) -> Result<Vec<Loaded>, DetectError> {
     let rows = read_manifest(dir)?;
     rows.par_iter()
         .map(|row| {
@@ -83,7 +112,46 @@ pub fn load_set_info(dir: &Path, opts: &ImpactOptions) -> Result<Vec<(String, Sa
             let f = extract(&rec, opts)?;
             let noise_rms = rec.meta("label.noise_rms_mps2").and_then(|v| v.trim().parse().ok()).unwrap_or(f64::NAN);
             let info = RecordInfo { speed_kmh: row.speed_kmh, noise_rms };
-            Ok((row.file.clone(), Sample { values: f.values, label: row.label, delta_mm: row.delta_mm, lambda_m: row.lambda_m }, info))
+            let matched = if with_traces {
+                matched_input(&rec, &f).map(|(trace, speed_kmh, impact_m)| {
+                    let weld_m = rec
+                        .meta("weld_time_s")
+                        .and_then(|v| v.trim().parse::<f64>().ok())
+                        .filter(|t| t.is_finite())
+                        .map(|t| (t - rec.time_s[0]) * speed_kmh / 3.6);
+                    MatchedInput { trace, speed_kmh, impact_m, weld_m }
+                })
+            } else {
+                None
+            };
+            let sample = Sample { values: f.values, label: row.label, delta_mm: row.delta_mm, lambda_m: row.lambda_m };
+            Ok(Loaded { file: row.file.clone(), sample, info, matched })
         })
         .collect()
+}
+
+/// Fits the matched filters on loaded training records.
+pub fn fit_filters(loaded: &[Loaded]) -> Result<FilterBank, DetectError> {
+    let examples: Vec<Example> = loaded
+        .iter()
+        .filter_map(|l| {
+            l.matched.as_ref().map(|m| Example {
+                trace: &m.trace,
+                speed_kmh: m.speed_kmh,
+                delta_mm: l.sample.delta_mm,
+                lambda_m: l.sample.lambda_m,
+                weld_m: m.weld_m,
+            })
+        })
+        .collect();
+    FilterBank::fit(&examples)
+}
+
+/// Fills the matched filters' features of loaded records from `bank`.
+pub fn apply_filters(loaded: &mut [Loaded], bank: &FilterBank) {
+    loaded.par_iter_mut().for_each(|l| {
+        if let Some(m) = &l.matched {
+            set_matched(&mut l.sample.values, &bank.features(&m.trace, m.speed_kmh, m.impact_m));
+        }
+    });
 }

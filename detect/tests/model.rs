@@ -34,6 +34,22 @@ fn round_trip_predicts_and_other_schema_is_refused() {
 }
 
 #[test]
+fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused() {
+    use weldcheck_detect::features::matched::{LAMBDA_EDGES_M, SPEED_EDGES_KMH, window_len};
+    let text = include_str!("../../data/synthetic/classifier.json");
+    let m = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
+    let bank = m.matched_filters.as_ref().expect("shipped model has matched filters");
+    // One filter per speed band, sign and length band, each from thousands of welds.
+    assert_eq!(bank.filters.len(), (SPEED_EDGES_KMH.len() - 1) * 2 * (LAMBDA_EDGES_M.len() - 1));
+    assert!(bank.filters.iter().all(|f| f.welds >= 1000 && f.weights.len() == 2 * window_len()), "{:?}", bank.filters.iter().map(|f| f.welds).collect::<Vec<_>>());
+    assert!(bank.shrinkage.iter().all(|s| *s > 0.0 && *s < 0.1), "{:?}", bank.shrinkage);
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    v["matched_filters"]["filters"][3]["weights"] = serde_json::json!([1.0, 2.0]);
+    let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
+    assert!(e.starts_with("bad.json:") && e.contains("matched filter 3 has 2 weights"), "{e}");
+}
+
+#[test]
 fn smooth_threshold_is_kept_and_chosen_from_out_of_fold_probabilities() {
     use weldcheck_detect::model::{choose_smooth_threshold, out_of_fold};
     let d = feature_names().len();

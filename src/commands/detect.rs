@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use rayon::prelude::*;
-use weldcheck_detect::{ImpactOptions, Model, extract};
+use weldcheck_detect::{ImpactOptions, Model, extract_with};
 use weldcheck_assess::shipped_calibration;
 use weldcheck_record::{ReadOptions, Record, Units, list_records, read_record};
 use weldcheck_report::Caption;
@@ -104,7 +104,7 @@ fn judge_and_draw(path: &Path, model: &Model, opts: &ReadOptions, png: &Path, ab
 /// Judges one record: the verdict, the record and the impact window `(start_s, end_s)`.
 fn judge_record(path: &Path, model: &Model, opts: &ReadOptions) -> Result<(Verdict, Record, (f64, f64)), CliError> {
     let rec = read_record(path, opts)?;
-    let f = extract(&rec, &ImpactOptions::default()).map_err(|e| CliError::file(path, e))?;
+    let f = extract_with(&rec, &ImpactOptions::default(), model.matched_filters.as_ref()).map_err(|e| CliError::file(path, e))?;
     let p = model.predict(&f.values);
     let idx = p.label.index().unwrap_or(0);
     let mut confidence = p.probabilities[idx];

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use weldcheck_detect::model::{CvReport, choose_smooth_threshold, cross_validate, out_of_fold, score};
 use weldcheck_detect::evaluate::{DETECTABLE_SLOPE_MM_PER_M, breakdown, score_above};
-use weldcheck_detect::training::{load_set, load_set_info};
+use weldcheck_detect::training::{apply_filters, fit_filters, load_set_full};
 use weldcheck_detect::{ImpactOptions, Model, TrainOptions};
 use weldcheck_record::write_atomic;
 
@@ -74,12 +74,25 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let other = |e: weldcheck_detect::DetectError| CliError::Other(e.to_string());
     let impact = ImpactOptions::default();
-    let mut samples = Vec::new();
+    let mut loaded = Vec::new();
     for dir in &args.dirs {
-        let set = load_set(dir, &impact).map_err(other)?;
+        let set = load_set_full(dir, &impact).map_err(other)?;
         println!("{}: {} records", dir.display(), set.len());
-        samples.extend(set.into_iter().map(|(_, s)| s));
+        loaded.extend(set);
     }
+    // The matched filters first (their features are inputs of the classifier). The
+    // cross-validation below reuses the filters fitted on every training record: they are
+    // class means over thousands of welds, so its folds see almost nothing of themselves
+    // through them; the held-out set's score has no such overlap.
+    let filters = fit_filters(&loaded).map_err(other)?;
+    let (made, welds) = (filters.filters.len(), filters.filters.iter().map(|f| f.welds).sum::<usize>());
+    println!(
+        "matched filters: {made} from {welds} one-sided welds, background from {} stretches (Ledoit–Wolf shrinkage {})",
+        filters.background_windows.iter().sum::<usize>(),
+        filters.shrinkage.iter().map(|s| format!("{s:.4}")).collect::<Vec<_>>().join(", ")
+    );
+    apply_filters(&mut loaded, &filters);
+    let samples: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
     let names: Vec<String> =
         args.dirs.iter().map(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()).collect();
     let opts =
@@ -100,6 +113,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         samples.len()
     );
     let mut model = Model::train(&samples, &opts, &how).map_err(other)?;
+    model.matched_filters = Some(filters);
     if args.smooth_folds > 0 {
         let oof = out_of_fold(&samples, args.smooth_folds, &opts).map_err(other)?;
         match choose_smooth_threshold(&samples, &oof, args.smooth_false_alarm) {
@@ -121,9 +135,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     write_atomic(&args.out, model.to_json().as_bytes())?;
     println!("wrote {}", args.out.display());
     if let Some(h) = &args.holdout {
-        let loaded = load_set_info(h, &impact).map_err(other)?;
-        let info: Vec<_> = loaded.iter().map(|(_, _, i)| *i).collect();
-        let test: Vec<_> = loaded.into_iter().map(|(_, s, _)| s).collect();
+        let mut loaded = load_set_full(h, &impact).map_err(other)?;
+        if let Some(f) = &model.matched_filters {
+            apply_filters(&mut loaded, f);
+        }
+        let info: Vec<_> = loaded.iter().map(|l| l.info).collect();
+        let test: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
         let preds: Vec<_> = test.iter().map(|s| model.predict(&s.values)).collect();
         print_report(&format!("held-out set {} ({} records):", h.display(), test.len()), &score(&test, &preds));
         let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);

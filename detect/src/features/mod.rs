@@ -6,12 +6,17 @@
 //! model covers the speed range. The `path_*` features read the axle boxes' vertical path
 //! instead (the ABA integrated twice, [`wheel_path`]) over ±0.4 m of track around where the
 //! paths move most: a weld too low in slope to stand out of the ABA's roughness floor still
-//! shows there as a bump or dip. A feature that cannot be measured (a side without a channel,
+//! shows there as a bump or dip. The `mf_*` features are the outputs of matched filters learned
+//! from the solver ([`matched`], stored in the model): the whole response of both boxes to a weld
+//! of each sign, length band and speed band, read against the background's covariance over
+//! ±1.5 m of track around the impact; they find welds that neither the ABA nor the path show
+//! above their floors. A feature that cannot be measured (a side without a channel,
 //! a band above Nyquist, an unknown speed) is NaN: the model imputes it and the caller reports
 //! it as missing.
 
 pub mod cross;
 pub mod excursion;
+pub mod matched;
 pub mod peak;
 pub mod spectral;
 pub mod stft;
@@ -23,7 +28,7 @@ use crate::error::DetectError;
 use crate::impact::{Impact, ImpactOptions, strongest_or_loudest_envelope, window_range};
 
 /// Version of the feature schema: bump when a feature's meaning changes.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// The features' window around the impact onset, ms before and after.
 pub const FEATURE_WINDOW_MS: (f64, f64) = (1.5, 8.0);
@@ -56,21 +61,43 @@ pub const ANTISYMMETRIC: [&str; 5] = [
 ];
 const GLOBAL_FEATURES: [&str; 3] = ["log10_score", "speed_kmh", "path_from_impact_m"];
 
-/// The names of the features, in vector order.
+/// The names of the features, in vector order: per side the window's and the path's, then
+/// the matched filters' ([`matched::SIDE_FEATURES`]); cross-side; global, the matched
+/// filters' last.
 pub fn feature_names() -> Vec<String> {
     let mut names = Vec::new();
     for side in ["left", "right"] {
-        for f in SIDE_FEATURES {
+        for f in SIDE_FEATURES.iter().chain(&matched::SIDE_FEATURES) {
             names.push(format!("{side}.{f}"));
         }
     }
     for f in CROSS_FEATURES {
         names.push(format!("cross.{f}"));
     }
-    for f in GLOBAL_FEATURES {
+    for f in GLOBAL_FEATURES.iter().chain([&matched::GLOBAL_FEATURE]) {
         names.push(f.to_string());
     }
     names
+}
+
+/// Puts the matched filters' features into a vector in [`feature_names`] order.
+pub fn set_matched(values: &mut [f64], m: &matched::Matched) {
+    let per_side = SIDE_FEATURES.len() + matched::SIDE_FEATURES.len();
+    for side in 0..2 {
+        let at = side * per_side + SIDE_FEATURES.len();
+        values[at..at + matched::SIDE_FEATURES.len()].copy_from_slice(&m.side[side]);
+    }
+    let last = values.len() - 1;
+    values[last] = m.from_impact_m;
+}
+
+/// What the matched filters read from a record: its track-grid trace, the speed and the
+/// impact's track position (m from the first sample). None without both channels or a speed.
+pub fn matched_input(record: &Record, features: &Features) -> Option<(matched::Trace, f64, f64)> {
+    let speed = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0)?;
+    let impact_m = (features.impact.time_s - record.time_s[0]) * speed / 3.6;
+    let tr = matched::trace(record, Some(speed), Some(impact_m))?;
+    Some((tr, speed, impact_m))
 }
 
 /// The features of one record, with the impact they were cut around.
@@ -98,7 +125,24 @@ impl Features {
     }
 }
 
-/// Extracts the feature vector of a record.
+/// Extracts the feature vector of a record, the matched filters' features with `bank` (the
+/// model's; NaN without one, or where the record has no speed or one channel only).
+///
+/// # Errors
+/// What [`crate::find_impacts`] refuses (no ABA, too short, non-finite values, bad options).
+pub fn extract_with(record: &Record, opts: &ImpactOptions, bank: Option<&matched::FilterBank>) -> Result<Features, DetectError> {
+    let mut f = extract(record, opts)?;
+    if let Some(bank) = bank {
+        match matched_input(record, &f) {
+            Some((tr, speed, impact_m)) => set_matched(&mut f.values, &bank.features(&tr, speed, impact_m)),
+            None => f.notes.push("matched filters: need both channels, a speed and 1.2 m of track; missing".to_string()),
+        }
+    }
+    Ok(f)
+}
+
+/// Extracts the feature vector of a record without the matched filters (their features NaN;
+/// [`extract_with`] fills them).
 ///
 /// # Errors
 /// What [`crate::find_impacts`] refuses (no ABA, too short, non-finite values, bad options).
@@ -128,11 +172,21 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     // The boxes' paths and the stretch of track where they move most: near the impact when
     // one was found, anywhere in the record when not (a low weld slope hides below the ABA
     // envelope's floor but not below the path's).
-    let paths = wheel_path::box_paths(Side::BOTH.map(|side| record.aba(side)), fs, speed);
+    // With an impact, the paths of the track around it only (`matched::SEGMENT_M` either side:
+    // a whole training record, a few metres of a long one).
     let samples_per_m = fs / (speed.unwrap_or(wheel_path::FALLBACK_SPEED_KMH) / 3.6);
     let metres_per_sample = if speed.is_some() { 1.0 / samples_per_m } else { f64::NAN };
-    let n = record.len();
-    let impact_idx = record.time_s.partition_point(|&t| t < impact.time_s).min(n - 1);
+    let impact_at = record.time_s.partition_point(|&t| t < impact.time_s).min(record.len() - 1);
+    let (seg_lo, seg_hi) = if impact_found {
+        let r = (matched::SEGMENT_M * samples_per_m).ceil() as usize;
+        (impact_at.saturating_sub(r), (impact_at + r + 1).min(record.len()))
+    } else {
+        (0, record.len())
+    };
+    let paths = wheel_path::box_paths(Side::BOTH.map(|side| record.aba(side).map(|a| &a[seg_lo..seg_hi])), fs, speed);
+    // Indices below are into the segment.
+    let n = seg_hi - seg_lo;
+    let impact_idx = impact_at - seg_lo;
     let reach = (wheel_path::PATH_WINDOW_M * samples_per_m).round() as usize;
     let (search_lo, search_hi) =
         if impact_found { (impact_idx.saturating_sub(reach), (impact_idx + reach).min(n)) } else { (0, n) };
@@ -143,7 +197,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     let path_shape = paths.each_ref().map(|p| {
         p.as_ref().map_or(wheel_path::PathShape::NAN, |p| wheel_path::shape(p, plo, phi, event, metres_per_sample, samples_per_m))
     });
-    let mut values = Vec::with_capacity(2 * SIDE_FEATURES.len() + CROSS_FEATURES.len() + GLOBAL_FEATURES.len());
+    let mut values = Vec::with_capacity(feature_names().len());
     let mut p2p = [f64::NAN; 2];
     let mut onset_ms = [f64::NAN; 2];
     let mut first = [f64::NAN; 2];
@@ -201,10 +255,11 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
                     path_shape[k].order_m,
                 ]);
                 values.extend(path_shape[k].profile);
+                values.extend([f64::NAN; matched::SIDE_FEATURES.len()]);
             }
             None => {
                 notes.push(format!("no {side} channel: {side} and cross-side features missing"));
-                values.extend([f64::NAN; SIDE_FEATURES.len()]);
+                values.extend([f64::NAN; SIDE_FEATURES.len() + matched::SIDE_FEATURES.len()]);
             }
         }
     }
@@ -232,6 +287,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     values.push(impact.score.max(1e-12).log10());
     values.push(speed.unwrap_or(f64::NAN));
     values.push((event as f64 - impact_idx as f64) * metres_per_sample);
+    values.push(f64::NAN);
     debug_assert_eq!(values.len(), feature_names().len());
     Ok(Features { values, impact, impact_found, notes })
 }

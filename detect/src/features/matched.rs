@@ -1,0 +1,705 @@
+//! Matched filters learned from the solver: the best linear detector of a weld's response
+//! against the record's own background (roughness, sleeper passing, sensor noise).
+//!
+//! Why: a weld 0.05–0.1 mm high rings the wheelset no harder than the ISO 3095 roughness
+//! does, so it hides below the ABA envelope and below the axle-box path's floor; but its
+//! response has a shape (two boxes, a metre of track) the background does not. Detection
+//! theory's answer for a known shape in Gaussian background of covariance Σ is the matched
+//! filter w = Σ⁻¹μ, read as z = wᵀy / √(wᵀΣw) (background standard deviations). Here μ is the
+//! mean response per millimetre of weld, and Σ the covariance of weld-free stretches, both
+//! measured on a training set (the welds' true positions are in its records' headers); Σ is
+//! shrunk towards a multiple of the identity by Ledoit and Wolf's (2004) rule, which needs no
+//! tuning. Told where the weld is, a prototype of these filters found 0.05–0.1 mm one-sided
+//! welds on drawn vehicles and tracks 9 times in 10 at 1 % false alarms; scanning the record,
+//! about half the time (data/synthetic/README.md), which the classifier then weighs with the
+//! other features.
+//!
+//! The response is read on a *track* grid ([`GRID_STEP_M`]) so a filter covers welds of one
+//! length at a range of speeds; the wheelset's dynamics are not scale-free in space, so there
+//! is one filter per speed band, weld sign and length band ([`SPEED_EDGES_KMH`],
+//! [`LAMBDA_EDGES_M`]). A filter reads both boxes: a weld on one rail rolls the wheelset, so
+//! the other box moves too, less and the other way. The right-rail filters are the left ones
+//! with the boxes swapped (the wheelset is symmetric).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use weldcheck_record::{Record, Side};
+
+use crate::error::DetectError;
+use crate::signal::{Biquad, robust_sigma};
+
+/// Step of the track grid the ABA is read on, m. Its Nyquist (50 cycles/m) keeps the
+/// anti-alias low-pass ([`LOW_PASS_FRACTION`]) at 1.8 kHz at 160 km/h and 4.7 kHz at
+/// 420 km/h, above the band that carries 74 % of an impact's energy (400–800 Hz, the axle
+/// boxes on the journals); a 5 mm grid detected no better on held-out records.
+pub const GRID_STEP_M: f64 = 0.01;
+/// Track read before and after the weld centre, m: the longest weld (0.3 m) with the
+/// wheelset's ringing after it (about 5 ms, 0.6 m at 420 km/h) and the approach before it.
+pub const BEFORE_M: f64 = 0.4;
+pub const AFTER_M: f64 = 0.6;
+/// Low-pass cut-off before resampling, as a fraction of the grid's Nyquist (cycles/m).
+pub const LOW_PASS_FRACTION: f64 = 0.8;
+/// Longest wavelength kept, m (the high-pass at speed / this): as for the box paths.
+pub const HIGH_PASS_WAVELENGTH_M: f64 = 1.0;
+/// Track at each end of the record left off the grid, m (filter edges).
+pub const EDGE_M: f64 = 0.1;
+/// Half-length of the track scanned around the record's strongest impact, m: in all 2500
+/// defective records of the held-out set the weld lay within 1.5 m of it, even where the
+/// strongest impact was roughness, and a long record is not scanned end to end.
+pub const SCAN_M: f64 = 1.5;
+/// Track read either side of the impact for the scan, m: the scan, a window's longer side and
+/// a metre for the filters to settle and the level to be read over (the high-pass's time
+/// constant is 0.16 m of track). A training record (2.8 m) is read whole.
+pub const SEGMENT_M: f64 = SCAN_M + AFTER_M + 1.0;
+/// Speed bands of the filters, km/h: the training sets' 160–420 km/h in four equal bands (a
+/// speed outside uses the nearest band).
+pub const SPEED_EDGES_KMH: [f64; 5] = [160.0, 225.0, 290.0, 355.0, 420.0];
+/// Weld-length bands, m: pipeline.md's 0.05–0.3 m in three bands of equal ratio (×1.82).
+pub const LAMBDA_EDGES_M: [f64; 4] = [0.05, 0.0909, 0.165, 0.3];
+/// Background stretches drawn per smooth training record (each also read mirrored).
+pub const BACKGROUND_PER_RECORD: usize = 4;
+
+/// Per-side features, in schema order.
+pub const SIDE_FEATURES: [&str; 7] = [
+    "mf_convex_z",
+    "mf_concave_z",
+    "mf_convex_at_event",
+    "mf_concave_at_event",
+    "mf_convex_partial",
+    "mf_concave_partial",
+    "mf_lambda_m",
+];
+/// Global feature: where the filters' strongest response lies from the impact, m.
+pub const GLOBAL_FEATURE: &str = "mf_from_impact_m";
+
+/// Samples of one box in a filter's window.
+pub fn window_len() -> usize {
+    ((BEFORE_M + AFTER_M) / GRID_STEP_M).round() as usize
+}
+
+fn before_len() -> usize {
+    (BEFORE_M / GRID_STEP_M).round() as usize
+}
+
+/// A record's ABA on the track grid, both boxes.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    /// Track position of grid point 0 from the record's first sample, m.
+    pub start_m: f64,
+    /// Band-passed ABA per side ([left, right]) on the grid, in units of that side's robust
+    /// level over the stretch read (so a filter's output does not depend on the sensor's gain).
+    pub sides: [Vec<f64>; 2],
+}
+
+impl Trace {
+    /// Grid index nearest to a track position (m from the record's first sample).
+    pub fn index_of(&self, x_m: f64) -> Option<usize> {
+        let k = ((x_m - self.start_m) / GRID_STEP_M).round();
+        (k >= 0.0 && (k as usize) < self.sides[0].len()).then_some(k as usize)
+    }
+
+    /// The two boxes' window centred (as [`BEFORE_M`]/[`AFTER_M`]) at grid index `i`, the
+    /// `weld_side`'s box first, into `out`; false where it does not fit.
+    fn window(&self, i: usize, weld_side: usize, out: &mut Vec<f64>) -> bool {
+        let (b, n) = (before_len(), window_len());
+        if i < b || i - b + n > self.sides[0].len() {
+            return false;
+        }
+        out.clear();
+        out.extend_from_slice(&self.sides[weld_side][i - b..i - b + n]);
+        out.extend_from_slice(&self.sides[1 - weld_side][i - b..i - b + n]);
+        true
+    }
+}
+
+/// The record's ABA band-passed (speed / [`HIGH_PASS_WAVELENGTH_M`] up to the grid's
+/// anti-alias cut-off) and read on the track grid; with `around_m` (a track position from the
+/// first sample) only the stretch the scan around it needs ([`SEGMENT_M`] either side — a
+/// whole training record). None without both channels, a speed, or track for one window.
+pub fn trace(record: &Record, speed_kmh: Option<f64>, around_m: Option<f64>) -> Option<Trace> {
+    let v = speed_kmh.filter(|v| v.is_finite() && *v > 0.0)? / 3.6;
+    let (l, r) = (record.aba(Side::Left)?, record.aba(Side::Right)?);
+    let fs = record.sample_rate_hz();
+    let samples_per_m = fs / v;
+    let (a, b) = match around_m {
+        Some(x) if x.is_finite() => {
+            let c = x * samples_per_m;
+            let reach = SEGMENT_M * samples_per_m;
+            (((c - reach).max(0.0) as usize).min(record.len()), ((c + reach).ceil().max(0.0) as usize).min(record.len()))
+        }
+        _ => (0, record.len()),
+    };
+    let n = b.saturating_sub(a);
+    let length_m = n.saturating_sub(1) as f64 / samples_per_m;
+    let points = ((length_m - 2.0 * EDGE_M) / GRID_STEP_M).floor();
+    if !(points >= window_len() as f64) {
+        return None;
+    }
+    let mut x: Vec<[f64; 2]> = l[a..b].iter().zip(&r[a..b]).map(|(&p, &q)| [p, q]).collect();
+    let hp = Biquad::high_pass(fs, (v / HIGH_PASS_WAVELENGTH_M).min(0.2 * fs));
+    let lp = Biquad::low_pass(fs, (LOW_PASS_FRACTION * 0.5 / GRID_STEP_M * v).min(0.45 * fs));
+    for f in [hp, lp] {
+        f.run(&mut x, false, None);
+        f.run(&mut x, true, None);
+    }
+    let mut sides = [Vec::with_capacity(points as usize + 1), Vec::with_capacity(points as usize + 1)];
+    for k in 0..=points as usize {
+        let s = (EDGE_M + k as f64 * GRID_STEP_M) * samples_per_m;
+        let i = (s.floor() as usize).min(n - 2);
+        let t = s - i as f64;
+        for (side, out) in sides.iter_mut().enumerate() {
+            out.push(x[i][side] * (1.0 - t) + x[i + 1][side] * t);
+        }
+    }
+    for s in &mut sides {
+        let level = robust_sigma(s);
+        if !(level > 0.0 && level.is_finite()) {
+            return None;
+        }
+        s.iter_mut().for_each(|v| *v /= level);
+    }
+    Some(Trace { start_m: a as f64 / samples_per_m + EDGE_M, sides })
+}
+
+/// One matched filter: a weld of one sign and length band, at one speed band, on the first
+/// box's rail.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Filter {
+    pub speed_band: usize,
+    pub convex: bool,
+    pub lambda_band: usize,
+    /// Training welds it was averaged over.
+    pub welds: usize,
+    /// Weights over the window, the weld side's box then the other's, scaled so that
+    /// wᵀΣw = 1 (the output is in background standard deviations).
+    pub weights: Vec<f64>,
+    /// Background correlation of this filter's output with each filter of its speed band
+    /// (bank order) read for the *other* rail: ρ = wᵀΣw′, w′ that filter with the boxes
+    /// swapped. It lets a weld's response be told from the other rail's weld's.
+    pub cross_rail: Vec<f64>,
+}
+
+/// The filters of a model; the model file stores them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterBank {
+    /// The grid and window they were made on (checked on load).
+    pub grid_step_m: f64,
+    pub before_m: f64,
+    pub after_m: f64,
+    /// Ledoit–Wolf shrinkage of each speed band's background covariance, and how many
+    /// background stretches it was measured on.
+    pub shrinkage: Vec<f64>,
+    pub background_windows: Vec<usize>,
+    pub filters: Vec<Filter>,
+}
+
+/// What the filters say about one record ([`SIDE_FEATURES`] per side, then the global one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Matched {
+    pub side: [[f64; 7]; 2],
+    pub from_impact_m: f64,
+}
+
+impl Matched {
+    pub const NAN: Matched = Matched { side: [[f64::NAN; 7]; 2], from_impact_m: f64::NAN };
+}
+
+/// One training record as the filters need it.
+pub struct Example<'a> {
+    pub trace: &'a Trace,
+    pub speed_kmh: f64,
+    /// Signed weld height per side, mm, and length, m.
+    pub delta_mm: [f64; 2],
+    pub lambda_m: [f64; 2],
+    /// Track position of the weld centre from the record's first sample, m (None: unknown,
+    /// the record is used as background only if smooth).
+    pub weld_m: Option<f64>,
+}
+
+/// Dot product in eight independent partial sums (so it vectorises; the sum's order is fixed).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+fn band(edges: &[f64], v: f64) -> usize {
+    edges[1..edges.len() - 1].iter().filter(|&&e| v >= e).count()
+}
+
+/// Accumulated first and second moments of background windows.
+#[derive(Clone)]
+struct Moments {
+    n: usize,
+    sum: Vec<f64>,
+    /// Σ x xᵀ (row-major, full).
+    outer: Vec<f64>,
+    /// Σ ‖x‖⁴ (about the final mean, second pass).
+    fourth: f64,
+}
+
+impl Moments {
+    fn new(p: usize) -> Self {
+        Moments { n: 0, sum: vec![0.0; p], outer: vec![0.0; p * p], fourth: 0.0 }
+    }
+    fn add(&mut self, x: &[f64]) {
+        let p = x.len();
+        self.n += 1;
+        for i in 0..p {
+            self.sum[i] += x[i];
+            let row = &mut self.outer[i * p..(i + 1) * p];
+            let xi = x[i];
+            for (o, &xj) in row.iter_mut().zip(x) {
+                *o += xi * xj;
+            }
+        }
+    }
+    fn merge(mut self, o: Moments) -> Self {
+        self.n += o.n;
+        self.sum.iter_mut().zip(&o.sum).for_each(|(a, b)| *a += b);
+        self.outer.iter_mut().zip(&o.outer).for_each(|(a, b)| *a += b);
+        self.fourth += o.fourth;
+        self
+    }
+}
+
+/// The background stretches of one smooth record: grid indices drawn from a generator seeded
+/// by the record's place in the set (reproducible), each read as is and mirrored.
+fn background_indices(trace: &Trace, index: usize) -> Vec<usize> {
+    let (b, n) = (before_len(), window_len());
+    let len = trace.sides[0].len();
+    if len < n {
+        return Vec::new();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(0x6d66_0000 + index as u64);
+    (0..BACKGROUND_PER_RECORD).map(|_| b + rng.gen_range(0..=len - n)).collect()
+}
+
+/// Ledoit–Wolf shrinkage estimate of a covariance from its moments: (1 − s)·S + s·m·I with
+/// S the sample covariance, m = tr S / p and s = min(b̄², d²) / d², d² = ‖S − mI‖²/p and
+/// b̄² = (Σ‖x − x̄‖⁴ / n − ‖S‖²) / (n·p) (Ledoit & Wolf 2004, lemmas 3.2–3.4; the norm
+/// ‖A‖² = tr AAᵀ).
+fn ledoit_wolf(m: &Moments) -> (nalgebra::DMatrix<f64>, f64) {
+    let p = m.sum.len();
+    let n = m.n as f64;
+    let mean: Vec<f64> = m.sum.iter().map(|s| s / n).collect();
+    let s = nalgebra::DMatrix::from_fn(p, p, |i, j| m.outer[i * p + j] / n - mean[i] * mean[j]);
+    let mu = s.trace() / p as f64;
+    let frob2 = s.iter().map(|v| v * v).sum::<f64>();
+    let d2 = (frob2 - 2.0 * mu * s.trace() + mu * mu * p as f64) / p as f64;
+    let b2 = ((m.fourth / n - frob2) / (n * p as f64)).max(0.0);
+    let shrink = if d2 > 0.0 { (b2.min(d2) / d2).clamp(0.0, 1.0) } else { 1.0 };
+    let mut c = s * (1.0 - shrink);
+    for i in 0..p {
+        c[(i, i)] += shrink * mu;
+    }
+    (c, shrink)
+}
+
+impl FilterBank {
+    /// Fits the filters on training records: background from the smooth ones, responses
+    /// from those with a weld on one rail only and a known weld position.
+    pub fn fit(examples: &[Example]) -> Result<FilterBank, DetectError> {
+        let p = 2 * window_len();
+        let bands = SPEED_EDGES_KMH.len() - 1;
+        let smooth = |e: &Example| e.delta_mm == [0.0, 0.0];
+        // Pass 1: moments per speed band (the mean is needed before the fourth moments).
+        let pass = |mean: Option<&[Vec<f64>]>| -> Vec<Moments> {
+            examples
+                .par_iter()
+                .with_min_len(256)
+                .enumerate()
+                .filter(|(_, e)| smooth(e))
+                .fold(
+                    || (vec![Moments::new(p); bands], Vec::with_capacity(p)),
+                    |(mut acc, mut w), (k, e)| {
+                        let sb = band(&SPEED_EDGES_KMH, e.speed_kmh);
+                        for i in background_indices(e.trace, k) {
+                            for side in 0..2 {
+                                if e.trace.window(i, side, &mut w) {
+                                    match mean {
+                                        None => acc[sb].add(&w),
+                                        Some(m) => {
+                                            let d2: f64 = w.iter().zip(&m[sb]).map(|(a, b)| (a - b) * (a - b)).sum();
+                                            acc[sb].fourth += d2 * d2;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        (acc, w)
+                    },
+                )
+                .map(|(acc, _)| acc)
+                .reduce(|| vec![Moments::new(p); bands], |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect())
+        };
+        let mut moments = pass(None);
+        let means: Vec<Vec<f64>> = moments.iter().map(|m| m.sum.iter().map(|s| s / m.n.max(1) as f64).collect()).collect();
+        for (m, f) in moments.iter_mut().zip(pass(Some(&means))) {
+            m.fourth = f.fourth;
+        }
+        // Mean response per mm of weld, per (speed band, sign, length band), weld side first.
+        let keys = bands * 2 * (LAMBDA_EDGES_M.len() - 1);
+        let key = |sb: usize, convex: bool, lb: usize| (sb * 2 + convex as usize) * (LAMBDA_EDGES_M.len() - 1) + lb;
+        let responses = examples
+            .par_iter()
+            .with_min_len(256)
+            .fold(
+                || (vec![(0usize, vec![0.0; p]); keys], Vec::with_capacity(p)),
+                |(mut acc, mut w), e| {
+                    let one_side = (e.delta_mm[0] == 0.0) != (e.delta_mm[1] == 0.0);
+                    if let (true, Some(x)) = (one_side, e.weld_m) {
+                        let side = if e.delta_mm[0] != 0.0 { 0 } else { 1 };
+                        if let Some(i) = e.trace.index_of(x) {
+                            if e.trace.window(i, side, &mut w) {
+                                let d = e.delta_mm[side];
+                                let k = key(band(&SPEED_EDGES_KMH, e.speed_kmh), d > 0.0, band(&LAMBDA_EDGES_M, e.lambda_m[side]));
+                                acc[k].0 += 1;
+                                acc[k].1.iter_mut().zip(&w).for_each(|(a, b)| *a += b / d.abs());
+                            }
+                        }
+                    }
+                    (acc, w)
+                },
+            )
+            .map(|(acc, _)| acc)
+            .reduce(
+                || vec![(0usize, vec![0.0; p]); keys],
+                |a, b| a.into_iter().zip(b).map(|(x, y)| (x.0 + y.0, x.1.iter().zip(&y.1).map(|(u, v)| u + v).collect())).collect(),
+            );
+        let mut filters = Vec::new();
+        let mut shrinkage = Vec::new();
+        for (sb, m) in moments.iter().enumerate() {
+            if m.n < 2 {
+                shrinkage.push(f64::NAN);
+                continue;
+            }
+            let (c, s) = ledoit_wolf(m);
+            shrinkage.push(s);
+            let Some(chol) = c.clone().cholesky() else {
+                return Err(DetectError::Training(format!("speed band {sb}: background covariance is not positive definite")));
+            };
+            let first = filters.len();
+            for convex in [true, false] {
+                for lb in 0..LAMBDA_EDGES_M.len() - 1 {
+                    let (count, sum) = &responses[key(sb, convex, lb)];
+                    if *count == 0 {
+                        continue;
+                    }
+                    let mu = nalgebra::DVector::from_iterator(p, sum.iter().map(|v| v / *count as f64));
+                    let w = chol.solve(&mu);
+                    let norm = (w.dot(&(&c * &w))).sqrt();
+                    if !(norm > 0.0 && norm.is_finite()) {
+                        continue;
+                    }
+                    filters.push(Filter {
+                        speed_band: sb,
+                        convex,
+                        lambda_band: lb,
+                        welds: *count,
+                        weights: w.iter().map(|v| v / norm).collect(),
+                        cross_rail: Vec::new(),
+                    });
+                }
+            }
+            // ρ between each filter and each other one read for the other rail.
+            let half = window_len();
+            let swapped: Vec<nalgebra::DVector<f64>> = filters[first..]
+                .iter()
+                .map(|g| nalgebra::DVector::from_iterator(p, g.weights[half..].iter().chain(&g.weights[..half]).copied()))
+                .collect();
+            let sigma_w: Vec<nalgebra::DVector<f64>> = swapped.iter().map(|g| &c * g).collect();
+            for f in &mut filters[first..] {
+                let w = nalgebra::DVector::from_column_slice(&f.weights);
+                f.cross_rail = sigma_w.iter().map(|sg| w.dot(sg)).collect();
+            }
+        }
+        if filters.is_empty() {
+            return Err(DetectError::Training(
+                "no matched filter could be made: the set needs smooth records and records with a weld on one rail (and their weld_time_s)".into(),
+            ));
+        }
+        Ok(FilterBank {
+            grid_step_m: GRID_STEP_M,
+            before_m: BEFORE_M,
+            after_m: AFTER_M,
+            shrinkage,
+            background_windows: moments.iter().map(|m| m.n).collect(),
+            filters,
+        })
+    }
+
+    /// Checks a bank read from a file against this build's grid and window.
+    pub fn check(&self) -> Result<(), String> {
+        if self.grid_step_m != GRID_STEP_M || self.before_m != BEFORE_M || self.after_m != AFTER_M {
+            return Err(format!(
+                "matched filters made on a {} m grid over −{}…+{} m, this weldcheck reads {GRID_STEP_M} m over −{BEFORE_M}…+{AFTER_M} m",
+                self.grid_step_m, self.before_m, self.after_m
+            ));
+        }
+        let p = 2 * window_len();
+        for (k, f) in self.filters.iter().enumerate() {
+            if f.weights.len() != p || f.weights.iter().any(|w| !w.is_finite()) {
+                return Err(format!("matched filter {k} has {} weights (expected {p} finite ones)", f.weights.len()));
+            }
+            let in_band = self.filters.iter().filter(|g| g.speed_band == f.speed_band).count();
+            if f.cross_rail.len() != in_band || f.cross_rail.iter().any(|r| !(r.abs() < 1.0)) {
+                return Err(format!("matched filter {k} has {} cross-rail correlations (expected {in_band}, each within ±1)", f.cross_rail.len()));
+            }
+            if f.speed_band >= SPEED_EDGES_KMH.len() - 1 || f.lambda_band >= LAMBDA_EDGES_M.len() - 1 {
+                return Err(format!("matched filter {k} names a speed or length band that does not exist"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The filters' responses over the track within [`SCAN_M`] of the impact (track
+    /// position `impact_m` from the record's first sample), for the record's speed band.
+    pub fn features(&self, trace: &Trace, speed_kmh: f64, impact_m: f64) -> Matched {
+        let sb = band(&SPEED_EDGES_KMH, speed_kmh);
+        let filters: Vec<&Filter> = self.filters.iter().filter(|f| f.speed_band == sb).collect();
+        let (b, n) = (before_len(), window_len());
+        let len = trace.sides[0].len();
+        if filters.is_empty() || len < n {
+            return Matched::NAN;
+        }
+        let centre = ((impact_m - trace.start_m) / GRID_STEP_M).round();
+        let reach = (SCAN_M / GRID_STEP_M).round();
+        let lo = (centre - reach).max(b as f64) as usize;
+        let hi = ((centre + reach) as usize).min(len - n + b);
+        if lo > hi {
+            return Matched::NAN;
+        }
+        // z[side][filter][position - lo]
+        let z: Vec<Vec<Vec<f64>>> = (0..2)
+            .map(|side| {
+                let (own, other) = (&trace.sides[side], &trace.sides[1 - side]);
+                filters
+                    .iter()
+                    .map(|f| {
+                        let (wo, wt) = f.weights.split_at(n);
+                        (lo..=hi)
+                            .map(|i| {
+                                let a = &own[i - b..i - b + n];
+                                let c = &other[i - b..i - b + n];
+                                dot(a, wo) + dot(c, wt)
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let best_at = |side: usize, convex: bool, i: usize| -> f64 {
+            filters.iter().zip(&z[side]).filter(|(f, _)| f.convex == convex).map(|(_, zs)| zs[i]).fold(f64::NAN, f64::max)
+        };
+        // The event: where any filter on either side responds most.
+        let mut event = (0, f64::NEG_INFINITY);
+        for zs in z.iter().flatten() {
+            for (i, &v) in zs.iter().enumerate() {
+                if v > event.1 {
+                    event = (i, v);
+                }
+            }
+        }
+        // At the event, each filter's response with the other rail's strongest one taken out:
+        // the whitened response's part orthogonal to that filter's, (z − ρz′)/√(1 − ρ²).
+        let partial = |side: usize, convex: bool| -> f64 {
+            let other = &z[1 - side];
+            let Some(g) = (0..filters.len()).max_by(|&a, &b| other[a][event.0].total_cmp(&other[b][event.0])) else {
+                return f64::NAN;
+            };
+            filters
+                .iter()
+                .zip(&z[side])
+                .filter(|(f, _)| f.convex == convex)
+                .map(|(f, zs)| {
+                    let rho = f.cross_rail[g];
+                    (zs[event.0] - rho * other[g][event.0]) / (1.0 - rho * rho).sqrt()
+                })
+                .fold(f64::NAN, f64::max)
+        };
+        let mut out = Matched::NAN;
+        for side in 0..2 {
+            let mut best = [(f64::NAN, f64::NAN); 2]; // (z, λ band centre) per sign
+            for (f, zs) in filters.iter().zip(&z[side]) {
+                let m = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let slot = &mut best[usize::from(!f.convex)];
+                if !(m <= slot.0) {
+                    *slot = (m, (LAMBDA_EDGES_M[f.lambda_band] * LAMBDA_EDGES_M[f.lambda_band + 1]).sqrt());
+                }
+            }
+            let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
+            out.side[side] = [
+                best[0].0,
+                best[1].0,
+                best_at(side, true, event.0),
+                best_at(side, false, event.0),
+                partial(side, true),
+                partial(side, false),
+                lambda,
+            ];
+        }
+        out.from_impact_m = trace.start_m + (lo + event.0) as f64 * GRID_STEP_M - impact_m;
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(fs: f64, speed: f64, left: impl Fn(f64) -> f64, right: impl Fn(f64) -> f64, seconds: f64) -> Record {
+        let n = (seconds * fs) as usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+        let mut rec = Record::new(t.clone());
+        rec.aba_left = Some(t.iter().map(|&x| left(x)).collect());
+        rec.aba_right = Some(t.iter().map(|&x| right(x)).collect());
+        rec.speed_kmh = Some(speed);
+        rec
+    }
+
+    #[test]
+    fn trace_is_on_the_track_grid_and_scaled_to_its_level() {
+        // 300 km/h for 40 ms: 3.33 m of track, less 0.1 m at each end.
+        let rec = record(25_600.0, 300.0, |t| (std::f64::consts::TAU * 400.0 * t).sin(), |t| 5.0 * (std::f64::consts::TAU * 400.0 * t).sin(), 0.04);
+        let tr = trace(&rec, Some(300.0), None).expect("trace");
+        let expected = ((0.04 - 1.0 / 25_600.0) * 300.0 / 3.6 - 0.2) / GRID_STEP_M;
+        assert!((tr.sides[0].len() as f64 - expected.floor() - 1.0).abs() < 1.0, "{} {expected}", tr.sides[0].len());
+        // Each side in units of its own level: the 5× right channel reads the same.
+        let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+        assert!((rms(&tr.sides[0]) - rms(&tr.sides[1])).abs() < 1e-6 * rms(&tr.sides[0]));
+        // A 400 Hz tone at 83.3 m/s is a 0.208 m wave on the grid: zero crossings 0.104 m apart.
+        let s = &tr.sides[0][20..tr.sides[0].len() - 20];
+        let crossings = s.windows(2).filter(|w| w[0] * w[1] < 0.0).count() as f64;
+        let span = s.len() as f64 * GRID_STEP_M;
+        assert!((span / crossings - 0.104).abs() < 0.01, "{}", span / crossings);
+        // Without a speed or a channel, no trace.
+        assert!(trace(&rec, None, None).is_none());
+        let mut one = Record::new(rec.time_s.clone());
+        one.aba_left = rec.aba_left.clone();
+        assert!(trace(&one, Some(300.0), None).is_none());
+        // Around a point, only the stretch the scan needs: a 3.33 m record is read whole, the
+        // same trace; of a long one 2 × 3.1 m.
+        let part = trace(&rec, Some(300.0), Some(1.0)).expect("trace");
+        assert!(part.start_m == tr.start_m && part.sides == tr.sides);
+        let long = record(25_600.0, 300.0, |t| (std::f64::consts::TAU * 400.0 * t).sin(), |t| (std::f64::consts::TAU * 400.0 * t).cos(), 0.5);
+        let part = trace(&long, Some(300.0), Some(20.0)).expect("trace");
+        assert!((part.start_m - (20.0 - SEGMENT_M + EDGE_M)).abs() < 0.02, "{}", part.start_m);
+        assert!(((part.sides[0].len() as f64) * GRID_STEP_M - (2.0 * SEGMENT_M - 2.0 * EDGE_M)).abs() < 0.03);
+    }
+
+    #[test]
+    fn ledoit_wolf_shrinks_little_with_many_samples_and_fully_for_white_noise_of_equal_variance() {
+        let p = 6;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut gauss = || {
+            let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
+            let u2: f64 = rng.gen_range(0.0..1.0);
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        // Strongly correlated data: a common factor in every coordinate.
+        let mut m = Moments::new(p);
+        let rows: Vec<Vec<f64>> = (0..5000)
+            .map(|_| {
+                let c = gauss();
+                (0..p).map(|_| 3.0 * c + 0.3 * gauss()).collect()
+            })
+            .collect();
+        rows.iter().for_each(|r| m.add(r));
+        let mean: Vec<f64> = m.sum.iter().map(|s| s / m.n as f64).collect();
+        m.fourth = rows.iter().map(|r| r.iter().zip(&mean).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().powi(2)).sum();
+        let (c, s) = ledoit_wolf(&m);
+        assert!(s < 0.01, "{s}");
+        assert!((c[(0, 1)] - 9.0).abs() < 0.6, "{}", c[(0, 1)]);
+        // White noise of unit variance: the truth is m·I, so the shrinkage is large.
+        let mut w = Moments::new(p);
+        let rows: Vec<Vec<f64>> = (0..200).map(|_| (0..p).map(|_| gauss()).collect()).collect();
+        rows.iter().for_each(|r| w.add(r));
+        let mean: Vec<f64> = w.sum.iter().map(|s| s / w.n as f64).collect();
+        w.fourth = rows.iter().map(|r| r.iter().zip(&mean).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().powi(2)).sum();
+        let (_, s) = ledoit_wolf(&w);
+        assert!(s > 0.5, "{s}");
+    }
+
+    /// A weld response (a 2.5 ms burst on the weld side, half as much and inverted on the
+    /// other) in white background: the fitted filter finds it, of the right sign, where it is.
+    #[test]
+    fn a_fitted_filter_finds_a_burst_below_the_background_level() {
+        let (fs, speed) = (12_800.0, 300.0);
+        let v = speed / 3.6;
+        let seconds = 0.036; // 3 m of track
+        let weld_t = 0.018;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut noise = move || -> Vec<f64> {
+            (0..(seconds * fs) as usize)
+                .map(|_| {
+                    let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
+                    let u2: f64 = rng.gen_range(0.0..1.0);
+                    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+                })
+                .collect()
+        };
+        let burst = |t: f64, amp: f64| amp * (-((t - weld_t) / 0.0012).powi(2)).exp() * (std::f64::consts::TAU * 700.0 * t).sin();
+        let make = |delta: [f64; 2], nl: Vec<f64>, nr: Vec<f64>| {
+            let t: Vec<f64> = (0..nl.len()).map(|i| i as f64 / fs).collect();
+            let l: Vec<f64> = t.iter().zip(&nl).map(|(&t, n)| n + burst(t, delta[0]) - 0.5 * burst(t, delta[1])).collect();
+            let r: Vec<f64> = t.iter().zip(&nr).map(|(&t, n)| n + burst(t, delta[1]) - 0.5 * burst(t, delta[0])).collect();
+            let mut rec = Record::new(t);
+            rec.aba_left = Some(l);
+            rec.aba_right = Some(r);
+            trace(&rec, Some(speed), None).expect("trace")
+        };
+        let mut traces = Vec::new();
+        for k in 0..300 {
+            let delta = match k % 3 {
+                0 => [0.0, 0.0],
+                1 => [1.0, 0.0],
+                _ => [0.0, 1.0],
+            };
+            traces.push((make(delta, noise(), noise()), delta));
+        }
+        let examples: Vec<Example> = traces
+            .iter()
+            .map(|(tr, d)| Example { trace: tr, speed_kmh: speed, delta_mm: *d, lambda_m: [0.1, 0.1], weld_m: Some(weld_t * v) })
+            .collect();
+        let bank = FilterBank::fit(&examples).expect("fit");
+        assert!(bank.check().is_ok());
+        // Convex only (no concave training welds), one length band, one speed band.
+        assert_eq!(bank.filters.len(), 1);
+        assert!(bank.filters[0].convex && bank.filters[0].welds == 200);
+        // A burst half the noise's peak level (1.5 σ against about 3 σ) on the right rail,
+        // 0.3 m from where the impact was said to be: found there.
+        let tr = make([0.0, 1.5], noise(), noise());
+        let m = bank.features(&tr, speed, weld_t * v - 0.3);
+        assert!(m.side[1][0] > 4.0, "{:?}", m);
+        assert!(m.side[1][0] > m.side[0][0] + 2.0, "{:?}", m);
+        assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
+        assert!(m.side[0][1].is_nan() && m.side[1][1].is_nan());
+        // The left box moves too, the other way: at the event the left filter reads the right
+        // weld's response negatively; with it taken out, what is left on the left is
+        // background, while the right keeps most of its own (ρ is near −0.8 here, √(1 − ρ²) near 0.6).
+        let strong_trace = make([0.0, 3.0], noise(), noise());
+        let strong = bank.features(&strong_trace, speed, weld_t * v);
+        assert!(strong.side[0][2] < -4.0, "{strong:?}");
+        assert!(strong.side[0][4].abs() < 3.0, "{strong:?}");
+        assert!(strong.side[1][4] > 4.0 && strong.side[1][4] < strong.side[1][2], "{strong:?}");
+        // The wheelset is symmetric: the same record with the boxes swapped reads swapped.
+        let swapped = Trace { start_m: strong_trace.start_m, sides: [strong_trace.sides[1].clone(), strong_trace.sides[0].clone()] };
+        let back = bank.features(&swapped, speed, weld_t * v);
+        let bits = |a: &[f64; 7]| a.map(f64::to_bits);
+        assert_eq!(bits(&back.side[0]), bits(&strong.side[1]));
+        assert_eq!(bits(&back.side[1]), bits(&strong.side[0]));
+        assert_eq!(back.from_impact_m, strong.from_impact_m);
+        // Background alone: of the order of the scan's extreme of unit-variance noise.
+        let quiet = bank.features(&make([0.0, 0.0], noise(), noise()), speed, weld_t * v);
+        assert!(quiet.side[1][0] < 4.0, "{:?}", quiet);
+    }
+}
