@@ -58,6 +58,9 @@ pub const SEGMENT_M: f64 = SCAN_M + AFTER_M + 1.0;
 pub const SPEED_EDGES_KMH: [f64; 5] = [160.0, 225.0, 290.0, 355.0, 420.0];
 /// Weld-length bands, m: pipeline.md's 0.05–0.3 m in three bands of equal ratio (×1.82).
 pub const LAMBDA_EDGES_M: [f64; 4] = [0.05, 0.0909, 0.165, 0.3];
+/// Training records a fit sums in one piece (the pieces are merged in order, so the sums do
+/// not depend on the threads; 4096 keeps the pieces' moments of 192000 records near 60 MB).
+const FIT_CHUNK: usize = 4096;
 /// Background stretches drawn per smooth training record (each also read mirrored).
 pub const BACKGROUND_PER_RECORD: usize = 4;
 
@@ -311,18 +314,19 @@ impl FilterBank {
         let p = 2 * window_len();
         let bands = SPEED_EDGES_KMH.len() - 1;
         let smooth = |e: &Example| e.delta_mm == [0.0, 0.0];
+        // Sums over fixed chunks of the set, merged in order: the same bits on any number of
+        // threads (a thread-scheduled reduction would round differently from run to run).
         // Pass 1: moments per speed band (the mean is needed before the fourth moments).
         let pass = |mean: Option<&[Vec<f64>]>| -> Vec<Moments> {
             examples
-                .par_iter()
-                .with_min_len(256)
+                .par_chunks(FIT_CHUNK)
                 .enumerate()
-                .filter(|(_, e)| smooth(e))
-                .fold(
-                    || (vec![Moments::new(p); bands], Vec::with_capacity(p)),
-                    |(mut acc, mut w), (k, e)| {
+                .map(|(c, chunk)| {
+                    let mut acc = vec![Moments::new(p); bands];
+                    let mut w = Vec::with_capacity(p);
+                    for (j, e) in chunk.iter().enumerate().filter(|(_, e)| smooth(e)) {
                         let sb = band(&SPEED_EDGES_KMH, e.speed_kmh);
-                        for i in background_indices(e.trace, k) {
+                        for i in background_indices(e.trace, c * FIT_CHUNK + j) {
                             for side in 0..2 {
                                 if e.trace.window(i, side, &mut w) {
                                     match mean {
@@ -335,11 +339,12 @@ impl FilterBank {
                                 }
                             }
                         }
-                        (acc, w)
-                    },
-                )
-                .map(|(acc, _)| acc)
-                .reduce(|| vec![Moments::new(p); bands], |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect())
+                    }
+                    acc
+                })
+                .collect::<Vec<_>>()
+                .into_iter()
+                .fold(vec![Moments::new(p); bands], |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect())
         };
         let mut moments = pass(None);
         let means: Vec<Vec<f64>> = moments.iter().map(|m| m.sum.iter().map(|s| s / m.n.max(1) as f64).collect()).collect();
@@ -350,31 +355,30 @@ impl FilterBank {
         let keys = bands * 2 * (LAMBDA_EDGES_M.len() - 1);
         let key = |sb: usize, convex: bool, lb: usize| (sb * 2 + convex as usize) * (LAMBDA_EDGES_M.len() - 1) + lb;
         let responses = examples
-            .par_iter()
-            .with_min_len(256)
-            .fold(
-                || (vec![(0usize, vec![0.0; p]); keys], Vec::with_capacity(p)),
-                |(mut acc, mut w), e| {
+            .par_chunks(FIT_CHUNK)
+            .map(|chunk| {
+                let mut acc = vec![(0usize, vec![0.0; p]); keys];
+                let mut w = Vec::with_capacity(p);
+                for e in chunk {
                     let one_side = (e.delta_mm[0] == 0.0) != (e.delta_mm[1] == 0.0);
-                    if let (true, Some(x)) = (one_side, e.weld_m) {
-                        let side = if e.delta_mm[0] != 0.0 { 0 } else { 1 };
-                        if let Some(i) = e.trace.index_of(x) {
-                            if e.trace.window(i, side, &mut w) {
-                                let d = e.delta_mm[side];
-                                let k = key(band(&SPEED_EDGES_KMH, e.speed_kmh), d > 0.0, band(&LAMBDA_EDGES_M, e.lambda_m[side]));
-                                acc[k].0 += 1;
-                                acc[k].1.iter_mut().zip(&w).for_each(|(a, b)| *a += b / d.abs());
-                            }
+                    let (true, Some(x)) = (one_side, e.weld_m) else { continue };
+                    let side = if e.delta_mm[0] != 0.0 { 0 } else { 1 };
+                    if let Some(i) = e.trace.index_of(x) {
+                        if e.trace.window(i, side, &mut w) {
+                            let d = e.delta_mm[side];
+                            let k = key(band(&SPEED_EDGES_KMH, e.speed_kmh), d > 0.0, band(&LAMBDA_EDGES_M, e.lambda_m[side]));
+                            acc[k].0 += 1;
+                            acc[k].1.iter_mut().zip(&w).for_each(|(a, b)| *a += b / d.abs());
                         }
                     }
-                    (acc, w)
-                },
-            )
-            .map(|(acc, _)| acc)
-            .reduce(
-                || vec![(0usize, vec![0.0; p]); keys],
-                |a, b| a.into_iter().zip(b).map(|(x, y)| (x.0 + y.0, x.1.iter().zip(&y.1).map(|(u, v)| u + v).collect())).collect(),
-            );
+                }
+                acc
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold(vec![(0usize, vec![0.0; p]); keys], |a, b| {
+                a.into_iter().zip(b).map(|(x, y)| (x.0 + y.0, x.1.iter().zip(&y.1).map(|(u, v)| u + v).collect())).collect()
+            });
         let mut filters = Vec::new();
         let mut shrinkage = Vec::new();
         for (sb, m) in moments.iter().enumerate() {
