@@ -69,17 +69,6 @@ pub fn read_manifest(dir: &Path) -> Result<Vec<Row>, DetectError> {
     Ok(rows)
 }
 
-/// Reads every record of a set and extracts its features, in parallel; sorted by file.
-pub fn load_set(dir: &Path, opts: &ImpactOptions) -> Result<Vec<(String, Sample)>, DetectError> {
-    Ok(load_set_info(dir, opts)?.into_iter().map(|(f, s, _)| (f, s)).collect())
-}
-
-/// [`load_set`] with what each record was made with (speed from the manifest, sensor noise
-/// from the record's `label.noise_rms_mps2`; NaN where absent).
-pub fn load_set_info(dir: &Path, opts: &ImpactOptions) -> Result<Vec<(String, Sample, RecordInfo)>, DetectError> {
-    Ok(load(dir, opts, false)?.into_iter().map(|l| (l.file, l.sample, l.info)).collect())
-}
-
 /// What the matched filters need of a training record.
 pub struct MatchedInput {
     pub trace: Trace,
@@ -98,13 +87,11 @@ pub struct Loaded {
     pub matched: Option<MatchedInput>,
 }
 
-/// Reads every record of a set, its features (the matched filters' still missing) and what
-/// the matched filters need, in parallel; sorted by file.
+/// Reads every record of a set, its features (the matched filters' still missing: a model's
+/// filters fill them, [`apply_filters`]) and what the matched filters need, with what each
+/// record was made with (speed from the manifest, sensor noise from the record's
+/// `label.noise_rms_mps2`; NaN where absent), in parallel; sorted by file.
 pub fn load_set_full(dir: &Path, opts: &ImpactOptions) -> Result<Vec<Loaded>, DetectError> {
-    load(dir, opts, true)
-}
-
-fn load(dir: &Path, opts: &ImpactOptions, with_traces: bool) -> Result<Vec<Loaded>, DetectError> {
     let rows = read_manifest(dir)?;
     rows.par_iter()
         .map(|row| {
@@ -112,18 +99,14 @@ fn load(dir: &Path, opts: &ImpactOptions, with_traces: bool) -> Result<Vec<Loade
             let f = extract(&rec, opts)?;
             let noise_rms = rec.meta("label.noise_rms_mps2").and_then(|v| v.trim().parse().ok()).unwrap_or(f64::NAN);
             let info = RecordInfo { speed_kmh: row.speed_kmh, noise_rms };
-            let matched = if with_traces {
-                matched_input(&rec, &f).map(|(trace, speed_kmh, impact_m)| {
-                    let weld_m = rec
-                        .meta("weld_time_s")
-                        .and_then(|v| v.trim().parse::<f64>().ok())
-                        .filter(|t| t.is_finite())
-                        .map(|t| (t - rec.time_s[0]) * speed_kmh / 3.6);
-                    MatchedInput { trace, speed_kmh, impact_m, weld_m }
-                })
-            } else {
-                None
-            };
+            let matched = matched_input(&rec, &f).map(|(trace, speed_kmh, impact_m)| {
+                let weld_m = rec
+                    .meta("weld_time_s")
+                    .and_then(|v| v.trim().parse::<f64>().ok())
+                    .filter(|t| t.is_finite())
+                    .map(|t| (t - rec.time_s[0]) * speed_kmh / 3.6);
+                MatchedInput { trace, speed_kmh, impact_m, weld_m }
+            });
             let sample = Sample { values: f.values, label: row.label, delta_mm: row.delta_mm, lambda_m: row.lambda_m };
             Ok(Loaded { file: row.file.clone(), sample, info, matched })
         })
