@@ -605,9 +605,9 @@ mod tests {
         let p = 6;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut gauss = || {
-            let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
-            let u2: f64 = rng.gen_range(0.0..1.0);
-            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+            let mut v = [0.0];
+            crate::synth::add_noise(&mut v, 1.0, &mut rng);
+            v[0]
         };
         // Strongly correlated data: a common factor in every coordinate.
         let mut m = Moments::new(p);
@@ -643,13 +643,9 @@ mod tests {
         let weld_t = 0.018;
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut noise = move || -> Vec<f64> {
-            (0..(seconds * fs) as usize)
-                .map(|_| {
-                    let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
-                    let u2: f64 = rng.gen_range(0.0..1.0);
-                    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-                })
-                .collect()
+            let mut v = vec![0.0; (seconds * fs) as usize];
+            crate::synth::add_noise(&mut v, 1.0, &mut rng);
+            v
         };
         let burst = |t: f64, amp: f64| amp * (-((t - weld_t) / 0.0012).powi(2)).exp() * (std::f64::consts::TAU * 700.0 * t).sin();
         let make = |delta: [f64; 2], nl: Vec<f64>, nr: Vec<f64>| {
