@@ -184,23 +184,29 @@ pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     }
 }
 
+/// Sinusoids drawn per one-third-octave band of the roughness profile. Each has its own
+/// wavelength, drawn uniformly in log over the band, so the profile's spectrum is continuous
+/// over a set of records (a handful of fixed lines would give every record the same few
+/// wavelengths, and a detector could learn to null them: a background no rail has). 30 makes
+/// the band level's spread over the 3.3 m profile small beside the spread of real rails.
+pub const ROUGHNESS_LINES_PER_BAND: usize = 30;
+
 /// A random rail roughness profile whose one-third-octave band levels are those of the ISO
-/// 3095:2013 limit: per band three random-phase sinusoids at wavelengths spread over the band
-/// (centre·2^(−1/6), centre, centre·2^(1/6)), together of rms 1 µm·10^(L/20).
+/// 3095:2013 limit: per band [`ROUGHNESS_LINES_PER_BAND`] random-phase sinusoids of equal
+/// amplitude at wavelengths drawn log-uniformly over the band (centre·2^(−1/6) …
+/// centre·2^(1/6)), together of rms 1 µm·10^(L/20).
 pub fn iso3095_profile(rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
     let n = ((ROUGHNESS_SPAN_M.1 - ROUGHNESS_SPAN_M.0) / ROUGHNESS_STEP_M).round() as usize + 1;
     let x: Vec<f64> = (0..n).map(|i| ROUGHNESS_SPAN_M.0 + i as f64 * ROUGHNESS_STEP_M).collect();
     let mut h = vec![0.0; n];
     for &(centre, level_db) in &ISO3095_LIMIT {
         let band_rms_mm = 1e-3 * 10f64.powf(level_db / 20.0);
-        // Three sinusoids of equal amplitude A: rms = A·sqrt(3/2).
-        let amp = band_rms_mm / 1.5f64.sqrt();
-        for k in [-1.0, 0.0, 1.0] {
-            let wl = centre * 2f64.powf(k / 6.0);
+        // K sinusoids of equal amplitude A: rms = A·sqrt(K/2).
+        let amp = band_rms_mm * (2.0 / ROUGHNESS_LINES_PER_BAND as f64).sqrt();
+        for _ in 0..ROUGHNESS_LINES_PER_BAND {
+            let wl = centre * 2f64.powf(rng.gen_range(-1.0..=1.0) / 6.0);
             let phase = rng.gen_range(0.0..std::f64::consts::TAU);
-            for (hi, xi) in h.iter_mut().zip(&x) {
-                *hi += amp * (std::f64::consts::TAU * xi / wl + phase).sin();
-            }
+            add_sinusoid(&mut h, x[0], ROUGHNESS_STEP_M, wl, phase, amp);
         }
     }
     let (a, b) = (-1.8, ROUGHNESS_SPAN_M.1);
@@ -216,6 +222,18 @@ pub fn iso3095_profile(rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
         *hi *= w;
     }
     (x, h)
+}
+
+/// Adds amp·sin(2πx/wavelength + phase) to `h`, sampled at x = x0 + i·step (m), by rotating
+/// a phasor one step at a time: no sine per sample, and exact to rounding over the profile's
+/// 1651 steps.
+fn add_sinusoid(h: &mut [f64], x0_m: f64, step_m: f64, wavelength_m: f64, phase: f64, amp: f64) {
+    let (step_sin, step_cos) = (std::f64::consts::TAU * step_m / wavelength_m).sin_cos();
+    let (mut s, mut c) = (std::f64::consts::TAU * x0_m / wavelength_m + phase).sin_cos();
+    for hi in h.iter_mut() {
+        *hi += amp * s;
+        (s, c) = (s * step_cos + c * step_sin, c * step_cos - s * step_sin);
+    }
 }
 
 /// Adds white Gaussian noise of `rms` to a signal (Box–Muller on ChaCha8).
@@ -289,6 +307,40 @@ mod tests {
         let rms = (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt();
         let expect = ISO3095_LIMIT.iter().map(|(_, l)| (1e-3 * 10f64.powf(l / 20.0)).powi(2)).sum::<f64>().sqrt();
         assert!((rms / expect - 1.0).abs() < 0.25, "{rms} vs {expect}");
+    }
+
+    #[test]
+    fn roughness_spectrum_is_continuous_over_records() {
+        // Mean periodogram of 40 profiles across the 0.02 m band, where a 2.3 m stretch
+        // resolves ~27 wavenumbers: fixed lines would leave deep gaps between them (power
+        // ratios of 1e-2), drawn wavelengths fill the band.
+        let (lo, hi) = (1.0 / (0.02 * 2f64.powf(1.0 / 6.0)), 1.0 / (0.02 * 2f64.powf(-1.0 / 6.0)));
+        let probes: Vec<f64> = (0..25).map(|i| lo + (hi - lo) * (0.1 + 0.8 * i as f64 / 24.0)).collect();
+        let mut power = vec![0.0; probes.len()];
+        for i in 0..40 {
+            let (x, h) = iso3095_profile(&mut case_rng(11, i));
+            for (p, &k) in power.iter_mut().zip(&probes) {
+                let (mut re, mut im) = (0.0, 0.0);
+                for (&xi, &hi) in x.iter().zip(&h).filter(|(x, _)| (-1.4..=0.9).contains(*x)) {
+                    let (s, c) = (std::f64::consts::TAU * k * xi).sin_cos();
+                    (re, im) = (re + hi * c, im + hi * s);
+                }
+                *p += re * re + im * im;
+            }
+        }
+        let (min, max) = power.iter().fold((f64::MAX, 0f64), |(a, b), &p| (a.min(p), b.max(p)));
+        assert!(min / max > 0.2, "{power:?}");
+    }
+
+    #[test]
+    fn phasor_rotation_is_the_sine() {
+        let (x0, step, wl, phase, amp) = (-2.0, ROUGHNESS_STEP_M, 0.0137, 1.3, 2.5e-3);
+        let mut h = vec![0.0; 1651];
+        add_sinusoid(&mut h, x0, step, wl, phase, amp);
+        for (i, v) in h.iter().enumerate() {
+            let x = x0 + i as f64 * step;
+            assert!((v - amp * (std::f64::consts::TAU * x / wl + phase).sin()).abs() < 1e-12 * amp, "{i}");
+        }
     }
 
     #[test]
