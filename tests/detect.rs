@@ -36,6 +36,35 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
         let r = weldcheck(&["detect", path_str(dir), "--json"]).expect_code(0);
         assert_eq!(r.stdout.lines().count(), 6, "{}{}", r.stdout, r.stderr);
     }
+    // `evaluate` scores the same verdicts against the manifest: its accuracy is the share of
+    // detect's lines whose class and side are the manifest's.
+    let verdicts = weldcheck(&["detect", path_str(&full), "--json"]).expect_code(0).stdout;
+    let right = verdicts
+        .lines()
+        .filter(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            let file = std::path::Path::new(v["file"].as_str().unwrap()).file_name().unwrap().to_str().unwrap().to_string();
+            let row = whole.iter().find(|r| r.starts_with(&format!("{file},"))).unwrap();
+            let cols: Vec<&str> = row.split(',').collect();
+            v["class"] == cols[1] && v["side"] == cols[2]
+        })
+        .count();
+    let r = weldcheck(&["evaluate", path_str(&full)]).expect_code(0);
+    let expect = format!("accuracy (class and side): {:.2} %", 100.0 * right as f64 / 6.0);
+    assert!(r.stdout.contains("(6 records)") && r.stdout.contains(&expect), "{expect}\n{}", r.stdout);
+    let r = weldcheck(&["evaluate", path_str(&d.path().join("nowhere"))]).expect_code(2);
+    assert!(r.stderr.contains("nowhere") && r.stderr.lines().count() == 1, "{}", r.stderr);
+}
+
+#[test]
+fn the_fixed_system_test_sets_configs_are_valid() {
+    // data/synthetic/README.md's other wheelset, track and build: each parses and changes
+    // what it says it changes.
+    let dir = repo_root().join("data/synthetic/systems");
+    for (file, key) in [("other_wheelset.toml", "axle_box_mass_kg = 150.0"), ("other_track.toml", "fastener_damping_ns_per_m = 100000.0"), ("other_build.toml", "seat_spacing_m = 0.625")] {
+        let r = weldcheck(&["simulate", "--config", path_str(&dir.join(file)), "--print-config"]).expect_code(0);
+        assert!(r.stdout.contains(key), "{file}: {}", r.stdout);
+    }
 }
 
 #[test]

@@ -9,6 +9,7 @@ use crate::error::CliError;
 pub mod assess;
 pub mod calibrate;
 pub mod detect;
+pub mod evaluate;
 pub mod generate;
 pub mod simulate;
 pub mod train;
@@ -34,6 +35,8 @@ pub enum Command {
     Detect(detect::Args),
     /// Train the defect classifier on a generated set; print cross-validated accuracy.
     Train(train::Args),
+    /// Score a model on a labelled generated set: accuracy, false alarms, δ error, confusion.
+    Evaluate(evaluate::Args),
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
@@ -44,5 +47,6 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Generate(args) => generate::run(args),
         Command::Detect(args) => detect::run(args),
         Command::Train(args) => train::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
     }
 }

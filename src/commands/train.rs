@@ -2,8 +2,10 @@
 //! estimator on one or more generated sets (joined), print k-fold cross-validated accuracy and the confusion matrix, and
 //! save the model (with its feature schema) as JSON.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+use rayon::prelude::*;
 
 use weldcheck_detect::model::{CvReport, choose_smooth_threshold, cross_validate, out_of_fold, score};
 use weldcheck_detect::evaluate::{DETECTABLE_SLOPE_MM_PER_M, breakdown, score_above};
@@ -34,6 +36,15 @@ pub struct Args {
     /// Learning rate of the classifier's boosting (0–1].
     #[arg(long, default_value_t = TrainOptions::default().class_rate)]
     rate: f64,
+    /// Boosting rounds of the weld height and length regressions (ln|δ|, ln λ).
+    #[arg(long, default_value_t = TrainOptions::default().regression_rounds)]
+    height_rounds: usize,
+    /// Leaves of each regression tree.
+    #[arg(long, default_value_t = TrainOptions::default().regression_leaves)]
+    height_leaves: usize,
+    /// Learning rate of the regressions (0–1].
+    #[arg(long, default_value_t = TrainOptions::default().regression_rate)]
+    height_rate: f64,
     /// Seed of the cross-validation folds (the boosting itself draws nothing at random).
     #[arg(long, default_value_t = TrainOptions::default().seed)]
     seed: u64,
@@ -49,6 +60,27 @@ pub struct Args {
     holdout: Option<PathBuf>,
 }
 
+/// Scores `model` on the labelled set in `dir` and prints the report: the goal metrics over
+/// every record and over the detectable welds, then where the errors are.
+pub fn print_scores(model: &Model, dir: &Path, what: &str) -> Result<(), CliError> {
+    let other = |e: weldcheck_detect::DetectError| CliError::Other(e.to_string());
+    let mut loaded = load_set_full(dir, &ImpactOptions::default()).map_err(other)?;
+    if let Some(f) = &model.matched_filters {
+        apply_filters(&mut loaded, f);
+    }
+    let info: Vec<_> = loaded.iter().map(|l| l.info).collect();
+    let test: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
+    let preds: Vec<_> = test.par_iter().map(|s| model.predict(&s.values)).collect();
+    print_report(&format!("{what} {} ({} records):", dir.display(), test.len()), &score(&test, &preds));
+    let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);
+    print_report(
+        &format!("{what}, smooth records and welds with every defective side's |δ|/λ ≥ {DETECTABLE_SLOPE_MM_PER_M} mm/m ({n} of {} records):", test.len()),
+        &above,
+    );
+    print!("{}", breakdown(&test, &preds, &info));
+    Ok(())
+}
+
 fn print_report(title: &str, r: &CvReport) {
     println!("{title}");
     println!("  accuracy (class and side): {:.2} %", 100.0 * r.accuracy);
@@ -60,14 +92,18 @@ fn print_report(title: &str, r: &CvReport) {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    if args.rounds == 0 {
-        return Err(CliError::Usage("--rounds 0: expected at least 1".into()));
-    }
-    if args.leaves < 2 {
-        return Err(CliError::Usage(format!("--leaves {}: expected at least 2", args.leaves)));
-    }
-    if !(args.rate > 0.0 && args.rate <= 1.0) {
-        return Err(CliError::Usage(format!("--rate {}: expected a learning rate in (0, 1]", args.rate)));
+    for (flag, rounds, leaves, rate) in
+        [("", args.rounds, args.leaves, args.rate), ("height-", args.height_rounds, args.height_leaves, args.height_rate)]
+    {
+        if rounds == 0 {
+            return Err(CliError::Usage(format!("--{flag}rounds 0: expected at least 1")));
+        }
+        if leaves < 2 {
+            return Err(CliError::Usage(format!("--{flag}leaves {leaves}: expected at least 2")));
+        }
+        if !(rate > 0.0 && rate <= 1.0) {
+            return Err(CliError::Usage(format!("--{flag}rate {rate}: expected a learning rate in (0, 1]")));
+        }
     }
     if !(0.0..=1.0).contains(&args.smooth_false_alarm) {
         return Err(CliError::Usage(format!("--smooth-false-alarm {}: expected 0–1", args.smooth_false_alarm)));
@@ -95,18 +131,28 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let samples: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
     let names: Vec<String> =
         args.dirs.iter().map(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()).collect();
-    let opts =
-        TrainOptions { class_rounds: args.rounds, class_leaves: args.leaves, class_rate: args.rate, seed: args.seed, ..TrainOptions::default() };
+    let opts = TrainOptions {
+        class_rounds: args.rounds,
+        class_leaves: args.leaves,
+        class_rate: args.rate,
+        seed: args.seed,
+        regression_rounds: args.height_rounds,
+        regression_leaves: args.height_leaves,
+        regression_rate: args.height_rate,
+    };
     if args.folds > 0 {
         let cv = cross_validate(&samples, args.folds, &opts).map_err(other)?;
         print_report(&format!("{}-fold cross-validation:", args.folds), &cv);
     }
     let how = format!(
-        "weldcheck train {} --rounds {} --leaves {} --rate {} --seed {} --smooth-folds {} --smooth-false-alarm {} ({} records)",
+        "weldcheck train {} --rounds {} --leaves {} --rate {} --height-rounds {} --height-leaves {} --height-rate {} --seed {} --smooth-folds {} --smooth-false-alarm {} ({} records)",
         names.join(" "),
         args.rounds,
         args.leaves,
         args.rate,
+        args.height_rounds,
+        args.height_leaves,
+        args.height_rate,
         args.seed,
         args.smooth_folds,
         args.smooth_false_alarm,
@@ -115,7 +161,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut model = Model::train(&samples, &opts, &how).map_err(other)?;
     model.matched_filters = Some(filters);
     if args.smooth_folds > 0 {
-        let oof = out_of_fold(&samples, args.smooth_folds, &opts).map_err(other)?;
+        // The threshold reads only the folds' class probabilities: their δ and λ regressions
+        // are cut to one round (a quarter of the training time with --height-rounds 600).
+        let class_only = TrainOptions { regression_rounds: 1, ..opts.clone() };
+        let oof = out_of_fold(&samples, args.smooth_folds, &class_only).map_err(other)?;
         match choose_smooth_threshold(&samples, &oof, args.smooth_false_alarm) {
             Some(t) => {
                 println!(
@@ -135,23 +184,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     write_atomic(&args.out, model.to_json().as_bytes())?;
     println!("wrote {}", args.out.display());
     if let Some(h) = &args.holdout {
-        let mut loaded = load_set_full(h, &impact).map_err(other)?;
-        if let Some(f) = &model.matched_filters {
-            apply_filters(&mut loaded, f);
-        }
-        let info: Vec<_> = loaded.iter().map(|l| l.info).collect();
-        let test: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
-        let preds: Vec<_> = test.iter().map(|s| model.predict(&s.values)).collect();
-        print_report(&format!("held-out set {} ({} records):", h.display(), test.len()), &score(&test, &preds));
-        let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);
-        print_report(
-            &format!(
-                "held-out, smooth records and welds with every defective side's |δ|/λ ≥ {DETECTABLE_SLOPE_MM_PER_M} mm/m ({n} of {} records):",
-                test.len()
-            ),
-            &above,
-        );
-        print!("{}", breakdown(&test, &preds, &info));
+        print_scores(&model, h, "held-out set")?;
     }
     Ok(ExitCode::SUCCESS)
 }
