@@ -73,8 +73,11 @@ impl Default for TrainOptions {
             class_leaves: 31,
             class_rate: 0.1,
             seed: 1,
-            regression_rounds: 200,
-            regression_leaves: 16,
+            // Trees of the classifier's size (31 leaves), 600 rounds at rate 0.08: on 24000
+            // training records the δ error where the class is right went 21.7 → 21.1 % on the
+            // held-out set against 200 rounds of 16 leaves (data/synthetic/README.md).
+            regression_rounds: 600,
+            regression_leaves: 31,
             regression_rate: 0.08,
         }
     }

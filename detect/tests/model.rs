@@ -39,14 +39,30 @@ fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused
     let text = include_str!("../../data/synthetic/classifier.json");
     let m = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
     let bank = m.matched_filters.as_ref().expect("shipped model has matched filters");
-    // One filter per speed band, sign and length band, each from thousands of welds.
+    // One filter per speed band, sign and length band, each from hundreds of welds (the
+    // fewest in the slowest speed band's shortest welds, the narrowest bands of the draws).
     assert_eq!(bank.filters.len(), (SPEED_EDGES_KMH.len() - 1) * 2 * (LAMBDA_EDGES_M.len() - 1));
-    assert!(bank.filters.iter().all(|f| f.welds >= 1000 && f.weights.len() == 2 * window_len()), "{:?}", bank.filters.iter().map(|f| f.welds).collect::<Vec<_>>());
+    assert!(bank.filters.iter().all(|f| f.welds >= 300 && f.weights.len() == 2 * window_len()), "{:?}", bank.filters.iter().map(|f| f.welds).collect::<Vec<_>>());
     assert!(bank.shrinkage.iter().all(|s| *s > 0.0 && *s < 0.1), "{:?}", bank.shrinkage);
-    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
-    v["matched_filters"]["filters"][3]["weights"] = serde_json::json!([1.0, 2.0]);
-    let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
-    assert!(e.starts_with("bad.json:") && e.contains("matched filter 3 has 2 weights"), "{e}");
+    // The joint fit's Gram matrix: 1 on its diagonal, symmetric, each band's own.
+    let per_band = bank.filters.len() / (SPEED_EDGES_KMH.len() - 1);
+    for (i, f) in bank.filters.iter().enumerate() {
+        let (band, k) = (i / per_band, i % per_band);
+        assert!((f.same_rail[k] - 1.0).abs() < 1e-9, "{i}");
+        for (j, r) in f.same_rail.iter().enumerate() {
+            assert!((r - bank.filters[band * per_band + j].same_rail[k]).abs() < 1e-9, "{i} {j}");
+        }
+        assert!(f.response_per_mm > 0.0);
+    }
+    let refused = |field: &str, value: serde_json::Value, says: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["matched_filters"]["filters"][3][field] = value;
+        let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
+        assert!(e.starts_with("bad.json:") && e.contains(says), "{e}");
+    };
+    refused("weights", serde_json::json!([1.0, 2.0]), "matched filter 3 has 2 weights");
+    refused("same_rail", serde_json::json!([1.0]), "matched filter 3 has 1 same-rail correlations");
+    refused("response_per_mm", serde_json::json!(-1.0), "matched filter 3 has response -1 per mm");
 }
 
 #[test]

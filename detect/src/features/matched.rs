@@ -20,6 +20,12 @@
 //! [`LAMBDA_EDGES_M`]). A filter reads both boxes: a weld on one rail rolls the wheelset, so
 //! the other box moves too, less and the other way. The right-rail filters are the left ones
 //! with the boxes swapped (the wheelset is symmetric).
+//!
+//! A weld on both rails is a sum of two responses. At the event each rail's filters are
+//! fitted jointly with all the other rail's (least squares in whitened coordinates, from the
+//! filters' stored correlations): a weak weld beside a strong one is then read against what
+//! the strong one's response leaves over, and the fitted amplitude, times the record's level
+//! over the filter's response to 1 mm, is a height in mm.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -53,9 +59,12 @@ pub const SCAN_M: f64 = 1.5;
 /// a metre for the filters to settle and the level to be read over (the high-pass's time
 /// constant is 0.16 m of track). A training record (2.8 m) is read whole.
 pub const SEGMENT_M: f64 = SCAN_M + AFTER_M + 1.0;
-/// Speed bands of the filters, km/h: the training sets' 160–420 km/h in four equal bands (a
-/// speed outside uses the nearest band).
-pub const SPEED_EDGES_KMH: [f64; 5] = [160.0, 225.0, 290.0, 355.0, 420.0];
+/// Speed bands of the filters, km/h: the training sets' 160–420 km/h in eight bands of equal
+/// ratio (×1.128, edges 160·2.625^(k/8) rounded to 0.1 km/h; a speed outside uses the nearest
+/// band). Why so many: the wheelset rings at its own frequencies, so on the track grid its
+/// ringing stretches with speed; across a band of ratio r a template averages oscillations
+/// whose spacing differs by r, which blurs the ringing it can match (four bands, r = 1.4).
+pub const SPEED_EDGES_KMH: [f64; 9] = [160.0, 180.5, 203.7, 229.8, 259.2, 292.5, 330.0, 372.3, 420.0];
 /// Weld-length bands, m: pipeline.md's 0.05–0.3 m in three bands of equal ratio (×1.82).
 pub const LAMBDA_EDGES_M: [f64; 4] = [0.05, 0.0909, 0.165, 0.3];
 /// Training records a fit sums in one piece (the pieces are merged in order, so the sums do
@@ -65,7 +74,7 @@ const FIT_CHUNK: usize = 4096;
 pub const BACKGROUND_PER_RECORD: usize = 4;
 
 /// Per-side features, in schema order.
-pub const SIDE_FEATURES: [&str; 7] = [
+pub const SIDE_FEATURES: [&str; 11] = [
     "mf_convex_z",
     "mf_concave_z",
     "mf_convex_at_event",
@@ -73,6 +82,10 @@ pub const SIDE_FEATURES: [&str; 7] = [
     "mf_convex_partial",
     "mf_concave_partial",
     "mf_lambda_m",
+    "mf_convex_joint",
+    "mf_concave_joint",
+    "mf_height_mm",
+    "mf_level_mps2",
 ];
 /// Global feature: where the filters' strongest response lies from the impact, m.
 pub const GLOBAL_FEATURE: &str = "mf_from_impact_m";
@@ -91,12 +104,20 @@ fn before_len() -> usize {
 pub struct Trace {
     /// Track position of grid point 0 from the record's first sample, m.
     pub start_m: f64,
-    /// Band-passed ABA per side ([left, right]) on the grid, in units of that side's robust
-    /// level over the stretch read (so a filter's output does not depend on the sensor's gain).
+    /// Band-passed ABA per side ([left, right]) on the grid, in units of the two sides' robust
+    /// levels' geometric mean over the stretch read (so a filter's output does not depend on
+    /// the sensors' gain or the record's noise).
     pub sides: [Vec<f64>; 2],
+    /// The robust level of each side, m/s² (band-passed ABA: roughness response and noise).
+    pub level_mps2: [f64; 2],
 }
 
 impl Trace {
+    /// The unit the sides are in: the geometric mean of their levels, m/s².
+    pub fn level(&self) -> f64 {
+        (self.level_mps2[0] * self.level_mps2[1]).sqrt()
+    }
+
     /// Grid index nearest to a track position (m from the record's first sample).
     pub fn index_of(&self, x_m: f64) -> Option<usize> {
         let k = ((x_m - self.start_m) / GRID_STEP_M).round();
@@ -156,14 +177,20 @@ pub fn trace(record: &Record, speed_kmh: Option<f64>, around_m: Option<f64>) -> 
             out.push(x[i][side] * (1.0 - t) + x[i + 1][side] * t);
         }
     }
-    for s in &mut sides {
-        let level = robust_sigma(s);
-        if !(level > 0.0 && level.is_finite()) {
-            return None;
-        }
+    let level_mps2 = [robust_sigma(&sides[0]), robust_sigma(&sides[1])];
+    // Both boxes in one unit, the levels' geometric mean: a weld's response keeps the ratio
+    // between the boxes its template has (a level per box would rescale one box against the
+    // other by the record's roughness, and a strong weld's response would no longer lie along
+    // any template: what the joint fit could not take out would read as a weld beside it).
+    let mut tr = Trace { start_m: a as f64 / samples_per_m + EDGE_M, sides, level_mps2 };
+    let level = tr.level();
+    if !(level > 0.0 && level.is_finite()) {
+        return None;
+    }
+    for s in &mut tr.sides {
         s.iter_mut().for_each(|v| *v /= level);
     }
-    Some(Trace { start_m: a as f64 / samples_per_m + EDGE_M, sides })
+    Some(tr)
 }
 
 /// One matched filter: a weld of one sign and length band, at one speed band, on the first
@@ -182,6 +209,15 @@ pub struct Filter {
     /// (bank order) read for the *other* rail: ρ = wᵀΣw′, w′ that filter with the boxes
     /// swapped. It lets a weld's response be told from the other rail's weld's.
     pub cross_rail: Vec<f64>,
+    /// Background correlation with each filter of its speed band on the *same* rail, wᵀΣw″
+    /// (bank order; 1 with itself): the Gram matrix of the other rail's filters, which the
+    /// joint fit needs.
+    pub same_rail: Vec<f64>,
+    /// The filter's output for the mean weld of 1 mm in a record whose trace level is
+    /// 1 m/s², wᵀμ_phys (μ_phys: the training welds' responses per mm in m/s²): a fitted
+    /// amplitude in background standard deviations times the record's level, over this, is
+    /// the weld's height in mm.
+    pub response_per_mm: f64,
 }
 
 /// The filters of a model; the model file stores them.
@@ -201,12 +237,12 @@ pub struct FilterBank {
 /// What the filters say about one record ([`SIDE_FEATURES`] per side, then the global one).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matched {
-    pub side: [[f64; 7]; 2],
+    pub side: [[f64; 11]; 2],
     pub from_impact_m: f64,
 }
 
 impl Matched {
-    pub const NAN: Matched = Matched { side: [[f64::NAN; 7]; 2], from_impact_m: f64::NAN };
+    pub const NAN: Matched = Matched { side: [[f64::NAN; 11]; 2], from_impact_m: f64::NAN };
 }
 
 /// One training record as the filters need it.
@@ -357,7 +393,7 @@ impl FilterBank {
         let responses = examples
             .par_chunks(FIT_CHUNK)
             .map(|chunk| {
-                let mut acc = vec![(0usize, vec![0.0; p]); keys];
+                let mut acc = vec![(0usize, vec![0.0; p], vec![0.0; p]); keys];
                 let mut w = Vec::with_capacity(p);
                 for e in chunk {
                     let one_side = (e.delta_mm[0] == 0.0) != (e.delta_mm[1] == 0.0);
@@ -369,6 +405,8 @@ impl FilterBank {
                             let k = key(band(&SPEED_EDGES_KMH, e.speed_kmh), d > 0.0, band(&LAMBDA_EDGES_M, e.lambda_m[side]));
                             acc[k].0 += 1;
                             acc[k].1.iter_mut().zip(&w).for_each(|(a, b)| *a += b / d.abs());
+                            let level = e.trace.level();
+                            acc[k].2.iter_mut().zip(&w).for_each(|(a, b)| *a += b * level / d.abs());
                         }
                     }
                 }
@@ -376,8 +414,9 @@ impl FilterBank {
             })
             .collect::<Vec<_>>()
             .into_iter()
-            .fold(vec![(0usize, vec![0.0; p]); keys], |a, b| {
-                a.into_iter().zip(b).map(|(x, y)| (x.0 + y.0, x.1.iter().zip(&y.1).map(|(u, v)| u + v).collect())).collect()
+            .fold(vec![(0usize, vec![0.0; p], vec![0.0; p]); keys], |a, b| {
+                let add = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(p, q)| p + q).collect::<Vec<f64>>();
+                a.into_iter().zip(b).map(|(x, y)| (x.0 + y.0, add(&x.1, &y.1), add(&x.2, &y.2))).collect()
             });
         let mut filters = Vec::new();
         let mut shrinkage = Vec::new();
@@ -394,7 +433,7 @@ impl FilterBank {
             let first = filters.len();
             for convex in [true, false] {
                 for lb in 0..LAMBDA_EDGES_M.len() - 1 {
-                    let (count, sum) = &responses[key(sb, convex, lb)];
+                    let (count, sum, phys) = &responses[key(sb, convex, lb)];
                     if *count == 0 {
                         continue;
                     }
@@ -411,6 +450,8 @@ impl FilterBank {
                         welds: *count,
                         weights: w.iter().map(|v| v / norm).collect(),
                         cross_rail: Vec::new(),
+                        same_rail: Vec::new(),
+                        response_per_mm: w.iter().zip(phys.iter()).map(|(a, b)| a * b).sum::<f64>() / norm / *count as f64,
                     });
                 }
             }
@@ -421,9 +462,12 @@ impl FilterBank {
                 .map(|g| nalgebra::DVector::from_iterator(p, g.weights[half..].iter().chain(&g.weights[..half]).copied()))
                 .collect();
             let sigma_w: Vec<nalgebra::DVector<f64>> = swapped.iter().map(|g| &c * g).collect();
+            let sigma_own: Vec<nalgebra::DVector<f64>> =
+                filters[first..].iter().map(|g| &c * nalgebra::DVector::from_column_slice(&g.weights)).collect();
             for f in &mut filters[first..] {
                 let w = nalgebra::DVector::from_column_slice(&f.weights);
                 f.cross_rail = sigma_w.iter().map(|sg| w.dot(sg)).collect();
+                f.same_rail = sigma_own.iter().map(|sg| w.dot(sg)).collect();
             }
         }
         if filters.is_empty() {
@@ -457,6 +501,12 @@ impl FilterBank {
             let in_band = self.filters.iter().filter(|g| g.speed_band == f.speed_band).count();
             if f.cross_rail.len() != in_band || f.cross_rail.iter().any(|r| !(r.abs() < 1.0)) {
                 return Err(format!("matched filter {k} has {} cross-rail correlations (expected {in_band}, each within ±1)", f.cross_rail.len()));
+            }
+            if f.same_rail.len() != in_band || f.same_rail.iter().any(|r| !(r.abs() <= 1.0 + 1e-9)) {
+                return Err(format!("matched filter {k} has {} same-rail correlations (expected {in_band}, each within ±1)", f.same_rail.len()));
+            }
+            if !(f.response_per_mm > 0.0 && f.response_per_mm.is_finite()) {
+                return Err(format!("matched filter {k} has response {} per mm (expected a positive number)", f.response_per_mm));
             }
             if f.speed_band >= SPEED_EDGES_KMH.len() - 1 || f.lambda_band >= LAMBDA_EDGES_M.len() - 1 {
                 return Err(format!("matched filter {k} names a speed or length band that does not exist"));
@@ -530,8 +580,48 @@ impl FilterBank {
                 })
                 .fold(f64::NAN, f64::max)
         };
+        // At the event, each filter's response fitted jointly with every filter of the band on
+        // the other rail: a weld there of any sign and length, not only its strongest filter's
+        // (a strong weld's response is fitted by none of them exactly, and what one leaves
+        // over hides a weak weld beside it). In whitened coordinates the other rail's filters
+        // span U, with Gram matrix G (`same_rail`) and r = Uᵀu (`cross_rail`); least squares
+        // of y = a·u + U·b gives â = (z − rᵀG⁺z′)/(1 − rᵀG⁺r), in background standard
+        // deviations â·√(1 − rᵀG⁺r). G⁺: the pseudo-inverse (neighbouring length bands' filters
+        // are nearly parallel; the cut-off is rounding, not a tuning).
+        let gram = nalgebra::DMatrix::from_fn(filters.len(), filters.len(), |j, k| filters[j].same_rail[k]);
+        let gram_pinv = gram.pseudo_inverse(1e-10).ok();
+        let joint = |side: usize| -> Vec<(f64, f64)> {
+            let Some(gp) = &gram_pinv else { return vec![(f64::NAN, f64::NAN); filters.len()] };
+            let other = nalgebra::DVector::from_iterator(filters.len(), z[1 - side].iter().map(|zs| zs[event.0]));
+            let g_other = gp * other;
+            filters
+                .iter()
+                .zip(&z[side])
+                .map(|(f, zs)| {
+                    let r = nalgebra::DVector::from_column_slice(&f.cross_rail);
+                    let left_over = 1.0 - r.dot(&(gp * &r));
+                    if !(left_over > 1e-9) {
+                        return (f64::NAN, f64::NAN);
+                    }
+                    let a = (zs[event.0] - r.dot(&g_other)) / left_over;
+                    (a * left_over.sqrt(), a * trace.level() / f.response_per_mm)
+                })
+                .collect()
+        };
         let mut out = Matched::NAN;
         for side in 0..2 {
+            let fits = joint(side);
+            let best_joint = |convex: bool| {
+                filters.iter().zip(&fits).filter(|(f, _)| f.convex == convex).map(|(_, j)| j.0).fold(f64::NAN, f64::max)
+            };
+            // The height of the weld the best-fitting filter says (a concave filter's template
+            // is a sunk weld's response per mm of depth).
+            let height_mm = filters
+                .iter()
+                .zip(&fits)
+                .filter(|(_, j)| j.0.is_finite())
+                .max_by(|a, b| a.1.0.total_cmp(&b.1.0))
+                .map_or(f64::NAN, |(f, j)| if f.convex { j.1 } else { -j.1 });
             let mut best = [(f64::NAN, f64::NAN); 2]; // (z, λ band centre) per sign
             for (f, zs) in filters.iter().zip(&z[side]) {
                 let m = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -549,6 +639,10 @@ impl FilterBank {
                 partial(side, true),
                 partial(side, false),
                 lambda,
+                best_joint(true),
+                best_joint(false),
+                height_mm,
+                trace.level_mps2[side],
             ];
         }
         out.from_impact_m = trace.start_m + (lo + event.0) as f64 * GRID_STEP_M - impact_m;
@@ -577,9 +671,10 @@ mod tests {
         let tr = trace(&rec, Some(300.0), None).expect("trace");
         let expected = ((0.04 - 1.0 / 25_600.0) * 300.0 / 3.6 - 0.2) / GRID_STEP_M;
         assert!((tr.sides[0].len() as f64 - expected.floor() - 1.0).abs() < 1.0, "{} {expected}", tr.sides[0].len());
-        // Each side in units of its own level: the 5× right channel reads the same.
+        // Both sides in one unit, the levels' geometric mean: the 5× right channel reads 5×.
         let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
-        assert!((rms(&tr.sides[0]) - rms(&tr.sides[1])).abs() < 1e-6 * rms(&tr.sides[0]));
+        assert!((rms(&tr.sides[1]) / rms(&tr.sides[0]) - 5.0).abs() < 1e-6);
+        assert!((tr.level_mps2[1] / tr.level_mps2[0] - 5.0).abs() < 1e-6);
         // A 400 Hz tone at 83.3 m/s is a 0.208 m wave on the grid: zero crossings 0.104 m apart.
         let s = &tr.sides[0][20..tr.sides[0].len() - 20];
         let crossings = s.windows(2).filter(|w| w[0] * w[1] < 0.0).count() as f64;
@@ -659,10 +754,14 @@ mod tests {
         };
         let mut traces = Vec::new();
         for k in 0..300 {
+            // Training welds of 2 (the response per mm is the burst's): a template averaged
+            // over n noisy welds has ‖μ̂‖² ≈ ‖μ‖² + p/n in whitened units, so the height it
+            // reads is low by about p/(n‖μ‖²) — 14 % for welds of 1 here, 4 % for 2, and
+            // under 10⁻⁴ for the shipped bank (≥ 300 welds a filter, ~100 σ per mm).
             let delta = match k % 3 {
                 0 => [0.0, 0.0],
-                1 => [1.0, 0.0],
-                _ => [0.0, 1.0],
+                1 => [2.0, 0.0],
+                _ => [0.0, 2.0],
             };
             traces.push((make(delta, noise(), noise()), delta));
         }
@@ -691,15 +790,95 @@ mod tests {
         assert!(strong.side[0][2] < -4.0, "{strong:?}");
         assert!(strong.side[0][4].abs() < 3.0, "{strong:?}");
         assert!(strong.side[1][4] > 4.0 && strong.side[1][4] < strong.side[1][2], "{strong:?}");
+        // With one filter a band the joint fit is that same removal; the height it reads is
+        // the burst's on average (one record's is noisy: the joint fit pays 1/√(1 − ρ²)).
+        assert!((strong.side[0][7] - strong.side[0][4]).abs() < 1e-9 * strong.side[0][4].abs(), "{strong:?}");
+        let mean_height = (0..20).map(|_| bank.features(&make([0.0, 3.0], noise(), noise()), speed, weld_t * v).side[1][9]).sum::<f64>() / 20.0;
+        assert!((mean_height / 3.0 - 1.0).abs() < 0.1, "{mean_height}");
         // The wheelset is symmetric: the same record with the boxes swapped reads swapped.
-        let swapped = Trace { start_m: strong_trace.start_m, sides: [strong_trace.sides[1].clone(), strong_trace.sides[0].clone()] };
+        let swapped = Trace {
+            start_m: strong_trace.start_m,
+            sides: [strong_trace.sides[1].clone(), strong_trace.sides[0].clone()],
+            level_mps2: [strong_trace.level_mps2[1], strong_trace.level_mps2[0]],
+        };
         let back = bank.features(&swapped, speed, weld_t * v);
-        let bits = |a: &[f64; 7]| a.map(f64::to_bits);
+        let bits = |a: &[f64; 11]| a.map(f64::to_bits);
         assert_eq!(bits(&back.side[0]), bits(&strong.side[1]));
         assert_eq!(bits(&back.side[1]), bits(&strong.side[0]));
         assert_eq!(back.from_impact_m, strong.from_impact_m);
         // Background alone: of the order of the scan's extreme of unit-variance noise.
         let quiet = bank.features(&make([0.0, 0.0], noise(), noise()), speed, weld_t * v);
         assert!(quiet.side[1][0] < 4.0, "{:?}", quiet);
+    }
+
+    /// Two weld lengths, two filters: a strong weld on the right rail whose response is
+    /// neither filter's (half of each) leaves the left box nothing the joint fit calls a weld,
+    /// and a weak left weld beside it still stands out of it.
+    #[test]
+    fn the_joint_fit_takes_out_the_other_rails_weld_of_any_length() {
+        let (fs, speed) = (12_800.0, 300.0);
+        let v = speed / 3.6;
+        let (seconds, weld_t) = (0.036, 0.018);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut noise = move || -> Vec<f64> {
+            let mut v = vec![0.0; (seconds * fs) as usize];
+            crate::synth::add_noise(&mut v, 1.0, &mut rng);
+            v
+        };
+        // Short welds ring fast and briefly, long ones slowly; the other box answers with a
+        // different shape (a lag) so the cross-rail coupling is not a plain copy.
+        let short = |t: f64| (-((t - weld_t) / 0.0008).powi(2)).exp() * (std::f64::consts::TAU * 900.0 * t).sin();
+        let long = |t: f64| (-((t - weld_t) / 0.0025).powi(2)).exp() * (std::f64::consts::TAU * 450.0 * t).sin();
+        let response = |t: f64, amp: f64, mix: f64| amp * ((1.0 - mix) * short(t) + mix * long(t));
+        // delta per side with a mix (0: short, 1: long) per side.
+        let make = |delta: [f64; 2], mix: [f64; 2], nl: Vec<f64>, nr: Vec<f64>| {
+            let t: Vec<f64> = (0..nl.len()).map(|i| i as f64 / fs).collect();
+            let side = |own: usize, n: &[f64]| -> Vec<f64> {
+                t.iter()
+                    .zip(n)
+                    .map(|(&t, n)| n + response(t, delta[own], mix[own]) - 0.6 * response(t - 0.0004, delta[1 - own], mix[1 - own]))
+                    .collect()
+            };
+            let mut rec = Record::new(t.clone());
+            rec.aba_left = Some(side(0, &nl));
+            rec.aba_right = Some(side(1, &nr));
+            trace(&rec, Some(speed), None).expect("trace")
+        };
+        let mut traces = Vec::new();
+        for k in 0..500 {
+            let (delta, lambda, mix) = match k % 5 {
+                0 => ([0.0, 0.0], 0.1, 0.0),
+                1 => ([1.0, 0.0], 0.06, 0.0),
+                2 => ([0.0, 1.0], 0.06, 0.0),
+                3 => ([1.0, 0.0], 0.25, 1.0),
+                _ => ([0.0, 1.0], 0.25, 1.0),
+            };
+            traces.push((make(delta, [mix; 2], noise(), noise()), delta, lambda));
+        }
+        let examples: Vec<Example> = traces
+            .iter()
+            .map(|(tr, d, l)| Example { trace: tr, speed_kmh: speed, delta_mm: *d, lambda_m: [*l; 2], weld_m: Some(weld_t * v) })
+            .collect();
+        let bank = FilterBank::fit(&examples).expect("fit");
+        assert_eq!(bank.filters.len(), 2);
+        assert!(bank.check().is_ok());
+        let f = &bank.filters[0];
+        assert!((f.same_rail[0] - 1.0).abs() < 1e-9 && f.same_rail[1].abs() < 1.0);
+        // A strong right weld of neither length, nothing on the left: the joint fit leaves the
+        // left box background in every one of 20 records.
+        for _ in 0..20 {
+            let m = bank.features(&make([0.0, 6.0], [0.5; 2], noise(), noise()), speed, weld_t * v);
+            assert!(m.side[1][7] > 8.0, "{m:?}");
+            assert!(m.side[0][7] < 3.5, "{m:?}");
+        }
+        // A weak left weld beside it is seen, and its height read without bias (the mean of
+        // 20 records: the estimate is linear in the record and the response is a template's).
+        let mut heights = 0.0;
+        for _ in 0..20 {
+            let m = bank.features(&make([2.0, 6.0], [0.0, 0.5], noise(), noise()), speed, weld_t * v);
+            assert!(m.side[0][7] > 3.0, "{m:?}");
+            heights += m.side[0][9] / 20.0;
+        }
+        assert!((heights / 2.0 - 1.0).abs() < 0.1, "{heights}");
     }
 }

@@ -28,7 +28,7 @@ use crate::error::DetectError;
 use crate::impact::{Impact, ImpactOptions, strongest_or_loudest_envelope, window_range};
 
 /// Version of the feature schema: bump when a feature's meaning changes.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// The features' window around the impact onset, ms before and after.
 pub const FEATURE_WINDOW_MS: (f64, f64) = (1.5, 8.0);
