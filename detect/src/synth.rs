@@ -187,8 +187,8 @@ pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
 /// Sinusoids drawn per one-third-octave band of the roughness profile. Each has its own
 /// wavelength, drawn uniformly in log over the band, so the profile's spectrum is continuous
 /// over a set of records (a handful of fixed lines would give every record the same few
-/// wavelengths, and a detector could learn to null them: a background no rail has). 30 makes
-/// the band level's spread over the 3.3 m profile small beside the spread of real rails.
+/// wavelengths, and a detector could learn to null them: a background no rail has). 30, as in
+/// the detectability study behind the matched filters (data/synthetic/README.md).
 pub const ROUGHNESS_LINES_PER_BAND: usize = 30;
 
 /// A random rail roughness profile whose one-third-octave band levels are those of the ISO

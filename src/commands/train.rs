@@ -162,7 +162,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     model.matched_filters = Some(filters);
     if args.smooth_folds > 0 {
         // The threshold reads only the folds' class probabilities: their δ and λ regressions
-        // are cut to one round (a quarter of the training time with --height-rounds 600).
+        // are cut to one round (their full fits would be thrown away, five times).
         let class_only = TrainOptions { regression_rounds: 1, ..opts.clone() };
         let oof = out_of_fold(&samples, args.smooth_folds, &class_only).map_err(other)?;
         match choose_smooth_threshold(&samples, &oof, args.smooth_false_alarm) {

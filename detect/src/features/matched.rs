@@ -63,7 +63,8 @@ pub const SEGMENT_M: f64 = SCAN_M + AFTER_M + 1.0;
 /// ratio (×1.128, edges 160·2.625^(k/8) rounded to 0.1 km/h; a speed outside uses the nearest
 /// band). Why so many: the wheelset rings at its own frequencies, so on the track grid its
 /// ringing stretches with speed; across a band of ratio r a template averages oscillations
-/// whose spacing differs by r, which blurs the ringing it can match (four bands, r = 1.4).
+/// whose spacing differs by r, which blurs the ringing it can match (four bands of equal width
+/// had r = 1.18–1.41).
 pub const SPEED_EDGES_KMH: [f64; 9] = [160.0, 180.5, 203.7, 229.8, 259.2, 292.5, 330.0, 372.3, 420.0];
 /// Weld-length bands, m: pipeline.md's 0.05–0.3 m in three bands of equal ratio (×1.82).
 pub const LAMBDA_EDGES_M: [f64; 4] = [0.05, 0.0909, 0.165, 0.3];
@@ -757,7 +758,8 @@ mod tests {
             // Training welds of 2 (the response per mm is the burst's): a template averaged
             // over n noisy welds has ‖μ̂‖² ≈ ‖μ‖² + p/n in whitened units, so the height it
             // reads is low by about p/(n‖μ‖²) — 14 % for welds of 1 here, 4 % for 2, and
-            // under 10⁻⁴ for the shipped bank (≥ 300 welds a filter, ~100 σ per mm).
+            // under 10⁻³ for the shipped bank (≥ 388 welds a filter, 25–190 σ per mm over
+            // the held-out records' levels).
             let delta = match k % 3 {
                 0 => [0.0, 0.0],
                 1 => [2.0, 0.0],
