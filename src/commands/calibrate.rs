@@ -2,12 +2,11 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use weldcheck_assess::calibration::{CalibrateOptions, calibrate};
 
 use crate::error::CliError;
+use crate::progress::Progress;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -39,27 +38,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         .num_threads(args.jobs.unwrap_or(0))
         .build()
         .map_err(|e| CliError::Other(format!("--jobs: {e}")))?;
-    // Hidden automatically when stderr is not a terminal.
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:16} [{bar:40}] {pos}/{len} {elapsed}")
-            .map_err(|e| CliError::Other(e.to_string()))?
-            .progress_chars("=> "),
-    );
-    let phase = Mutex::new(String::new());
-    let progress = |name: &str, done: usize, total: usize| {
-        if let Ok(mut p) = phase.lock() {
-            if *p != name {
-                *p = name.to_string();
-                bar.set_message(name.to_string());
-                bar.set_length(total as u64);
-                bar.set_position(0);
-            }
-        }
-        bar.set_position(done as u64);
-    };
-    let cal = pool.install(|| calibrate(&opts, &progress)).map_err(|e| CliError::Other(e.to_string()))?;
-    bar.finish_and_clear();
+    // A bar on a terminal, a plain line every few seconds in a log.
+    let progress = Progress::new("calibrate", "runs");
+    let report = |name: &str, done: usize, total: usize| progress.set(name, done as u64, total as u64);
+    let cal = pool.install(|| calibrate(&opts, &report)).map_err(|e| CliError::Other(e.to_string()))?;
+    progress.finish();
     weldcheck_record::write_atomic(&args.out, cal.to_json().as_bytes())?;
     if let Some(png) = &args.png {
         let title = format!("weldcheck calibrate: {} solver runs, force limit {} kN", cal.sweep.len(), cal.force_limit_kn);
