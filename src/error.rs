@@ -6,6 +6,8 @@ use std::path::PathBuf;
 pub enum CliError {
     #[error(transparent)]
     Record(#[from] weldcheck_record::RecordError),
+    #[error(transparent)]
+    Refused(#[from] weldcheck_record::Refused),
     #[error("{0}")]
     Usage(String),
     #[error("{path}: {message}")]

@@ -42,7 +42,8 @@ pub fn write_calibration_png(path: &Path, report: &CalibrationReport) -> Result<
 ///
 /// A record file draws to `png` itself (or to `png/<stem>.png` when `png` is an existing
 /// folder); a folder of records draws one picture per record into the folder `png`, made if
-/// absent, named `<stem><suffix>.png`.
+/// absent, named `<stem><suffix>.png` (a `png` ending in `.png` is refused there: it is meant
+/// as a file, and would become a folder of that name).
 #[derive(Debug, Clone)]
 pub struct PngTarget {
     dest: PathBuf,
@@ -57,6 +58,13 @@ impl PngTarget {
     pub fn new(input: &Path, png: &Path, suffix: &'static str, flag: &str) -> Result<PngTarget, CliError> {
         let folder = input.is_dir() || png.is_dir();
         if input.is_dir() {
+            if png.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+                return Err(CliError::Usage(format!(
+                    "{flag} {}: {} is a folder of records, so {flag} must name a folder (one PNG per record), not a .png file",
+                    png.display(),
+                    input.display()
+                )));
+            }
             if png.exists() && !png.is_dir() {
                 return Err(CliError::file(png, format!("{flag}: {} is a folder of records, so {flag} must name a folder (one PNG per record), not a file", input.display())));
             }

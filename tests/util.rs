@@ -61,3 +61,27 @@ pub fn scratch() -> tempfile::TempDir {
 pub fn path_str(p: &Path) -> &str {
     p.to_str().expect("a UTF-8 path")
 }
+
+/// Runs `weldcheck ARGS` and kills it after `limit`: a run that blocks fails the test instead
+/// of hanging it. Also returns how long it took.
+pub fn weldcheck_within(args: &[&str], limit: std::time::Duration) -> (Run, std::time::Duration) {
+    use std::process::Stdio;
+    let started = std::time::Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_weldcheck"))
+        .args(args)
+        .current_dir(repo_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the weldcheck binary runs");
+    while child.try_wait().expect("wait for weldcheck").is_none() {
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("weldcheck's output");
+            panic!("weldcheck {args:?} still running after {limit:?}; stderr:\n{}", String::from_utf8_lossy(&out.stderr));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().expect("weldcheck's output");
+    (Run::from(out), started.elapsed())
+}

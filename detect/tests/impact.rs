@@ -126,7 +126,7 @@ fn field_recordings_do_not_crash() {
         eprintln!("note: {} absent, field test skipped", dir.display());
         return;
     }
-    let files = weldcheck_record::list_records(dir).unwrap();
+    let files = weldcheck_record::list_records(dir).unwrap().records;
     assert!(!files.is_empty());
     for f in files {
         let r = read_record(&f, &ReadOptions::default()).unwrap();

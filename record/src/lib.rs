@@ -55,7 +55,7 @@ pub use limits::{
     MIN_ACCEPTED_SAMPLE_RATE_HZ, MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES,
     SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE, STEP_TOLERANCE,
 };
-pub use list::list_records;
+pub use list::{Listing, NotRegular, Refused, list_records};
 pub use read::{ReadOptions, parse_record, parse_record_bytes, read_record};
 pub use record::Record;
 pub use side::Side;

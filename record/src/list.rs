@@ -1,18 +1,59 @@
 //! Finding the records a path names.
 
+use std::fs::FileType;
 use std::io;
 use std::path::{Path, PathBuf};
 
 use crate::error::RecordError;
 
-/// A file → `[file]` (whatever its extension); a folder → its `*.csv` files (extension ASCII
+/// The records a path names, and the entries that looked like records but are not regular
+/// files (never opened, so a FIFO without a writer cannot block the run).
+#[derive(Debug, Default)]
+pub struct Listing {
+    /// Regular files (or links to them), sorted by path.
+    pub records: Vec<PathBuf>,
+    /// Entries refused, sorted by path: each is one line when displayed.
+    pub refused: Vec<Refused>,
+}
+
+/// A path named as a record (or a folder's `*.csv` entry) that is not a regular file.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: not read: {reason}", shown_path(path))]
+pub struct Refused {
+    pub path: PathBuf,
+    pub reason: NotRegular,
+}
+
+/// Why an entry is not a regular file.
+#[derive(Debug, thiserror::Error)]
+pub enum NotRegular {
+    #[error("a folder, expected a record file")]
+    Folder,
+    #[error("a FIFO (named pipe), expected a regular file")]
+    Fifo,
+    #[error("a {0}, expected a regular file")]
+    Special(&'static str),
+    /// A symbolic link whose target does not exist.
+    #[error("a symbolic link to {}, which does not exist", shown_path(target))]
+    DanglingLink { target: PathBuf },
+    /// A symbolic link that cannot be followed (a loop, or a target that cannot be read).
+    #[error("a symbolic link that cannot be followed: {0}")]
+    BrokenLink(io::Error),
+    /// Not a link, yet its metadata cannot be read.
+    #[error("cannot be examined: {0}")]
+    Unreadable(io::Error),
+}
+
+/// A file → itself (whatever its extension); a folder → its `*.csv` entries (extension ASCII
 /// case-insensitive, not recursive, sorted by path) except a training set's manifest
 /// (`manifest.csv`, `manifest_K_of_N.csv`: the labels `weldcheck generate` writes beside its
-/// records, not a record), so a generated set's folder can be judged as it is.
+/// records, not a record), so a generated set's folder can be judged as it is. A named file or
+/// `*.csv` entry that is not a regular file (a folder, a FIFO, a device, a dangling or looping
+/// symbolic link) goes to [`Listing::refused`] without being opened.
 ///
 /// # Errors
-/// A missing path, an unreadable folder, or a folder without `*.csv` files.
-pub fn list_records(path: &Path) -> Result<Vec<PathBuf>, RecordError> {
+/// A missing path, an unreadable folder, or a folder without `*.csv` entries.
+pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
     let fail = |action, source: io::Error| match source.kind() {
         io::ErrorKind::NotFound => RecordError::NotFound {
             path: path.to_path_buf(),
@@ -25,25 +66,82 @@ pub fn list_records(path: &Path) -> Result<Vec<PathBuf>, RecordError> {
     };
     let meta = std::fs::metadata(path).map_err(|e| fail("read", e))?;
     if !meta.is_dir() {
-        return Ok(vec![path.to_path_buf()]);
+        return Ok(classify_all(vec![path.to_path_buf()]));
     }
-    let mut found = Vec::new();
+    let mut named = Vec::new();
     for entry in std::fs::read_dir(path).map_err(|e| fail("list folder", e))? {
         let entry_path = entry.map_err(|e| fail("list folder", e))?.path();
         let is_csv = entry_path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        if is_csv && entry_path.is_file() && !is_manifest(&entry_path) {
-            found.push(entry_path);
+        if is_csv && !is_manifest(&entry_path) {
+            named.push(entry_path);
         }
     }
-    if found.is_empty() {
+    if named.is_empty() {
         return Err(RecordError::NoRecords {
             path: path.to_path_buf(),
         });
     }
-    found.sort();
-    Ok(found)
+    named.sort();
+    Ok(classify_all(named))
+}
+
+fn classify_all(paths: Vec<PathBuf>) -> Listing {
+    let mut listing = Listing::default();
+    for path in paths {
+        match not_regular(&path) {
+            None => listing.records.push(path),
+            Some(reason) => listing.refused.push(Refused { path, reason }),
+        }
+    }
+    listing
+}
+
+/// Why `path` is not a regular file (after following links), or `None` if it is one. Only
+/// metadata is read: nothing is opened.
+fn not_regular(path: &Path) -> Option<NotRegular> {
+    match std::fs::metadata(path) {
+        Ok(meta) if meta.is_file() => None,
+        Ok(meta) if meta.is_dir() => Some(NotRegular::Folder),
+        Ok(meta) => Some(special(meta.file_type())),
+        Err(e) => Some(match std::fs::read_link(path) {
+            Ok(target) if e.kind() == io::ErrorKind::NotFound => NotRegular::DanglingLink { target },
+            Ok(_) => NotRegular::BrokenLink(e),
+            Err(_) => NotRegular::Unreadable(e),
+        }),
+    }
+}
+
+#[cfg(unix)]
+fn special(t: FileType) -> NotRegular {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_fifo() {
+        NotRegular::Fifo
+    } else if t.is_socket() {
+        NotRegular::Special("socket")
+    } else if t.is_block_device() {
+        NotRegular::Special("block device")
+    } else if t.is_char_device() {
+        NotRegular::Special("character device")
+    } else {
+        NotRegular::Special("special file")
+    }
+}
+
+#[cfg(not(unix))]
+fn special(_: FileType) -> NotRegular {
+    NotRegular::Special("special file")
+}
+
+/// A path as shown in a message: control characters escaped so the message stays one line.
+fn shown_path(path: &Path) -> String {
+    let s = path.display().to_string();
+    if s.contains(char::is_control) {
+        s.escape_debug().to_string()
+    } else {
+        s
+    }
 }
 
 /// `manifest.csv` or `manifest_K_of_N.csv` (K, N decimal).

@@ -21,7 +21,7 @@ pub fn field_dir() -> Option<PathBuf> {
 #[test]
 fn all_field_recordings_read() {
     let Some(dir) = field_dir() else { return };
-    let files = list_records(&dir).unwrap();
+    let files = list_records(&dir).unwrap().records;
     assert_eq!(files.len(), 12, "{files:?}");
     for path in &files {
         let r = read_record(path, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));

@@ -1,6 +1,6 @@
 //! Atomic writing and listing records.
 
-use weldcheck_record::{RecordError, list_records, write_atomic};
+use weldcheck_record::{NotRegular, RecordError, list_records, write_atomic};
 
 use crate::util::*;
 
@@ -61,7 +61,7 @@ fn write_atomic_relative_path() {
 fn list_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = write_file(dir.path(), "one.txt", "x");
-    assert_eq!(list_records(&path).unwrap(), [path]);
+    assert_eq!(list_records(&path).unwrap().records, [path]);
 }
 
 #[test]
@@ -73,12 +73,14 @@ fn list_a_folder_sorted_csv_only() {
     std::fs::create_dir(dir.path().join("sub.csv")).unwrap();
     std::fs::create_dir(dir.path().join("sub")).unwrap();
     write_file(&dir.path().join("sub"), "deep.csv", "x");
-    let got: Vec<String> = list_records(dir.path())
-        .unwrap()
-        .iter()
-        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
+    let listing = list_records(dir.path()).unwrap();
+    let got: Vec<String> = listing.records.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
     assert_eq!(got, ["a.CSV", "b.csv", "d.csv"]);
+    // A folder named like a record is refused, not silently skipped.
+    assert_eq!(listing.refused.len(), 1, "{:?}", listing.refused);
+    assert!(matches!(listing.refused[0].reason, NotRegular::Folder));
+    let msg = listing.refused[0].to_string();
+    assert!(msg.ends_with("sub.csv: not read: a folder, expected a record file"), "{msg}");
 }
 
 #[test]
@@ -89,13 +91,14 @@ fn list_a_generated_set_leaves_its_manifests_out() {
     }
     let got: Vec<String> = list_records(dir.path())
         .unwrap()
+        .records
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
     assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "rec_000000.csv"]);
     // Named as a file, a manifest is read like any file (and rejected by the reader).
     let m = dir.path().join("manifest.csv");
-    assert_eq!(list_records(&m).unwrap(), [m]);
+    assert_eq!(list_records(&m).unwrap().records, [m]);
     // A folder holding only a manifest has no records.
     let only = tempfile::tempdir().unwrap();
     write_file(only.path(), "manifest.csv", "x");
@@ -116,4 +119,41 @@ fn list_a_missing_path() {
     let dir = tempfile::tempdir().unwrap();
     let e = list_records(&dir.path().join("gone")).unwrap_err();
     assert!(matches!(e, RecordError::NotFound { .. }), "{e:?}");
+}
+
+/// Entries named like records that are not regular files are refused with their reason, without
+/// being opened (a FIFO with no writer would block a reader forever); a link to a record is one.
+#[cfg(unix)]
+#[test]
+fn list_refuses_special_entries() {
+    use std::os::unix::fs::symlink;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_file(d, "real.csv", "x");
+    symlink(d.join("real.csv"), d.join("link.csv")).unwrap();
+    symlink(d.join("gone.csv"), d.join("dangling.csv")).unwrap();
+    symlink(d.join("loop_b.csv"), d.join("loop_a.csv")).unwrap();
+    symlink(d.join("loop_a.csv"), d.join("loop_b.csv")).unwrap();
+    let made = std::process::Command::new("mkfifo").arg(d.join("pipe.csv")).status().unwrap();
+    assert!(made.success());
+    let listing = list_records(d).unwrap();
+    let names = |v: Vec<&std::path::Path>| -> Vec<String> { v.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect() };
+    assert_eq!(names(listing.records.iter().map(|p| p.as_path()).collect()), ["link.csv", "real.csv"]);
+    assert_eq!(names(listing.refused.iter().map(|r| r.path.as_path()).collect()), ["dangling.csv", "loop_a.csv", "loop_b.csv", "pipe.csv"]);
+    let r = &listing.refused;
+    assert!(matches!(r[0].reason, NotRegular::DanglingLink { .. }), "{}", r[0]);
+    assert!(r[0].to_string().contains("gone.csv"), "{}", r[0]);
+    assert!(matches!(r[1].reason, NotRegular::BrokenLink(_)), "{}", r[1]);
+    assert!(matches!(r[3].reason, NotRegular::Fifo), "{}", r[3]);
+    for e in r {
+        assert!(!e.to_string().contains('\n'), "{e}");
+    }
+    // Named directly, a FIFO is refused too (a listing of it alone).
+    let fifo = list_records(&d.join("pipe.csv")).unwrap();
+    assert!(fifo.records.is_empty() && matches!(fifo.refused[0].reason, NotRegular::Fifo));
+    // A folder of nothing but refused entries is a listing of refusals, not "no records".
+    let only = tempfile::tempdir().unwrap();
+    symlink(only.path().join("gone.csv"), only.path().join("x.csv")).unwrap();
+    let l = list_records(only.path()).unwrap();
+    assert!(l.records.is_empty() && l.refused.len() == 1);
 }

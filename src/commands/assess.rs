@@ -7,15 +7,19 @@ use rayon::prelude::*;
 use weldcheck_assess::assessment::Status;
 use weldcheck_assess::window::impact_window;
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, shipped_calibration};
-use weldcheck_record::{ReadOptions, Units, list_records, read_record};
+use weldcheck_record::{ReadOptions, Units, read_record};
 
+use crate::commands::Records;
 use crate::error::CliError;
 use crate::report::PngTarget;
 
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record (CSV) or a folder of records.
+    /// A record (CSV) or a folder of records. Exit status: 0 when every weld is within limits,
+    /// 1 when any exceeds, 2 for a usage or input error. For a folder, a record that cannot be
+    /// read (or a `*.csv` entry that is not a regular file) makes it 2 even when another
+    /// exceeds: the run is incomplete. Every exceedance is still printed and counted.
     pub path: PathBuf,
     /// Train speed, km/h (overrides the record's header and speed column).
     #[arg(long, value_name = "KMH")]
@@ -75,7 +79,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     .map_err(|e| CliError::Other(e.to_string()))?;
     let read = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, max_bytes: None };
     let opts = AssessOptions { force_limit_kn: args.force_limit };
-    let files = list_records(&args.path)?;
+    let records = Records::list(&args.path)?;
     let pictures = Pictures {
         record: args.png.as_deref().map(|p| PngTarget::new(&args.path, p, "", "--png")).transpose()?,
         calibration: args
@@ -84,55 +88,76 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .map(|p| PngTarget::new(&args.path, p, ".calibration", "--calibration-png"))
             .transpose()?,
     };
-    if let (Some(a), Some(b)) = (&pictures.record, &pictures.calibration) {
-        if a.path_for(&files[0]) == b.path_for(&files[0]) {
+    if let (Some(a), Some(b), Some(first)) = (&pictures.record, &pictures.calibration, records.files.first()) {
+        if a.path_for(first) == b.path_for(first) {
             return Err(CliError::Usage("--png and --calibration-png name the same file: give each its own".into()));
         }
     }
     let results: Vec<Result<RecordAssessment, CliError>> =
-        files.par_iter().map(|f| assess_file(f, &read, &cal, &opts, &pictures)).collect();
-    let folder = args.path.is_dir();
-    let mut exceeds = 0usize;
-    let mut ok = 0usize;
-    let mut failed = 0usize;
-    let mut first_err = None;
+        records.files.par_iter().map(|f| assess_file(f, &read, &cal, &opts, &pictures)).collect();
+    let mut tally = Tally { failed: records.print_refused(), ..Tally::default() };
     for r in results {
         match r {
             Ok(a) => {
-                if a.status == Status::Exceeds {
-                    exceeds += 1;
-                } else {
-                    ok += 1;
-                }
+                tally.count(&a);
                 if args.json {
                     println!("{}", json_line(&a));
                 } else {
                     print_text(&a);
                 }
             }
-            Err(e) if !folder => return Err(e),
+            Err(e) if !records.folder => return Err(e),
             Err(e) => {
                 eprintln!("weldcheck: error: {e}");
-                failed += 1;
-                first_err.get_or_insert(e);
+                tally.failed += 1;
             }
         }
     }
-    if folder {
-        let summary = format!("{} records: {ok} within limits, {exceeds} exceed, {failed} unreadable", ok + exceeds + failed);
-        if args.json {
-            println!("{}", serde_json::json!({"summary": {"records": ok + exceeds + failed, "ok": ok, "exceeds": exceeds, "errors": failed}}));
+    if records.folder {
+        tally.print(args.json);
+    }
+    Ok(tally.exit_code())
+}
+
+/// What a run found, record by record.
+#[derive(Default)]
+struct Tally {
+    ok: usize,
+    exceeds: usize,
+    /// Records that could not be read or judged, and refused entries.
+    failed: usize,
+}
+
+impl Tally {
+    fn count(&mut self, a: &RecordAssessment) {
+        if a.status == Status::Exceeds {
+            self.exceeds += 1;
         } else {
-            println!("{summary}");
+            self.ok += 1;
         }
     }
-    if exceeds > 0 {
-        return Ok(ExitCode::from(1));
+
+    fn print(&self, json: bool) {
+        let (ok, exceeds, failed) = (self.ok, self.exceeds, self.failed);
+        let records = ok + exceeds + failed;
+        if json {
+            println!("{}", serde_json::json!({"summary": {"records": records, "ok": ok, "exceeds": exceeds, "errors": failed}}));
+        } else {
+            println!("{records} records: {ok} within limits, {exceeds} exceed, {failed} unreadable");
+        }
     }
-    if let Some(e) = first_err {
-        return Err(e);
+
+    /// 2 when any record was not judged (the run is incomplete, whatever the others say), else
+    /// 1 when any exceeds, else 0.
+    fn exit_code(&self) -> ExitCode {
+        if self.failed > 0 {
+            ExitCode::from(2)
+        } else if self.exceeds > 0 {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        }
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 fn assess_file(

@@ -11,9 +11,10 @@ use std::process::ExitCode;
 use rayon::prelude::*;
 use weldcheck_detect::{ImpactOptions, Model, extract_with};
 use weldcheck_assess::shipped_calibration;
-use weldcheck_record::{ReadOptions, Record, Units, list_records, read_record};
+use weldcheck_record::{ReadOptions, Record, Units, read_record};
 use weldcheck_report::Caption;
 
+use crate::commands::Records;
 use crate::error::CliError;
 use crate::report::PngTarget;
 
@@ -28,7 +29,9 @@ const FULL_BAND_RATE_HZ: f64 = 10_000.0;
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record file or a folder of *.csv records.
+    /// A record file or a folder of *.csv records. Exit status 0, or 2 when any record (or a
+    /// folder's `*.csv` entry that is not a regular file) cannot be read: each is one error
+    /// line on stderr, and the other records are still judged.
     path: PathBuf,
     /// Model file (default: the built-in data/synthetic/classifier.json).
     #[arg(long)]
@@ -172,7 +175,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let opts = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, ..ReadOptions::default() };
     let model = load_model(args.model.as_deref())?;
-    let files = list_records(&args.path)?;
+    let records = Records::list(&args.path)?;
     let png = args.png.as_deref().map(|p| PngTarget::new(&args.path, p, "", "--png")).transpose()?;
     // The ABA limit drawn on the pictures: the shipped calibration's.
     let aba_limit = match &png {
@@ -181,14 +184,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .map(|c| Some(c.master_line.aba_limit_ms2).filter(|l| l.is_finite() && *l > 0.0))?,
         None => None,
     };
-    let results: Vec<Result<Verdict, CliError>> = files
+    let results: Vec<Result<Verdict, CliError>> = records
+        .files
         .par_iter()
         .map(|f| match &png {
             Some(target) => judge_and_draw(f, &model, &opts, &target.path_for(f), aba_limit),
             None => judge(f, &model, &opts),
         })
         .collect();
-    let mut failed = 0;
+    let mut failed = records.print_refused();
     for r in results {
         match r {
             Ok(v) if args.json => println!("{}", serde_json::to_string(&v).map_err(|e| CliError::Other(e.to_string()))?),

@@ -1,8 +1,10 @@
 //! The subcommands. Each module owns its clap arguments and its `run`.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use weldcheck_record::{Refused, list_records};
 
 use crate::error::CliError;
 
@@ -48,5 +50,36 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Detect(args) => detect::run(args),
         Command::Train(args) => train::run(args),
         Command::Evaluate(args) => evaluate::run(args),
+    }
+}
+
+/// The records a `detect` or `assess` PATH names.
+pub struct Records {
+    /// The record files to read, sorted.
+    pub files: Vec<PathBuf>,
+    /// A folder's `*.csv` entries that are not regular files (never opened).
+    pub refused: Vec<Refused>,
+    /// PATH is a folder: errors are counted per record instead of ending the run.
+    pub folder: bool,
+}
+
+impl Records {
+    /// Lists PATH. A file that is not a regular file (a FIFO, say) is the error itself.
+    pub fn list(path: &Path) -> Result<Records, CliError> {
+        let listing = list_records(path)?;
+        let folder = path.is_dir();
+        let mut refused = listing.refused;
+        if !folder && !refused.is_empty() {
+            return Err(refused.swap_remove(0).into());
+        }
+        Ok(Records { files: listing.records, refused, folder })
+    }
+
+    /// Prints each refused entry as one error line; returns how many there were.
+    pub fn print_refused(&self) -> usize {
+        for r in &self.refused {
+            eprintln!("weldcheck: error: {r}");
+        }
+        self.refused.len()
     }
 }

@@ -1,0 +1,105 @@
+//! `assess` and `detect` on a folder: each error once, an unreadable record wins the exit code,
+//! entries that are not regular files are refused (never opened), and picture folders.
+
+use std::path::Path;
+use std::time::Duration;
+
+use crate::util::{path_str, repo_root, scratch, weldcheck, weldcheck_within};
+
+const EXAMPLE: &str = "data/synthetic/example_weld.csv";
+
+/// `a.csv`: the example (exceeds 170 kN); `b.csv`: unreadable.
+fn good_and_bad(dir: &Path) {
+    std::fs::copy(repo_root().join(EXAMPLE), dir.join("a.csv")).unwrap();
+    std::fs::write(dir.join("b.csv"), "time_s,aba_left,aba_right\n0.0,1.0,oops\n").unwrap();
+}
+
+#[test]
+fn assess_folder_prints_each_error_once() {
+    let d = scratch();
+    good_and_bad(d.path());
+    // Within limits (a limit no weld reaches): the unreadable record alone decides.
+    let r = weldcheck(&["assess", path_str(d.path()), "--force-limit", "5000"]).expect_code(2);
+    assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
+    assert!(r.stdout.contains("2 records: 1 within limits, 0 exceed, 1 unreadable"), "{}", r.stdout);
+}
+
+#[test]
+fn assess_folder_unreadable_record_wins_over_an_exceedance() {
+    let d = scratch();
+    good_and_bad(d.path());
+    let r = weldcheck(&["assess", path_str(d.path()), "--json"]).expect_code(2);
+    assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
+    let lines: Vec<serde_json::Value> = r.stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2, "{}", r.stdout);
+    assert_eq!(lines[0]["status"], "exceeds", "the exceedance is still printed");
+    assert_eq!(lines[1]["summary"]["exceeds"], 1);
+    assert_eq!(lines[1]["summary"]["errors"], 1);
+}
+
+#[test]
+fn detect_folder_prints_each_error_once_with_exit_2() {
+    let d = scratch();
+    good_and_bad(d.path());
+    let r = weldcheck(&["detect", path_str(d.path()), "--json"]).expect_code(2);
+    assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
+    assert_eq!(r.stdout.lines().count(), 1, "{}", r.stdout);
+}
+
+/// `*.csv` entries that are not regular files: each refused on one line naming it and why,
+/// never opened (the FIFO has no writer: opening it would block), the rest judged, exit 2.
+#[cfg(unix)]
+#[test]
+fn special_entries_are_refused_one_line_each() {
+    use std::os::unix::fs::symlink;
+    let d = scratch();
+    let dir = d.path();
+    std::fs::copy(repo_root().join(EXAMPLE), dir.join("a.csv")).unwrap();
+    symlink(dir.join("gone.csv"), dir.join("dangling.csv")).unwrap();
+    symlink(dir.join("loop.csv"), dir.join("loop.csv")).unwrap();
+    assert!(std::process::Command::new("mkfifo").arg(dir.join("pipe.csv")).status().unwrap().success());
+    std::fs::create_dir(dir.join("x.csv")).unwrap();
+    let expected = [
+        ("dangling.csv", "symbolic link to"),
+        ("loop.csv", "symbolic link that cannot be followed"),
+        ("pipe.csv", "FIFO"),
+        ("x.csv", "a folder"),
+    ];
+    for cmd in ["assess", "detect"] {
+        let (r, took) = weldcheck_within(&[cmd, path_str(dir), "--json"], Duration::from_secs(60));
+        let r = r.expect_code(2);
+        let lines: Vec<&str> = r.stderr.lines().collect();
+        assert_eq!(lines.len(), expected.len(), "{cmd}: {}", r.stderr);
+        for (line, (name, why)) in lines.iter().zip(expected) {
+            assert!(line.contains(name) && line.contains(why), "{cmd}: {line}");
+        }
+        assert!(r.stdout.lines().next().unwrap().contains("a.csv"), "{cmd}: {}", r.stdout);
+        eprintln!("{cmd} on the folder: {took:?}");
+    }
+    let r = weldcheck(&["assess", path_str(dir)]).expect_code(2);
+    assert!(r.stdout.contains("5 records: 0 within limits, 1 exceed, 4 unreadable"), "{}", r.stdout);
+    // Named directly, the FIFO is one refusal at once.
+    for cmd in ["assess", "detect"] {
+        let (r, took) = weldcheck_within(&[cmd, path_str(&dir.join("pipe.csv"))], Duration::from_secs(10));
+        assert!(r.expect_code(2).one_line_error().contains("pipe.csv: not read: a FIFO"));
+        assert!(took < Duration::from_secs(2), "{cmd}: {took:?}");
+    }
+}
+
+/// For a folder of records, a picture flag ending in `.png` is a file name where a folder is
+/// expected: refused before any work, nothing made.
+#[test]
+fn folder_run_refuses_a_png_file_name() {
+    let d = scratch();
+    let records = d.path().join("records");
+    std::fs::create_dir(&records).unwrap();
+    std::fs::copy(repo_root().join(EXAMPLE), records.join("a.csv")).unwrap();
+    let png = d.path().join("report.png");
+    for (cmd, flag) in [("assess", "--png"), ("assess", "--calibration-png"), ("detect", "--png")] {
+        let r = weldcheck(&[cmd, path_str(&records), flag, path_str(&png)]).expect_code(2);
+        let line = r.one_line_error();
+        assert!(line.contains(flag) && line.contains("report.png") && line.contains("must name a folder"), "{line}");
+        assert!(r.stdout.is_empty(), "{}", r.stdout);
+        assert!(!png.exists(), "{cmd} {flag} made {}", png.display());
+    }
+}
