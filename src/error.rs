@@ -8,6 +8,8 @@ pub enum CliError {
     Record(#[from] weldcheck_record::RecordError),
     #[error(transparent)]
     Refused(#[from] weldcheck_record::Refused),
+    #[error(transparent)]
+    Set(#[from] crate::commands::generate::SetError),
     #[error("{0}")]
     Usage(String),
     #[error("{path}: {message}")]

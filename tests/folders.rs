@@ -35,6 +35,9 @@ fn assess_folder_unreadable_record_wins_over_an_exceedance() {
     assert_eq!(lines[0]["status"], "exceeds", "the exceedance is still printed");
     assert_eq!(lines[1]["summary"]["exceeds"], 1);
     assert_eq!(lines[1]["summary"]["errors"], 1);
+    // Said where a user looks.
+    let help = weldcheck(&["assess", "--help"]).expect_code(0).stdout;
+    assert!(help.contains("makes it 2 even when another") && help.contains("exceeds: the run is incomplete"), "{help}");
 }
 
 #[test]

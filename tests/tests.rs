@@ -7,3 +7,4 @@ mod assess;
 mod detect;
 mod report;
 mod folders;
+mod generate;

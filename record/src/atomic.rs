@@ -57,3 +57,30 @@ fn create_temp(dir: &Path, file_name: &str) -> io::Result<(PathBuf, fs::File)> {
         }
     }
 }
+
+/// The file a temporary file of [`write_atomic`] was to become: `.rec_000001.csv.4242.0.tmp` →
+/// `rec_000001.csv`; `None` for any other name. A killed writer leaves such files behind.
+pub fn temp_target(file_name: &str) -> Option<&str> {
+    let inner = file_name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = inner.rsplitn(3, '.');
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let (n, pid, name) = (parts.next()?, parts.next()?, parts.next()?);
+    (digits(n) && digits(pid) && !name.is_empty()).then_some(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temp_names_give_their_target() {
+        let dir = std::env::temp_dir();
+        let (tmp, _file) = create_temp(&dir, "rec_000001.csv").unwrap();
+        let name = tmp.file_name().unwrap().to_str().unwrap().to_string();
+        let _ = fs::remove_file(&tmp);
+        assert_eq!(temp_target(&name), Some("rec_000001.csv"));
+        for other in ["rec_000001.csv", ".rec.csv.tmp", ".x.12.tmp", ".x.a.1.tmp", "..1.2.tmp", "x.1.2.tmp"] {
+            assert_eq!(temp_target(other), None, "{other}");
+        }
+    }
+}

@@ -48,7 +48,7 @@ mod timebase;
 mod units;
 mod write;
 
-pub use atomic::write_atomic;
+pub use atomic::{temp_target, write_atomic};
 pub use error::{Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ, MAX_STEP_RATIO,

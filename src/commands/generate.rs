@@ -9,6 +9,14 @@
 //! `manifest_*_of_*.csv` there. For one file:
 //! `(head -n1 manifest_0_of_N.csv; tail -q -n+2 manifest_*_of_N.csv | sort) > manifest.csv`
 //! (rows start with `rec_<index>.csv`, so a text sort is index order).
+//!
+//! A folder holds one set, described by `set.json` (see [`folder`]): a run of another set is
+//! refused unless `--replace`; a run of the same set (a killed run resumed, or repeated)
+//! remakes its records as before, byte for byte.
+
+mod folder;
+
+pub use folder::SetError;
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -63,6 +71,10 @@ pub struct Args {
     /// the same as without it: the same cases on exactly the base system.
     #[arg(long)]
     fixed_system: bool,
+    /// Remove the set the output folder holds (its records, manifests and set.json, nothing
+    /// else) when it is another set than this run's. Without it such a folder is refused.
+    #[arg(long)]
+    replace: bool,
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
@@ -179,6 +191,17 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         None => RunParams::default(),
     };
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::file(&args.out, format!("cannot create folder: {e}")))?;
+    let info = folder::SetInfo {
+        generator: format!("weldcheck {}", env!("CARGO_PKG_VERSION")),
+        seed: args.seed,
+        count: args.count,
+        shards: n,
+        fast: args.fast,
+        fixed_system: args.fixed_system,
+        base: serde_json::to_value(&base).map_err(SetError::Describe)?,
+    };
+    // Held until the manifest is written.
+    let _claimed = folder::claim(&args.out, &info, k, args.replace)?;
     let indices: Vec<u64> = (k..args.count).step_by(n as usize).collect();
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(indices.len() as u64);
