@@ -88,6 +88,21 @@ fn two_sets_started_at_once_into_one_folder_never_mix() {
     assert_whole_set(&out, winner, 4);
 }
 
+/// Shards of one set may be made at once into one folder (a job array).
+#[test]
+fn shards_of_one_set_run_at_once_into_one_folder() {
+    let d = crate::util::scratch();
+    let out = d.path().join("set");
+    let runs = [spawn(&generate(&out, "7", "4", &["--shard", "0/2"])), spawn(&generate(&out, "7", "4", &["--shard", "1/2"]))];
+    for c in runs {
+        let o = c.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let rows = |k: u64| std::fs::read_to_string(out.join(format!("manifest_{k}_of_2.csv"))).unwrap().lines().count() - 1;
+    assert_eq!((rows(0), rows(1)), (2, 2));
+    assert_eq!(names(&out).iter().filter(|n| n.starts_with("rec_")).count(), 4);
+}
+
 /// While a run holds the folder (stopped here, so that it surely does), the same shard, another
 /// set and a `--replace` are refused at once; killed, it leaves temporary files that the next
 /// run of the set removes as it remakes the set.
