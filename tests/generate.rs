@@ -114,7 +114,13 @@ fn a_busy_folder_is_refused_and_a_killed_run_is_resumed() {
     let args = generate(&out, "7", "4", &[]);
     let mut first = spawn(&args);
     let started = Instant::now();
-    while !out.join("set.json").exists() {
+    // Claimed: set.json written and the short claim lock released (the run holds only its
+    // shard's lock from then on).
+    let claimed = || {
+        out.join("set.json").exists()
+            && std::fs::File::open(out.join(".weldcheck-generate.lock")).is_ok_and(|f| f.try_lock().is_ok())
+    };
+    while !claimed() {
         assert!(started.elapsed() < Duration::from_secs(30), "the first run never claimed the folder");
         std::thread::sleep(Duration::from_millis(2));
     }
