@@ -6,6 +6,10 @@ use std::path::PathBuf;
 pub enum CliError {
     #[error(transparent)]
     Record(#[from] weldcheck_record::RecordError),
+    #[error(transparent)]
+    Refused(#[from] weldcheck_record::Refused),
+    #[error(transparent)]
+    Set(#[from] crate::commands::generate::SetError),
     #[error("{0}")]
     Usage(String),
     #[error("{path}: {message}")]

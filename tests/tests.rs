@@ -6,3 +6,5 @@ mod simulate;
 mod assess;
 mod detect;
 mod report;
+mod folders;
+mod generate;

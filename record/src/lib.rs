@@ -48,14 +48,14 @@ mod timebase;
 mod units;
 mod write;
 
-pub use atomic::write_atomic;
+pub use atomic::{temp_target, write_atomic};
 pub use error::{Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ, MAX_STEP_RATIO,
     MIN_ACCEPTED_SAMPLE_RATE_HZ, MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES,
     SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE, STEP_TOLERANCE,
 };
-pub use list::list_records;
+pub use list::{Listing, NotRegular, Refused, list_records};
 pub use read::{ReadOptions, parse_record, parse_record_bytes, read_record};
 pub use record::Record;
 pub use side::Side;
