@@ -110,6 +110,13 @@ impl Progress {
         }
     }
 
+    /// Ends without a closing line (the command failed: its error is the last word).
+    pub fn abandon(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+
     fn close(&self, p: &Phase) {
         if self.bar.is_none() && p.total > 0 {
             eprintln!("{}", self.line(p, Instant::now()));

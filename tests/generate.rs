@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{Run, path_str, weldcheck};
+use crate::util::{Run, path_str, scratch, weldcheck, weldcheck_env};
 
 fn generate(out: &Path, seed: &str, count: &str, extra: &[&str]) -> Vec<String> {
     let mut args: Vec<String> = ["generate", "--count", count, "--seed", seed, "--fast", "--out", path_str(out)].map(String::from).to_vec();
@@ -178,4 +178,23 @@ fn another_set_is_refused_unless_replace_and_the_same_set_is_remade() {
     weldcheck(&generate(&old, "7", "1", &["--replace"]).iter().map(String::as_str).collect::<Vec<_>>()).expect_code(0);
     assert!(!old.join("manifest_0_of_4.csv").exists());
     assert_whole_set(&old, 7, 1);
+}
+
+#[test]
+fn progress_is_plain_lines_when_stderr_is_a_log() {
+    let dir = scratch();
+    let out = dir.path().join("p");
+    let run = weldcheck_env(
+        &["generate", "--count", "6", "--seed", "5", "--fast", "--out", path_str(&out)],
+        &[("WELDCHECK_PROGRESS_SECS", "0")],
+    )
+    .expect_code(0);
+    let lines: Vec<&str> = run.stderr.lines().collect();
+    // One line a record (the interval is 0) and the closing line, each with count, rate and time.
+    assert!(lines.len() >= 6, "{}", run.stderr);
+    for l in &lines {
+        assert!(l.starts_with("generate: ") && l.contains("/6 records (") && l.contains("records/s"), "{l}");
+    }
+    assert!(lines.last().is_some_and(|l| l.contains("6/6 records (100.0 %)") && l.contains("done in")), "{}", run.stderr);
+    assert!(!run.stderr.contains('\r'), "no terminal control in a log: {:?}", run.stderr);
 }

@@ -35,8 +35,14 @@ impl Run {
 
 /// Runs `weldcheck ARGS` from the repository root.
 pub fn weldcheck(args: &[&str]) -> Run {
+    weldcheck_env(args, &[])
+}
+
+/// Runs `weldcheck ARGS` with extra environment variables.
+pub fn weldcheck_env(args: &[&str], env: &[(&str, &str)]) -> Run {
     let out = Command::new(env!("CARGO_BIN_EXE_weldcheck"))
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(repo_root())
         .output()
         .expect("the weldcheck binary runs");

@@ -19,7 +19,6 @@ mod folder;
 pub use folder::SetError;
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +30,7 @@ use weldcheck_solver::params::{ContactModel, Profile};
 use weldcheck_solver::{RunParams, simulate};
 
 use crate::error::CliError;
+use crate::progress::Progress;
 
 /// The manifest's columns, in order.
 pub const MANIFEST_HEADER: &str = "file,class,side,left_delta_mm,right_delta_mm,left_lambda_m,right_lambda_m,speed_kmh,max_force_left_kn,max_force_right_kn";
@@ -203,16 +203,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // Held until the manifest is written.
     let _claimed = folder::claim(&args.out, &info, k, args.replace)?;
     let indices: Vec<u64> = (k..args.count).step_by(n as usize).collect();
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(indices.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} records ({per_sec}, eta {eta})")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    // A bar on a terminal, a plain line every few seconds in a log (a job array's task).
+    let progress = Progress::new("generate", "records");
+    progress.phase("", indices.len() as u64);
     let stop = AtomicBool::new(false);
     let started = std::time::Instant::now();
     // After a failure the remaining records are skipped (None); the failure itself is reported.
@@ -226,11 +219,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             if r.is_err() {
                 stop.store(true, Ordering::Relaxed);
             }
-            bar.inc(1);
+            progress.inc();
             Some(r)
         })
         .collect();
-    bar.finish_and_clear();
+    if stop.load(Ordering::Relaxed) {
+        progress.abandon();
+    } else {
+        progress.finish();
+    }
     let mut text = String::from(MANIFEST_HEADER);
     text.push('\n');
     for row in rows.into_iter().flatten() {
