@@ -34,9 +34,10 @@ pub fn zhai_spectral_radius(omega_h: f64, zeta: f64) -> f64 {
     m.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max)
 }
 
-/// Largest Ω = ω·h (by bisection) at which the method stays stable for damping ratio ζ.
+/// Largest Ω = ω·h (by bisection) at which the method stays stable for damping ratio ζ. The
+/// search starts from Ω = 0 (always stable): a heavily damped mode (ζ ≫ 1) needs Ω ≈ 1/ζ.
 fn critical_omega_h(zeta: f64) -> f64 {
-    let (mut lo, mut hi) = (1e-3, 4.0);
+    let (mut lo, mut hi) = (0.0, 4.0);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
         if zhai_spectral_radius(mid, zeta) <= 1.0 + 1e-9 { lo = mid } else { hi = mid }
@@ -49,7 +50,11 @@ const STABILITY_SAFETY: f64 = 0.9;
 
 /// Largest stable step, s, for a system whose frequencies are at most `omega_max` (rad/s) and
 /// whose damping rates (c/m) are at most `rate_max` (1/s): the worst mode is taken to have both.
+/// A bound that is not a finite number (a dof without mass) gives 0: no step is stable.
 pub fn zhai_stable_step(omega_max: f64, rate_max: f64) -> f64 {
+    if !(omega_max.is_finite() && rate_max.is_finite() && omega_max > 0.0) {
+        return 0.0;
+    }
     let zeta = rate_max / (2.0 * omega_max);
     STABILITY_SAFETY * critical_omega_h(zeta) / omega_max
 }
@@ -124,6 +129,16 @@ mod tests {
     #[test]
     fn damping_lowers_the_limit() {
         assert!(critical_omega_h(0.2) < critical_omega_h(0.05));
+    }
+
+    #[test]
+    fn heavily_damped_limit_is_found_below_the_old_search_floor() {
+        // ζ = 10⁶ (a near-massless body on a damper): stable only to Ω of order 1/ζ.
+        let zeta = 1e6;
+        let c = critical_omega_h(zeta);
+        assert!(c > 0.0 && c < 1e-5, "{c}");
+        assert!(zhai_spectral_radius(c, zeta) <= 1.0 + 1e-9);
+        assert!(zhai_spectral_radius(2.0 * c, zeta) > 1.0);
     }
 
     #[test]

@@ -21,8 +21,8 @@ pub struct WheelsetLayout {
     pub rim: [Combo; 2],
     /// Axle-box vertical displacement (where the ABA is read), per side.
     pub axle_box: [Combo; 2],
-    /// Sprung-mass dof, per side.
-    pub sprung: [usize; 2],
+    /// Sprung-mass dof, per side; `None` for a bare wheelset (`vehicle.sprung_mass_kg = 0`).
+    pub sprung: Option<[usize; 2]>,
     /// Mass of one wheel, kg, and of the axle, kg (from the mass budget).
     pub wheel_mass_kg: f64,
     pub axle_mass_kg: f64,
@@ -146,11 +146,19 @@ fn layout(p: &RunParams) -> Result<Layout, String> {
 }
 
 /// Builds the wheelset and the sprung masses into the model after the track.
+///
+/// A zero sprung mass is a bare wheelset: a massless body on the suspension carries no load, so
+/// its spring and damper never pull (k·d + c·ḋ = 0 keeps d at 0) and both are left out. A dof of
+/// zero mass would instead stand still (its inverse mass is 0) and its Gershgorin bound is
+/// infinite.
 pub fn build(p: &RunParams, model: &mut Model) -> Result<WheelsetLayout, String> {
     let l = layout(p)?;
     let first_dof = model.len();
     let (rim, axle_box) = if p.vehicle.elastic { build_elastic(p, &l, model) } else { build_rigid(&l, model) };
     let v = &p.vehicle;
+    if v.sprung_mass_kg == 0.0 {
+        return Ok(WheelsetLayout { rim, axle_box, sprung: None, wheel_mass_kg: l.wheel_mass, axle_mass_kg: l.axle_mass, first_dof });
+    }
     let mut sprung = [0; 2];
     for side in 0..2 {
         let m = 0.5 * v.sprung_mass_kg;
@@ -163,7 +171,7 @@ pub fn build(p: &RunParams, model: &mut Model) -> Result<WheelsetLayout, String>
         model.add_link(combo, v.suspension_stiffness_n_per_m, v.suspension_damping_ns_per_m);
         sprung[side] = d;
     }
-    Ok(WheelsetLayout { rim, axle_box, sprung, wheel_mass_kg: l.wheel_mass, axle_mass_kg: l.axle_mass, first_dof })
+    Ok(WheelsetLayout { rim, axle_box, sprung: Some(sprung), wheel_mass_kg: l.wheel_mass, axle_mass_kg: l.axle_mass, first_dof })
 }
 
 fn build_elastic(p: &RunParams, l: &Layout, model: &mut Model) -> ([Combo; 2], [Combo; 2]) {
@@ -253,7 +261,7 @@ mod tests {
             let mut m = Model::default();
             let w = build(&p, &mut m).unwrap();
             // Gravity loads the translational masses only.
-            let total: f64 = m.load[..w.sprung[0]].iter().map(|f| -f / GRAVITY).sum();
+            let total: f64 = m.load[..w.sprung.unwrap()[0]].iter().map(|f| -f / GRAVITY).sum();
             assert!((total - p.vehicle.wheelset_mass_kg).abs() < 1e-6, "{total}");
             assert!(w.wheel_mass_kg > 200.0 && w.wheel_mass_kg < 400.0, "{}", w.wheel_mass_kg);
         }

@@ -145,6 +145,39 @@ fn rigid_wheelset_acceleration_is_the_force_balance() {
     assert!(rel(sim.summary.left.max_down_aba, fall) < 0.02, "{} vs {fall}", sim.summary.left.max_down_aba);
 }
 
+#[test]
+fn bare_wheelset_zero_sprung_mass_carries_its_own_weight_and_balances_exactly() {
+    // A zero sprung mass is a legitimate limit: the wheelset alone on the rails.
+    let mut p = welds(0.2, 0.2, 300.0);
+    p.vehicle.sprung_mass_kg = 0.0;
+    let mw = p.vehicle.wheelset_mass_kg;
+    let valid = p.clone().validate().unwrap();
+    let st = System::new(&valid).unwrap().static_state().unwrap();
+    for side in 0..2 {
+        assert!(rel(st.force_n[side], mw * GRAVITY / 2.0) < 1e-9, "{} N", st.force_n[side]);
+    }
+    let started = std::time::Instant::now();
+    let elastic = run(p.clone());
+    assert!(started.elapsed().as_secs_f64() < 5.0, "a bare wheelset runs like a loaded one");
+    assert!(rel(elastic.static_force_n[0], mw * GRAVITY / 2.0) < 1e-9);
+    assert!(elastic.summary.left.max_force_kn > mw * GRAVITY / 2.0 * 1e-3, "the weld still hits");
+
+    // Rigid: nothing but the contacts and gravity act, so Mw·z̈ = F_L + F_R − Mw·g at every
+    // sample, and the wheelset falls at g when the wheels lift off.
+    p.vehicle.elastic = false;
+    let sim = run(p);
+    let mut worst: f64 = 0.0;
+    for i in 0..sim.time_s.len() {
+        let heave = 0.5 * (sim.aba[0][i] + sim.aba[1][i]);
+        let balance = (sim.force_n[0][i] + sim.force_n[1][i]) / mw - GRAVITY;
+        worst = worst.max((heave - balance).abs());
+    }
+    assert!(worst < 1e-3, "heave acceleration differs from the force balance by {worst} m/s²");
+    if sim.summary.left.min_force_kn == 0.0 {
+        assert!(rel(sim.summary.left.max_down_aba, GRAVITY) < 0.02, "{}", sim.summary.left.max_down_aba);
+    }
+}
+
 /// Deflection under a static point load on an elastically supported Euler beam:
 /// w = P·β/(2k), β = (k/(4EI))^(1/4) (Hetényi), with k the fastener stiffness per metre.
 #[test]
