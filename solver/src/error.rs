@@ -7,6 +7,9 @@ pub enum ParamError {
     OutOfRange { name: String, unit: String, value: f64, lo: f64, hi: f64 },
     #[error("parameter {name}: {why}")]
     Profile { name: String, why: String },
+    /// A run past the work or memory limits of [`crate::work`].
+    #[error("run refused: {why}")]
+    TooMuchWork { why: String },
 }
 
 /// Anything that stops a run.

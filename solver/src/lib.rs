@@ -26,8 +26,10 @@ pub mod simd;
 pub mod system;
 pub mod track;
 pub mod wheelset;
+pub mod work;
 
 pub use error::{ParamError, SolverError};
 pub use output::{SideSummary, Summary};
 pub use params::{RunParams, ValidParams};
 pub use run::{Simulation, simulate};
+pub use work::{Work, estimate};

@@ -330,6 +330,11 @@ impl Default for Numerics {
     }
 }
 
+/// Farthest a roughness profile may reach from the weld centre, m: the longest rail the ranges
+/// allow (a 20 m pass end plus a 100 m margin). Roughness is only read along the wheel's path, so
+/// a longer table is an input mistake.
+pub const MAX_PROFILE_REACH_M: f64 = 120.0;
+
 /// Parameters that passed [`RunParams::validate`]: the only way into the solver.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ValidParams(RunParams);
@@ -357,7 +362,8 @@ fn check(name: &str, unit: &str, value: f64, lo: f64, hi: f64) -> Result<(), Par
 }
 
 impl Profile {
-    fn validate(&self, name: &str) -> Result<(), ParamError> {
+    /// Checks the table, with every position (from the weld centre, m) within `span_m`.
+    fn validate(&self, name: &str, span_m: (f64, f64)) -> Result<(), ParamError> {
         let bad = |why: String| Err(ParamError::Profile { name: name.to_string(), why });
         if self.position_m.len() != self.height_mm.len() {
             return bad(format!(
@@ -376,6 +382,14 @@ impl Profile {
             if h.abs() > 5.0 {
                 return bad(format!("point {}: height {h} mm is outside ±5 mm", i + 1));
             }
+            if x < span_m.0 || x > span_m.1 {
+                return bad(format!(
+                    "point {}: position {x} m is off the rail, expected {} to {} m from the weld centre",
+                    i + 1,
+                    span_m.0,
+                    span_m.1
+                ));
+            }
             if i > 0 && x <= self.position_m[i - 1] {
                 return bad(format!("positions must increase (point {} at {x} m)", i + 1));
             }
@@ -389,20 +403,26 @@ impl RunParams {
     pub fn validate(self) -> Result<ValidParams, ParamError> {
         let p = &self;
         check("speed_kmh", "km/h", p.speed_kmh, 10.0, 500.0)?;
-        for (side, rail) in [("left", &p.left), ("right", &p.right)] {
-            check(&format!("{side}.weld_mm"), "mm", rail.weld_mm, -2.0, 2.0)?;
-            check(&format!("{side}.wavelength_m"), "m", rail.wavelength_m, 0.02, 2.0)?;
-            if let Some(m) = &rail.measured {
-                m.validate(&format!("{side}.measured"))?;
-            }
-            if let Some(r) = &rail.roughness {
-                r.validate(&format!("{side}.roughness"))?;
-            }
-        }
         let half_bay = p.track.seat_spacing_m / 2.0;
         check("weld_position_m", "m", p.weld_position_m, -half_bay, half_bay)?;
         check("start_before_weld_m", "m", p.start_before_weld_m, 0.3, 20.0)?;
         check("end_after_weld_m", "m", p.end_after_weld_m, 0.0, 20.0)?;
+        check("numerics.track_margin_m", "m", p.numerics.track_margin_m, 1.0, 100.0)?;
+        // A measured weld's reach sets the fine mesh and the rail's length: it must lie on the
+        // rail the pass models (start_before_weld_m or end_after_weld_m, plus the margin).
+        let margin = p.numerics.track_margin_m;
+        let rail_span_m = (-(p.start_before_weld_m + margin), p.end_after_weld_m + margin);
+        let roughness_span_m = (-MAX_PROFILE_REACH_M, MAX_PROFILE_REACH_M);
+        for (side, rail) in [("left", &p.left), ("right", &p.right)] {
+            check(&format!("{side}.weld_mm"), "mm", rail.weld_mm, -2.0, 2.0)?;
+            check(&format!("{side}.wavelength_m"), "m", rail.wavelength_m, 0.02, 2.0)?;
+            if let Some(m) = &rail.measured {
+                m.validate(&format!("{side}.measured (on a rail of start_before_weld_m, end_after_weld_m and numerics.track_margin_m)"), rail_span_m)?;
+            }
+            if let Some(r) = &rail.roughness {
+                r.validate(&format!("{side}.roughness"), roughness_span_m)?;
+            }
+        }
 
         let v = &p.vehicle;
         check("vehicle.sprung_mass_kg", "kg", v.sprung_mass_kg, 0.0, 40_000.0)?;
@@ -474,7 +494,6 @@ impl RunParams {
             check("numerics.dt_s", "s", dt, 1e-8, 1e-4)?;
         }
         check("numerics.element_length_m", "m", n.element_length_m, 0.002, 0.13)?;
-        check("numerics.track_margin_m", "m", n.track_margin_m, 1.0, 100.0)?;
         check("numerics.sample_rate_hz", "Hz", n.sample_rate_hz, 1000.0, 200_000.0)?;
         Ok(ValidParams(self))
     }
@@ -525,6 +544,23 @@ mod tests {
         assert_eq!(partial.speed_kmh, 250.0);
         assert_eq!(partial.left.weld_mm, 0.3);
         assert_eq!(partial.right.weld_mm, 0.0);
+    }
+
+    #[test]
+    fn profile_positions_stay_on_the_modelled_rail() {
+        // The default rail runs 1.8 + 3 m before the weld centre and 0.5 + 3 m after it.
+        let mut p = RunParams::default();
+        p.left.measured = Some(Profile { position_m: vec![-1e6, 0.0, 1e6], height_mm: vec![0.0, 0.3, 0.0] });
+        let msg = p.clone().validate().unwrap_err().to_string();
+        assert!(msg.contains("left.measured") && msg.contains("-4.8 to 3.5 m"), "{msg}");
+        p.left.measured = Some(Profile { position_m: vec![-4.8, 0.0, 3.5], height_mm: vec![0.0, 0.3, 0.0] });
+        p.clone().validate().unwrap();
+        // Roughness is read along the path only: bounded by the longest rail the ranges allow.
+        p.right.roughness = Some(Profile { position_m: vec![-120.0, 120.0], height_mm: vec![0.0, 0.0] });
+        p.clone().validate().unwrap();
+        p.right.roughness = Some(Profile { position_m: vec![0.0, 121.0], height_mm: vec![0.0, 0.0] });
+        let msg = p.validate().unwrap_err().to_string();
+        assert!(msg.contains("right.roughness") && msg.contains("point 2") && msg.contains("-120 to 120 m"), "{msg}");
     }
 
     #[test]

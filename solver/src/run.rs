@@ -4,11 +4,12 @@ use std::time::Instant;
 
 use weldcheck_record::Record;
 
-use crate::error::{ParamError, SolverError};
+use crate::error::SolverError;
 use crate::integrate;
 use crate::output::{SideSummary, Summary, decimate};
 use crate::params::ValidParams;
 use crate::system::System;
+use crate::work::Work;
 
 /// The result of one pass.
 #[derive(Clone, Debug)]
@@ -31,30 +32,13 @@ pub struct Simulation {
 pub fn simulate(p: &ValidParams) -> Result<Simulation, SolverError> {
     let started = Instant::now();
     let sys = System::new(p)?;
+    // Refused before anything is solved when it would run too long or too large.
+    let work = Work::of(&sys, p)?;
+    work.check()?;
     let st = sys.static_state()?;
-    let stable = sys.stable_step(st.force_n);
-    let cap = match p.numerics.dt_s {
-        Some(dt) if dt > stable => {
-            return Err(ParamError::OutOfRange {
-                name: "numerics.dt_s".into(),
-                unit: "s".into(),
-                value: dt,
-                lo: 1e-8,
-                hi: stable,
-            }
-            .into());
-        }
-        Some(dt) => dt,
-        None => stable,
-    };
-    // The step divides the output period, so decimation is by a whole factor.
+    let (h, factor) = (work.step_s, work.factor as usize);
     let period = 1.0 / p.numerics.sample_rate_hz;
-    let factor = (period / cap - 1e-9).ceil().max(1.0) as usize;
-    let h = period / factor as f64;
-    let duration = (p.start_before_weld_m + p.end_after_weld_m) / p.speed_ms();
-    let outputs = (duration / period).ceil() as usize;
-    let steps = outputs * factor;
-    let hist = integrate::run(&sys, st.x, h, steps)?;
+    let hist = integrate::run(&sys, st.x, h, work.steps as usize)?;
 
     let aba = [decimate(&hist.aba[0], factor), decimate(&hist.aba[1], factor)];
     let force_n = [decimate(&hist.force_n[0], factor), decimate(&hist.force_n[1], factor)];

@@ -13,6 +13,9 @@ use crate::params::ValidParams;
 use crate::track::{self, Path, TrackLayout};
 use crate::wheelset::{self, WheelsetLayout};
 
+/// The factorised static system of the wheelset.
+type WheelsetLu = nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
 /// Everything a run integrates.
 pub struct System {
     pub model: Model,
@@ -119,24 +122,13 @@ impl System {
         cs
     }
 
-    /// Static equilibrium under gravity and the sprung load with the wheels at the start.
-    ///
-    /// The wheelset with its sprung masses is a free body on two contacts, so the contact forces
-    /// follow from its equilibrium alone; the track deflects under them (one banded solve), the
-    /// Hertz law gives the compressions, and the wheelset takes the position that fits (one
-    /// constrained solve). Nothing is rung out.
-    pub fn static_state(&self) -> Result<StaticState, SolverError> {
-        let n = self.len();
-        let nt = self.track.n_dofs;
-        let x0 = self.wheel_x(0.0);
-        let mut x = vec![0.0; n];
-
-        // Wheelset and sprung masses: [K C^T; C 0][u; λ] = [f; z_rim], λ = −F.
+    /// The wheelset's static system [K Cᵀ; C 0] (K over the wheelset and sprung dofs, C the
+    /// rims' contact constraints), factorised.
+    fn wheelset_lu(&self, triplets: &[(usize, usize, f64)]) -> WheelsetLu {
         let first = self.wheelset.first_dof;
-        let nw = n - first;
-        let triplets = self.stiffness_triplets();
+        let nw = self.len() - first;
         let mut a = DMatrix::<f64>::zeros(nw + 2, nw + 2);
-        for &(i, j, v) in &triplets {
+        for &(i, j, v) in triplets {
             if i >= first && j >= first {
                 a[(i - first, j - first)] += v;
             }
@@ -147,26 +139,59 @@ impl System {
                 a[(d - first, nw + side)] += c;
             }
         }
-        let lu = a.lu();
-        let solve_wheelset = |z_rim: [f64; 2]| -> Option<DVector<f64>> {
-            let mut rhs = DVector::<f64>::zeros(nw + 2);
-            for i in 0..nw {
-                rhs[i] = self.model.load[first + i];
-            }
-            rhs[nw] = z_rim[0];
-            rhs[nw + 1] = z_rim[1];
-            lu.solve(&rhs)
-        };
-        let sol = solve_wheelset([0.0, 0.0]).ok_or_else(|| SolverError::Static("singular wheelset".into()))?;
+        a.lu()
+    }
+
+    /// Solves the wheelset's static system for the rims at heights `z_rim`: the wheelset dofs,
+    /// then the two constraint forces λ = −F.
+    fn solve_wheelset(&self, lu: &WheelsetLu, z_rim: [f64; 2]) -> Result<DVector<f64>, SolverError> {
+        let first = self.wheelset.first_dof;
+        let nw = self.len() - first;
+        let mut rhs = DVector::<f64>::zeros(nw + 2);
+        for i in 0..nw {
+            rhs[i] = self.model.load[first + i];
+        }
+        rhs[nw] = z_rim[0];
+        rhs[nw + 1] = z_rim[1];
+        lu.solve(&rhs).ok_or_else(|| SolverError::Static("singular wheelset".into()))
+    }
+
+    /// Static wheel loads, N, [left, right]: the wheelset with its sprung masses is a free body
+    /// on two contacts, so they follow from its equilibrium alone (no track solve).
+    pub fn wheel_loads(&self) -> Result<[f64; 2], SolverError> {
+        self.loads_of(&self.wheelset_lu(&self.stiffness_triplets()))
+    }
+
+    fn loads_of(&self, lu: &WheelsetLu) -> Result<[f64; 2], SolverError> {
+        let nw = self.len() - self.wheelset.first_dof;
+        let sol = self.solve_wheelset(lu, [0.0, 0.0])?;
         let force = [-sol[nw], -sol[nw + 1]];
         if force.iter().any(|f| !(*f > 0.0)) {
             return Err(SolverError::Static(format!("a wheel carries no load ({force:?} N)")));
         }
+        Ok(force)
+    }
+
+    /// Static equilibrium under gravity and the sprung load with the wheels at the start.
+    ///
+    /// The contact forces follow from the wheelset's equilibrium alone ([`System::wheel_loads`]);
+    /// the track deflects under them (one banded solve), the Hertz law gives the compressions,
+    /// and the wheelset takes the position that fits (one constrained solve). Nothing is rung
+    /// out.
+    pub fn static_state(&self) -> Result<StaticState, SolverError> {
+        let n = self.len();
+        let nt = self.track.n_dofs;
+        let x0 = self.wheel_x(0.0);
+        let mut x = vec![0.0; n];
+        let first = self.wheelset.first_dof;
+        let nw = n - first;
+        let triplets = self.stiffness_triplets();
+        let lu = self.wheelset_lu(&triplets);
+        let force = self.loads_of(&lu)?;
+        let order = &self.track.banded_order;
 
         // Track under gravity and the contact forces, numbered along the track (banded).
-        let order = &self.track.banded_order;
-        let track: Vec<(usize, usize, f64)> =
-            triplets.iter().filter(|t| t.0 < nt && t.1 < nt).map(|&(i, j, v)| (order[i], order[j], v)).collect();
+        let track = self.track_triplets_banded(&triplets);
         let bw = Banded::bandwidth(&track, nt);
         let mut k = Banded::zeros(nt, bw);
         for &(i, j, v) in &track {
@@ -216,11 +241,22 @@ impl System {
             compression[side] = self.hertz.compression(force[side]);
             z_rim[side] = rail + self.irregularity[side].height_m(x0) - compression[side] - local[side] * force[side];
         }
-        let sol = solve_wheelset(z_rim).ok_or_else(|| SolverError::Static("singular wheelset".into()))?;
+        let sol = self.solve_wheelset(&lu, z_rim)?;
         for i in 0..nw {
             x[first + i] = sol[i];
         }
         Ok(StaticState { x, force_n: force, compression_m: compression })
+    }
+
+    /// The track's entries of `triplets`, renumbered along the track (where they are banded).
+    fn track_triplets_banded(&self, triplets: &[(usize, usize, f64)]) -> Vec<(usize, usize, f64)> {
+        let (nt, order) = (self.track.n_dofs, &self.track.banded_order);
+        triplets.iter().filter(|t| t.0 < nt && t.1 < nt).map(|&(i, j, v)| (order[i], order[j], v)).collect()
+    }
+
+    /// Bandwidth of the track's stiffness in track order (the static solve's band).
+    pub fn static_bandwidth(&self) -> usize {
+        Banded::bandwidth(&self.track_triplets_banded(&self.stiffness_triplets()), self.track.n_dofs)
     }
 
     /// Stiffness entries (i, j, Kᵢⱼ) of the whole linear system, duplicates to be summed.
