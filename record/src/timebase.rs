@@ -75,8 +75,14 @@ pub(crate) fn check_timebase(
             });
         }
     }
+    // The rate comes from printed times: the span is known to ± `resolution_s` (each end to
+    // half of it), so the mean step to ± resolution_s / (n − 1). A rate that reaches the range
+    // within that is in it: a nominal 52.5 kHz written to 10 ns must read back.
     let rate_hz = 1.0 / mean_s;
-    if !(MIN_ACCEPTED_SAMPLE_RATE_HZ..=MAX_ACCEPTED_SAMPLE_RATE_HZ).contains(&rate_hz) {
+    let step_uncertainty_s = resolution_s / (n - 1) as f64;
+    let fastest_hz = 1.0 / (mean_s - step_uncertainty_s).max(f64::MIN_POSITIVE);
+    let slowest_hz = 1.0 / (mean_s + step_uncertainty_s);
+    if fastest_hz < MIN_ACCEPTED_SAMPLE_RATE_HZ || slowest_hz > MAX_ACCEPTED_SAMPLE_RATE_HZ {
         return Err(RecordError::SampleRate {
             at: Location::file(name),
             rate_hz,
@@ -147,6 +153,23 @@ mod tests {
         ));
         assert!(matches!(
             check(&uniform(2000, 1.0 / 52_600.0), 0.0),
+            Err(RecordError::SampleRate { .. })
+        ));
+    }
+
+    #[test]
+    fn rate_limits_hold_for_times_rounded_to_their_printed_resolution() {
+        // 52.5 kHz and 1900 Hz exactly, times printed with 8 decimals as a written record is.
+        let printed = |n: usize, rate: f64| -> Vec<f64> {
+            (0..n).map(|i| (i as f64 / rate * 1e8).round() / 1e8).collect()
+        };
+        for n in [1448, 2000, 10_001] {
+            check(&printed(n, 52_500.0), 1e-8).unwrap();
+            check(&printed(n, 1900.0), 1e-8).unwrap();
+        }
+        // Beyond the rounding they are still refused.
+        assert!(matches!(
+            check(&printed(2000, 52_510.0), 1e-8),
             Err(RecordError::SampleRate { .. })
         ));
     }
