@@ -96,3 +96,86 @@ fn print_config_round_trips_through_config() {
     };
     assert_eq!(strip(&a.stdout), strip(&b.stdout));
 }
+
+/// Runs `weldcheck ARGS`, expecting a one-line refusal (exit 2) within 2 s; returns the line.
+fn quick_refusal(args: &[&str]) -> String {
+    let started = std::time::Instant::now();
+    let run = weldcheck(args).expect_code(2);
+    let took = started.elapsed().as_secs_f64();
+    assert!(took < 2.0, "{args:?} took {took} s");
+    run.one_line_error().to_string()
+}
+
+#[test]
+fn zero_sprung_mass_runs_as_a_bare_wheelset() {
+    let dir = scratch();
+    let cfg = dir.path().join("bare.toml");
+    std::fs::write(&cfg, "[vehicle]\nsprung_mass_kg = 0.0\n").unwrap();
+    let started = std::time::Instant::now();
+    let run = weldcheck(&["simulate", "--config", path_str(&cfg), "--weld", "0.2", "--json"]).expect_code(0);
+    assert!(started.elapsed().as_secs_f64() < 5.0);
+    let v: serde_json::Value = serde_json::from_str(run.stdout.trim()).unwrap();
+    // The bare wheelset (1168 kg) loads each wheel with 5.7 kN; the weld raises the force.
+    let f = v["left"]["max_force_kn"].as_f64().unwrap();
+    assert!(f > 1168.0 * 9.80665 / 2.0 * 1e-3, "{f}");
+}
+
+#[test]
+fn runs_too_long_or_too_large_are_refused_in_one_line_within_2_s() {
+    let dir = scratch();
+    let prof = dir.path().join("wide.csv");
+    std::fs::write(&prof, "-1e6,0\n0,0.3\n1e6,0\n").unwrap();
+    let line = quick_refusal(&["simulate", "--profile", path_str(&prof)]);
+    assert!(line.contains("wide.csv") && line.contains("off the rail") && line.contains("-4.8 to 3.5 m"), "{line}");
+
+    let line = quick_refusal(&["simulate", "--speed", "10", "--dt", "1e-8"]);
+    assert!(line.contains("run refused") && line.contains("dof-steps") && line.contains("numerics.dt_s"), "{line}");
+
+    let cfg = dir.path().join("long.toml");
+    std::fs::write(&cfg, "[numerics]\ntrack_margin_m = 100.0\nelement_length_m = 0.002\n").unwrap();
+    let line = quick_refusal(&["simulate", "--config", path_str(&cfg)]);
+    assert!(line.contains("run refused") && line.contains("numerics.track_margin_m"), "{line}");
+
+    std::fs::write(&cfg, "[vehicle]\nsprung_mass_kg = 1e-9\n").unwrap();
+    let line = quick_refusal(&["simulate", "--config", path_str(&cfg)]);
+    assert!(line.contains("run refused") && line.contains("stable step"), "{line}");
+}
+
+#[test]
+fn the_top_of_the_sample_rate_range_writes_a_record_that_reads_back() {
+    let dir = scratch();
+    let out = dir.path().join("fast.csv");
+    weldcheck(&["simulate", "--sample-rate", "52500", "--out", path_str(&out)]).expect_code(0);
+    let rec = weldcheck_record::read_record(&out, &Default::default()).unwrap();
+    assert!((rec.sample_rate_hz() - 52_500.0).abs() < 1.0);
+}
+
+#[test]
+fn negative_numbers_reach_the_range_check_naming_the_flag() {
+    let line = quick_refusal(&["simulate", "--dt", "-1"]);
+    assert!(line.contains("--dt -1: numerics.dt_s = -1 s: expected"), "{line}");
+    let line = quick_refusal(&["simulate", "--sample-rate", "-5"]);
+    assert!(line.contains("--sample-rate -5") && line.contains("expected 1000 to 200000 Hz"), "{line}");
+    for args in [["--count", "-1", "--seed", "1"], ["--count", "3", "--seed", "-1"]] {
+        let line = quick_refusal(&[&["generate", "--out", "never"][..], &args[..]].concat());
+        let flag = if args[1] == "-1" { "--count" } else { "--seed" };
+        assert!(line.contains(flag) && line.contains("whole number from 0") && !line.contains("unexpected argument"), "{line}");
+    }
+    let line = quick_refusal(&["generate", "--count", "3", "--seed", "1", "--out", "never", "--shard", "-1/2"]);
+    assert!(line.contains("--shard") && line.contains("K/N"), "{line}");
+    let line = quick_refusal(&["train", "never", "--out", "never.json", "--folds", "-1"]);
+    assert!(line.contains("--folds") && line.contains("whole number from 0"), "{line}");
+}
+
+#[test]
+fn a_config_files_range_error_names_the_file() {
+    let dir = scratch();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[vehicle]\nsprung_mass_kg = -1.0\n").unwrap();
+    let line = quick_refusal(&["simulate", "--config", path_str(&cfg)]);
+    assert!(line.contains("bad.toml: vehicle.sprung_mass_kg = -1 kg: expected 0 to 40000 kg"), "{line}");
+    // A flag over the file is named instead of it.
+    std::fs::write(&cfg, "speed_kmh = 250\n").unwrap();
+    let line = quick_refusal(&["simulate", "--config", path_str(&cfg), "--speed", "600"]);
+    assert!(line.contains("--speed 600: speed_kmh = 600 km/h: expected 10 to 500 km/h") && !line.contains("bad.toml"), "{line}");
+}

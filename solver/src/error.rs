@@ -12,6 +12,29 @@ pub enum ParamError {
     TooMuchWork { why: String },
 }
 
+impl ParamError {
+    /// The parameter the error is about (none for a run refused as a whole).
+    pub fn name(&self) -> Option<&str> {
+        match self {
+            ParamError::OutOfRange { name, .. } | ParamError::Profile { name, .. } => Some(name),
+            ParamError::TooMuchWork { .. } => None,
+        }
+    }
+
+    /// The error without its lead, `name = value unit: expected lo to hi unit`, for a caller
+    /// that says where the value came from (a file, a flag).
+    pub fn detail(&self) -> String {
+        match self {
+            ParamError::OutOfRange { name, unit, value, lo, hi } => {
+                let sp = if unit.is_empty() { "" } else { " " };
+                format!("{name} = {value}{sp}{unit}: expected {lo} to {hi}{sp}{unit}")
+            }
+            ParamError::Profile { name, why } => format!("{name}: {why}"),
+            ParamError::TooMuchWork { .. } => self.to_string(),
+        }
+    }
+}
+
 /// Anything that stops a run.
 #[derive(Debug, thiserror::Error)]
 pub enum SolverError {

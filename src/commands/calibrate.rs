@@ -10,6 +10,7 @@ use weldcheck_assess::calibration::{CalibrateOptions, calibrate};
 use crate::error::CliError;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Where to write the calibration (JSON).
     #[arg(long, value_name = "FILE", default_value = "calibration.json")]
@@ -18,7 +19,7 @@ pub struct Args {
     #[arg(long, value_name = "KN", default_value_t = 170.0)]
     pub force_limit: f64,
     /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::commands::values::whole_usize)]
     pub jobs: Option<usize>,
     /// Draw the calibration's report (master line with its band and limits, the downward-ABA
     /// comparison, the critical-speed curve beside the study's law) as a PNG.

@@ -11,6 +11,7 @@ use crate::commands::train::print_scores;
 use crate::error::CliError;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Set folder made by `weldcheck generate` (manifest.csv or manifest_K_of_N.csv).
     dir: PathBuf,

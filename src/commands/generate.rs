@@ -33,18 +33,19 @@ pub const MANIFEST_HEADER: &str = "file,class,side,left_delta_mm,right_delta_mm,
 pub const END_AFTER_WELD_M: f64 = 1.0;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Number of records in the whole set.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::commands::values::whole_u64)]
     count: u64,
     /// Seed of the set: record i depends only on (seed, i).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::commands::values::whole_u64)]
     seed: u64,
     /// Output folder (created if needed).
     #[arg(long)]
     out: PathBuf,
     /// Make only records K, K+N, K+2N, … (0 ≤ K < N).
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     shard: Option<String>,
     /// Coarser rail elements (0.0325 m, about twice as fast, peaks within about 2.5 %).
     #[arg(long)]

@@ -13,6 +13,7 @@ pub mod evaluate;
 pub mod generate;
 pub mod simulate;
 pub mod train;
+pub mod values;
 
 #[derive(Debug, Parser)]
 #[command(name = "weldcheck", version, about = "Find and judge defective rail welds from axle box acceleration")]

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use weldcheck_solver::params::Profile;
-use weldcheck_solver::{RunParams, simulate};
+use weldcheck_solver::{ParamError, RunParams, SolverError, simulate};
 
 use weldcheck_report::Caption;
 
@@ -122,13 +122,47 @@ pub fn resolve(args: &Args) -> Result<RunParams, CliError> {
     Ok(p)
 }
 
+/// Where the value of parameter `name` came from, as a message prefix: the flag that set it
+/// (with its value, or the profile file), else the config file; `None` for the defaults.
+fn origin(args: &Args, name: &str) -> Option<String> {
+    let flag = |flag: &str, v: Option<f64>| v.map(|v| format!("--{flag} {v}"));
+    let file = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    let from_flag = match name.split(' ').next().unwrap_or(name) {
+        "speed_kmh" => flag("speed", args.speed),
+        "left.weld_mm" => flag("left-weld", args.left_weld).or(flag("weld", args.weld)),
+        "right.weld_mm" => flag("right-weld", args.right_weld).or(flag("weld", args.weld)),
+        "left.wavelength_m" => flag("left-wavelength", args.left_wavelength).or(flag("wavelength", args.wavelength)),
+        "right.wavelength_m" => flag("right-wavelength", args.right_wavelength).or(flag("wavelength", args.wavelength)),
+        "weld_position_m" => flag("weld-position", args.weld_position),
+        "track.fastener_stiffness_n_per_m" => flag("fastener-stiffness", args.fastener_stiffness),
+        "left.measured" => file(&args.left_profile).or(file(&args.profile)),
+        "right.measured" => file(&args.right_profile).or(file(&args.profile)),
+        "numerics.dt_s" => flag("dt", args.dt),
+        "numerics.element_length_m" => flag("element-length", args.element_length),
+        "numerics.sample_rate_hz" => flag("sample-rate", args.sample_rate),
+        _ => None,
+    };
+    from_flag.or_else(|| file(&args.config))
+}
+
+/// A parameter error as one line that names where the value came from.
+fn param_error(args: &Args, e: ParamError) -> CliError {
+    match e.name().and_then(|name| origin(args, name)) {
+        Some(from) => CliError::Usage(format!("{from}: {}", e.detail())),
+        None => CliError::Usage(e.to_string()),
+    }
+}
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    let params = resolve(&args)?.validate().map_err(|e| CliError::Usage(e.to_string()))?;
+    let params = resolve(&args)?.validate().map_err(|e| param_error(&args, e))?;
     if args.print_config {
         print!("{}", toml::to_string(params.get()).map_err(|e| CliError::Other(e.to_string()))?);
         return Ok(ExitCode::SUCCESS);
     }
-    let sim = simulate(&params).map_err(|e| CliError::Other(e.to_string()))?;
+    let sim = simulate(&params).map_err(|e| match e {
+        SolverError::Param(e) => param_error(&args, e),
+        e => CliError::Other(e.to_string()),
+    })?;
     let record = sim.to_record();
     if args.out.is_some() && record.len() < weldcheck_record::MIN_SAMPLES {
         return Err(CliError::Usage(format!(

@@ -16,6 +16,7 @@ use weldcheck_record::write_atomic;
 use crate::error::CliError;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Training set folder(s) made by `weldcheck generate` (manifest.csv or manifest_K_of_N.csv);
     /// several folders (other seeds, other machines) are joined into one set.
@@ -25,31 +26,31 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Folds of the cross-validation (0: skip it).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = crate::commands::values::whole_usize)]
     folds: usize,
     /// Boosting rounds of the classifier (one tree per label a round).
-    #[arg(long, default_value_t = TrainOptions::default().class_rounds)]
+    #[arg(long, default_value_t = TrainOptions::default().class_rounds, value_parser = crate::commands::values::whole_usize)]
     rounds: usize,
     /// Leaves of each classifier tree.
-    #[arg(long, default_value_t = TrainOptions::default().class_leaves)]
+    #[arg(long, default_value_t = TrainOptions::default().class_leaves, value_parser = crate::commands::values::whole_usize)]
     leaves: usize,
     /// Learning rate of the classifier's boosting (0–1].
     #[arg(long, default_value_t = TrainOptions::default().class_rate)]
     rate: f64,
     /// Boosting rounds of the weld height and length regressions (ln|δ|, ln λ).
-    #[arg(long, default_value_t = TrainOptions::default().regression_rounds)]
+    #[arg(long, default_value_t = TrainOptions::default().regression_rounds, value_parser = crate::commands::values::whole_usize)]
     height_rounds: usize,
     /// Leaves of each regression tree.
-    #[arg(long, default_value_t = TrainOptions::default().regression_leaves)]
+    #[arg(long, default_value_t = TrainOptions::default().regression_leaves, value_parser = crate::commands::values::whole_usize)]
     height_leaves: usize,
     /// Learning rate of the regressions (0–1].
     #[arg(long, default_value_t = TrainOptions::default().regression_rate)]
     height_rate: f64,
     /// Seed of the cross-validation folds (the boosting itself draws nothing at random).
-    #[arg(long, default_value_t = TrainOptions::default().seed)]
+    #[arg(long, default_value_t = TrainOptions::default().seed, value_parser = crate::commands::values::whole_u64)]
     seed: u64,
     /// Folds of the cross-validation that chooses the smooth threshold (0: the most probable label).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = crate::commands::values::whole_usize)]
     smooth_folds: usize,
     /// Largest cross-validated share of smooth records called defective the smooth threshold
     /// allows.
