@@ -1,9 +1,20 @@
 //! The crate's one error type. Every message is one line that names the file, the line (where
-//! there is one) and what was expected.
+//! there is one) and what was expected. Input quoted in a message (a field, a column name, a
+//! metadata value, a header) is cut to an excerpt of [`EXCERPT_CHARS`] characters, and numbers
+//! are shown short, so that a message stays short however large the input.
 
 use std::borrow::Cow;
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+use crate::limits::MAX_SPEED_KMH;
+
+/// Most characters of input a message quotes (escaped as shown); longer input is cut there,
+/// ending in `…` and its full length in bytes.
+pub(crate) const EXCERPT_CHARS: usize = 40;
+/// Most characters of a message passed on from the CSV layer (its own text, which may quote
+/// input).
+const PASSED_MESSAGE_CHARS: usize = 160;
 
 /// A name as shown in a message: control characters (a line break in a file name, say) are
 /// escaped so that every message stays on one line.
@@ -18,6 +29,74 @@ fn shown(name: &str) -> Cow<'_, str> {
 /// A path as shown in a message (see [`shown`]).
 fn shown_path(path: &Path) -> String {
     shown(&path.display().to_string()).into_owned()
+}
+
+/// Input cut for a message: control characters escaped (one line), at most
+/// `max_chars` characters (cut on a character boundary); true when cut.
+fn cut(text: &str, max_chars: usize) -> (String, bool) {
+    let mut shown = String::new();
+    for (count, c) in text.escape_debug().enumerate() {
+        if count == max_chars {
+            return (shown, true);
+        }
+        shown.push(c);
+    }
+    (shown, false)
+}
+
+/// Input as quoted in a message, without quotes: at most [`EXCERPT_CHARS`] characters (see
+/// [`cut`]), ending in `…` and the full length when cut:
+/// `time_s,aba_left,xxxxxxxxxxxxxxxxxxxxxxxx… (5000016 bytes)`.
+pub(crate) fn excerpt(text: &str) -> String {
+    excerpt_of(text, EXCERPT_CHARS)
+}
+
+fn excerpt_of(text: &str, max_chars: usize) -> String {
+    match cut(text, max_chars) {
+        (shown, true) => format!("{shown}… ({} bytes)", text.len()),
+        (shown, false) => shown,
+    }
+}
+
+/// Input as quoted in a message, in double quotes: `"abc"`, or `"abc…" (N bytes)` when cut
+/// (see [`cut`]).
+pub(crate) fn quoted(text: &str) -> String {
+    match cut(text, EXCERPT_CHARS) {
+        (shown, true) => format!("\"{shown}…\" ({} bytes)", text.len()),
+        (shown, false) => format!("\"{shown}\""),
+    }
+}
+
+/// A number as shown in a message: `decimals` fixed decimals while that stays short
+/// (magnitudes 1e-3 to 1e9, and 0), else 4 significant digits with an exponent, so that
+/// `1e308` is not printed with 300 digits.
+pub(crate) fn number(value: f64, decimals: usize) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || (1e-3..1e9).contains(&magnitude) {
+        format!("{value:.decimals$}")
+    } else if value.is_finite() {
+        format!("{value:.3e}")
+    } else {
+        value.to_string()
+    }
+}
+
+/// A number as shown in a message in its shortest exact form (`0.0005`, `300`) while that is
+/// short, else as [`number`] with an exponent.
+pub(crate) fn short(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || (1e-3..1e9).contains(&magnitude) {
+        value.to_string()
+    } else {
+        number(value, 0)
+    }
+}
+
+/// What a speed must be, as every speed error says it.
+pub(crate) fn speed_expected() -> String {
+    format!(
+        "expected a speed > 0 km/h and at most {MAX_SPEED_KMH} km/h (above the 574.8 km/h rail speed record)"
+    )
 }
 
 /// Where in an input a problem is: the file name as given and, where there is one, the 1-based
@@ -79,6 +158,11 @@ pub enum RecordError {
     #[error("{}: is a folder, expected a record file", shown_path(path))]
     NotAFile { path: PathBuf },
 
+    /// Something other than a regular file or a folder (a FIFO, a device, a socket): refused
+    /// without opening it for reading, since a FIFO with no writer would block.
+    #[error("{}: is a {kind}, expected a regular record file", shown_path(path))]
+    NotARegularFile { path: PathBuf, kind: &'static str },
+
     /// A folder holds no `*.csv` files.
     #[error("{}: no *.csv record files in this folder", shown_path(path))]
     NoRecords { path: PathBuf },
@@ -109,12 +193,13 @@ pub enum RecordError {
     NoData { at: Location },
 
     /// `# weldcheck-record vN` with N other than 1.
-    #[error("{at}: unsupported format version {found:?}, expected `weldcheck-record v1`")]
+    #[error("{at}: unsupported format version {}, expected `weldcheck-record v1`", quoted(found))]
     Version { at: Location, found: String },
 
     /// A metadata key given twice.
     #[error(
-        "{at}: metadata key {key:?} given twice (first on line {first}), expected each key once"
+        "{at}: metadata key {} given twice (first on line {first}), expected each key once",
+        quoted(key)
     )]
     DuplicateMeta {
         at: Location,
@@ -131,7 +216,7 @@ pub enum RecordError {
     },
 
     /// A required column is absent.
-    #[error("{at}: missing column {column}, expected it in the header (found: {found})")]
+    #[error("{at}: missing column {column}, expected it in the header (found: {})", excerpt(found))]
     MissingColumn {
         at: Location,
         column: String,
@@ -140,7 +225,8 @@ pub enum RecordError {
 
     /// Two columns with the same name (compared case-insensitively).
     #[error(
-        "{at}: duplicate column {column:?} (columns {first} and {second}), expected each name once"
+        "{at}: duplicate column {} (columns {first} and {second}), expected each name once",
+        quoted(column)
     )]
     DuplicateColumn {
         at: Location,
@@ -150,7 +236,7 @@ pub enum RecordError {
     },
 
     /// A column name holding a control character (a quoted line break, say).
-    #[error("{at}: column {index} name {found:?} has a control character, expected a plain name")]
+    #[error("{at}: column {index} name {} has a control character, expected a plain name", quoted(found))]
     BadColumnName {
         at: Location,
         index: usize,
@@ -170,7 +256,7 @@ pub enum RecordError {
     },
 
     /// A field that is not a number.
-    #[error("{at}: column {column}: expected a number, found {found:?}")]
+    #[error("{at}: column {}: expected a number, found {}", excerpt(column), quoted(found))]
     NotANumber {
         at: Location,
         column: String,
@@ -178,7 +264,7 @@ pub enum RecordError {
     },
 
     /// A field that is NaN or infinite (or overflows to infinity).
-    #[error("{at}: column {column}: expected a finite number, found {found:?}")]
+    #[error("{at}: column {}: expected a finite number, found {}", excerpt(column), quoted(found))]
     NonFinite {
         at: Location,
         column: String,
@@ -187,7 +273,9 @@ pub enum RecordError {
 
     /// Time decreases from one sample to the next.
     #[error(
-        "{at}: time runs backwards ({time_s} s after {previous_s} s), expected increasing time_s"
+        "{at}: time runs backwards ({} s after {} s), expected increasing time_s",
+        short(*time_s),
+        short(*previous_s)
     )]
     TimeBackwards {
         at: Location,
@@ -196,11 +284,11 @@ pub enum RecordError {
     },
 
     /// Two samples at the same time.
-    #[error("{at}: time repeats ({time_s} s twice), expected increasing time_s")]
+    #[error("{at}: time repeats ({} s twice), expected increasing time_s", short(*time_s))]
     TimeRepeats { at: Location, time_s: f64 },
 
     /// A step more than `MAX_STEP_RATIO` times the median step: samples are missing.
-    #[error("{at}: time jumps by {:.4} ms, {:.2}x the median step of {:.4} ms, expected a uniform sample step (a gap in the record?)", step_s * 1e3, step_s / median_s, median_s * 1e3)]
+    #[error("{at}: time jumps by {} ms, {}x the median step of {} ms, expected a uniform sample step (a gap in the record?)", number(step_s * 1e3, 4), number(step_s / median_s, 2), number(median_s * 1e3, 4))]
     TimeGap {
         at: Location,
         step_s: f64,
@@ -208,7 +296,7 @@ pub enum RecordError {
     },
 
     /// A step that differs from the mean step by more than the tolerance.
-    #[error("{at}: sample step {:.4} ms differs from the mean step {:.4} ms by {:.1}%, expected a uniform step (within {:.4} ms)", step_s * 1e3, mean_s * 1e3, 100.0 * (step_s - mean_s).abs() / mean_s, tolerance_s * 1e3)]
+    #[error("{at}: sample step {} ms differs from the mean step {} ms by {}%, expected a uniform step (within {} ms)", number(step_s * 1e3, 4), number(mean_s * 1e3, 4), number(100.0 * (step_s - mean_s).abs() / mean_s, 1), number(tolerance_s * 1e3, 4))]
     TimeJitter {
         at: Location,
         step_s: f64,
@@ -218,7 +306,8 @@ pub enum RecordError {
 
     /// Sample rate (from the time column) outside the accepted range.
     #[error(
-        "{at}: sample rate {rate_hz:.1} Hz (from time_s), expected 2 to 50 kHz ({min_hz:.0} to {max_hz:.0} Hz accepted)"
+        "{at}: sample rate {} Hz (from time_s), expected 2 to 50 kHz ({min_hz:.0} to {max_hz:.0} Hz accepted)",
+        number(*rate_hz, 1)
     )]
     SampleRate {
         at: Location,
@@ -228,7 +317,7 @@ pub enum RecordError {
     },
 
     /// Too few samples or too short a time span to hold a weld impact.
-    #[error("{at}: record too short to hold an event: {samples} samples over {:.2} ms, expected at least {min_samples} samples and {:.0} ms", duration_s * 1e3, min_duration_s * 1e3)]
+    #[error("{at}: record too short to hold an event: {samples} samples over {} ms, expected at least {min_samples} samples and {:.0} ms", number(duration_s * 1e3, 2), min_duration_s * 1e3)]
     TooShort {
         at: Location,
         samples: usize,
@@ -238,11 +327,12 @@ pub enum RecordError {
     },
 
     /// Units other than m/s² or g.
-    #[error("{at}: unknown units {found:?}, expected \"m/s^2\" or \"g\"")]
+    #[error("{at}: unknown units {}, expected \"m/s^2\" or \"g\"", quoted(found))]
     Units { at: Location, found: String },
 
-    /// A speed that is not a finite number above zero; `what` says where it came from.
-    #[error("{at}: {what}: expected a speed > 0 km/h, found {found:?}")]
+    /// A speed that is not a finite number above zero and at most [`MAX_SPEED_KMH`]; `what`
+    /// says where it came from.
+    #[error("{at}: {what}: {}, found {}", speed_expected(), quoted(found))]
     Speed {
         at: Location,
         what: String,
@@ -250,7 +340,7 @@ pub enum RecordError {
     },
 
     /// A `speed_kmh` column whose values spread more than the tolerance around their mean.
-    #[error("{at}: column speed_kmh varies from {min_kmh} to {max_kmh} km/h around a mean of {mean_kmh:.2} km/h, expected it within {:.0}% of the mean (give the speed instead)", 100.0 * tolerance)]
+    #[error("{at}: column speed_kmh varies from {} to {} km/h around a mean of {} km/h, expected it within {:.0}% of the mean (give the speed instead)", short(*min_kmh), short(*max_kmh), number(*mean_kmh, 2), 100.0 * tolerance)]
     SpeedVaries {
         at: Location,
         min_kmh: f64,
@@ -259,8 +349,21 @@ pub enum RecordError {
         tolerance: f64,
     },
 
+    /// A sample beyond what its quantity can physically be: an ABA beyond
+    /// [`crate::MAX_ABA_G`], a force beyond [`crate::MAX_FORCE_KN`]. `found` and `bound` are
+    /// in the file's `unit`; `why` names the bound.
+    #[error("{at}: column {}: {} {unit} is beyond the physical bound of ±{} {unit} ({why}), expected a measured value", excerpt(column), short(*found), number(*bound, 0))]
+    OutOfRange {
+        at: Location,
+        column: String,
+        found: f64,
+        bound: f64,
+        unit: &'static str,
+        why: &'static str,
+    },
+
     /// Text that the CSV layer could not split into fields.
-    #[error("{at}: {message}")]
+    #[error("{at}: {}", excerpt_of(message, PASSED_MESSAGE_CHARS))]
     Malformed { at: Location, message: String },
 
     /// An in-memory record that cannot be written as it is.

@@ -1,55 +1,65 @@
 //! The part of a file before the data: `#` lines (version, metadata) and the column header.
 
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::io::BufRead;
+
 use crate::error::{Location, RecordError};
 use crate::record::{ABA_LEFT, ABA_RIGHT, FORCE_LEFT, FORCE_RIGHT, SPEED, TIME};
 use crate::side::Side;
 
-/// What the `#` lines said, and where the header line starts.
-pub(crate) struct Preamble<'a> {
+/// What the `#` lines said, and the header line.
+pub(crate) struct Preamble {
     /// `key = value` pairs, file order, trimmed.
     pub metadata: Vec<(String, String)>,
-    /// The 1-based line of each metadata pair.
-    pub meta_lines: Vec<usize>,
+    /// Each key, ASCII lower case, to its pair's index in `metadata` and its 1-based line.
+    index: HashMap<String, (usize, usize)>,
     /// 1-based line number of the header.
     pub header_line: usize,
-    /// The text from the header line on.
-    pub rest: &'a str,
+    /// The header line as read, with its line end.
+    pub header: String,
 }
 
-impl Preamble<'_> {
+impl Preamble {
     /// A metadata value (ASCII case-insensitive key) and its line.
     pub fn find(&self, key: &str) -> Option<(&str, usize)> {
-        self.metadata
-            .iter()
-            .zip(&self.meta_lines)
-            .find(|((k, _), _)| k.eq_ignore_ascii_case(key))
-            .map(|((_, v), &line)| (v.as_str(), line))
+        let &(i, line) = self.index.get(&key.to_ascii_lowercase())?;
+        Some((self.metadata[i].1.as_str(), line))
     }
 }
 
-/// Reads the `#` and blank lines up to the header (the first other line). A `#` line is the
-/// version line (`# weldcheck-record v1`), a `key = value` pair, or a comment (ignored).
-pub(crate) fn scan_preamble<'a>(text: &'a str, name: &str) -> Result<Preamble<'a>, RecordError> {
+/// Reads the `#` and blank lines up to the header (the first other line), and the header
+/// line. A `#` line is the version line (`# weldcheck-record v1`), a `key = value` pair, or a
+/// comment (ignored). Lines end at LF (CR-only text arrives with LF already).
+pub(crate) fn scan_preamble(
+    input: &mut impl BufRead,
+    name: &str,
+    read_error: impl Fn(std::io::Error) -> RecordError,
+) -> Result<Preamble, RecordError> {
     let mut pre = Preamble {
         metadata: Vec::new(),
-        meta_lines: Vec::new(),
+        index: HashMap::new(),
         header_line: 0,
-        rest: "",
+        header: String::new(),
     };
     let mut any_comment = false;
-    let mut offset = 0;
-    for (index, chunk) in text.split_inclusive('\n').enumerate() {
-        let line_no = index + 1;
+    let mut chunk = String::new();
+    for line_no in 1.. {
+        chunk.clear();
+        match input.read_line(&mut chunk) {
+            Ok(0) => break,
+            Ok(_) => {}
+            Err(e) => return Err(read_error(e)),
+        }
         let line = chunk.trim();
         if let Some(comment) = line.strip_prefix('#') {
             any_comment = true;
             read_comment(&mut pre, comment.trim(), Location::line(name, line_no))?;
         } else if !line.is_empty() {
             pre.header_line = line_no;
-            pre.rest = &text[offset..];
+            pre.header = chunk;
             return Ok(pre);
         }
-        offset += chunk.len();
     }
     let at = Location::file(name);
     Err(if any_comment {
@@ -59,7 +69,7 @@ pub(crate) fn scan_preamble<'a>(text: &'a str, name: &str) -> Result<Preamble<'a
     })
 }
 
-fn read_comment(pre: &mut Preamble<'_>, comment: &str, at: Location) -> Result<(), RecordError> {
+fn read_comment(pre: &mut Preamble, comment: &str, at: Location) -> Result<(), RecordError> {
     const MAGIC: &str = "weldcheck-record";
     let is_version = comment.len() >= MAGIC.len()
         && comment.is_char_boundary(MAGIC.len())
@@ -85,16 +95,19 @@ fn read_comment(pre: &mut Preamble<'_>, comment: &str, at: Location) -> Result<(
     if key.is_empty() {
         return Ok(());
     }
-    if let Some((_, first)) = pre.find(key) {
-        return Err(RecordError::DuplicateMeta {
+    let line = at.line.unwrap_or(0);
+    match pre.index.entry(key.to_ascii_lowercase()) {
+        Entry::Occupied(first) => Err(RecordError::DuplicateMeta {
             at,
             key: key.to_string(),
-            first,
-        });
+            first: first.get().1,
+        }),
+        Entry::Vacant(slot) => {
+            slot.insert((pre.metadata.len(), line));
+            pre.metadata.push((key.to_string(), value.to_string()));
+            Ok(())
+        }
     }
-    pre.metadata.push((key.to_string(), value.to_string()));
-    pre.meta_lines.push(at.line.unwrap_or(0));
-    Ok(())
 }
 
 /// What a column holds.
@@ -161,6 +174,8 @@ pub(crate) fn map_columns(
     }
     let mut names = Vec::with_capacity(fields.len());
     let mut roles = Vec::with_capacity(fields.len());
+    // Each name seen, ASCII lower case, to its 0-based column.
+    let mut seen: HashMap<String, usize> = HashMap::with_capacity(fields.len());
     for (index, field) in fields.iter().enumerate() {
         let name = clean(field);
         if name.is_empty() {
@@ -176,10 +191,8 @@ pub(crate) fn map_columns(
                 found: name.to_string(),
             });
         }
-        if let Some(first) = names
-            .iter()
-            .position(|n: &String| n.eq_ignore_ascii_case(name))
-        {
+        let lower = name.to_ascii_lowercase();
+        if let Some(&first) = seen.get(&lower) {
             return Err(RecordError::DuplicateColumn {
                 at: at.clone(),
                 column: name.to_string(),
@@ -187,7 +200,6 @@ pub(crate) fn map_columns(
                 second: index + 1,
             });
         }
-        let lower = name.to_ascii_lowercase();
         roles.push(match lower.as_str() {
             TIME => Role::Time,
             ABA_LEFT => Role::Aba(Side::Left),
@@ -197,6 +209,7 @@ pub(crate) fn map_columns(
             SPEED => Role::Speed,
             _ => Role::Extra,
         });
+        seen.insert(lower, index);
         names.push(name.to_string());
     }
     let cols = Columns { names, roles };
@@ -223,14 +236,16 @@ mod tests {
     #[test]
     fn preamble_reads_version_metadata_and_comments() {
         let text = "# weldcheck-record v1\n\n# a note without equals\n#  speed_kmh = 300 \ntime_s,aba_left\n1,2\n";
-        let pre = scan_preamble(text, "x.csv").unwrap();
+        let mut input = text.as_bytes();
+        let pre = scan_preamble(&mut input, "x.csv", |e| panic!("{e}")).unwrap();
         assert_eq!(
             pre.metadata,
             vec![("speed_kmh".to_string(), "300".to_string())]
         );
         assert_eq!(pre.find("SPEED_KMH"), Some(("300", 4)));
         assert_eq!(pre.header_line, 5);
-        assert!(pre.rest.starts_with("time_s"));
+        assert_eq!(pre.header, "time_s,aba_left\n");
+        assert_eq!(input, b"1,2\n", "the rows are left to read");
     }
 
     #[test]

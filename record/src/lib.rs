@@ -44,6 +44,7 @@ mod record;
 mod rows;
 mod side;
 mod speed;
+mod text;
 mod timebase;
 mod units;
 mod write;
@@ -51,13 +52,15 @@ mod write;
 pub use atomic::write_atomic;
 pub use error::{Location, RecordError};
 pub use limits::{
-    DEFAULT_MAX_BYTES, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ, MAX_STEP_RATIO,
-    MIN_ACCEPTED_SAMPLE_RATE_HZ, MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES,
-    SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE, STEP_TOLERANCE,
+    DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
+    MAX_SAMPLE_RATE_HZ, MAX_SPEED_KMH, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ,
+    MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES, SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE,
+    STEP_TOLERANCE,
 };
 pub use list::list_records;
 pub use read::{ReadOptions, parse_record, parse_record_bytes, read_record};
 pub use record::Record;
 pub use side::Side;
+pub use speed::{SpeedOutOfRange, check_speed_kmh};
 pub use units::{STANDARD_GRAVITY, Units};
 pub use write::{TIME_DECIMALS, VALUE_DECIMALS, record_to_string, write_record};

@@ -31,3 +31,23 @@ pub const SPEED_TOLERANCE: f64 = 0.05;
 
 /// Default size limit of a record file, bytes (512 MiB).
 pub const DEFAULT_MAX_BYTES: u64 = 512 * 1024 * 1024;
+
+/// Largest axle-box acceleration magnitude a record may hold, g (of 9.80665 m/s²).
+/// Axle-box accelerometers measure up to a few hundred g, shock types up to about 2000 g,
+/// and the impacts at welds and squats they record reach tens to hundreds of g: a sample
+/// above 5000 g is past any such sensor's measuring range, a corrupt value and not a
+/// measurement. Checked after the units are converted, on the magnitude.
+pub const MAX_ABA_G: f64 = 5000.0;
+/// [`MAX_ABA_G`] in m/s² (49,033 m/s²).
+pub const MAX_ABA_MPS2: f64 = MAX_ABA_G * crate::units::STANDARD_GRAVITY;
+
+/// Largest wheel–rail contact force magnitude a record may hold, kN (5 MN). Static wheel
+/// loads are 50–200 kN (10 to 40 t axles, heavy haul included) and impacts at welds and
+/// wheel flats reach a few times that, under 1 MN; 5 MN is 25 times the heaviest static
+/// wheel load, a mean pressure above 25 GPa on a 1–2 cm² contact patch (tens of times the
+/// rail steel's yield stress). A larger value is corrupt.
+pub const MAX_FORCE_KN: f64 = 5000.0;
+
+/// Highest train speed accepted, km/h: above the rail speed record (574.8 km/h, TGV V150,
+/// 2007), so no train has run faster. A speed must also be above 0.
+pub const MAX_SPEED_KMH: f64 = 600.0;

@@ -1,16 +1,18 @@
-//! Reading a record: file → bytes → text → preamble, header, rows → checked [`Record`].
+//! Reading a record: file → checked text, in pieces → preamble, header, rows → checked
+//! [`Record`].
 
 use std::fs::File;
-use std::io::Read;
+use std::io::{self, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Location, RecordError};
 use crate::header::{Columns, Preamble, Role, map_columns, scan_preamble};
-use crate::limits::DEFAULT_MAX_BYTES;
+use crate::limits::{DEFAULT_MAX_BYTES, MAX_ABA_MPS2, MAX_FORCE_KN};
 use crate::record::{META_SPEED, META_UNITS, Record};
-use crate::rows::{Table, read_rows};
+use crate::rows::{Table, csv_error, read_rows};
 use crate::side::Side;
 use crate::speed::{check_option, resolve_speed};
+use crate::text::{self, TextError, TextReader};
 use crate::timebase::check_timebase;
 use crate::units::Units;
 
@@ -34,14 +36,19 @@ impl ReadOptions {
     }
 }
 
-/// Reads and checks a record file. Errors name the path as given.
+/// Reads and checks a record file, streaming: the file is read once, in pieces, so a record
+/// costs about its parsed columns in memory, not its text as well. Errors name the path as
+/// given.
+///
+/// Only a regular file (or a link to one) is read: a folder, a FIFO, a device or a socket is
+/// refused before it is opened for reading, so a FIFO with no writer cannot block.
 ///
 /// # Errors
-/// A missing or unreadable file, one above `max_bytes`, and everything [`parse_record`]
-/// refuses.
+/// A missing or unreadable file, one that is not a regular file, one above `max_bytes`, and
+/// everything [`parse_record`] refuses.
 pub fn read_record(path: &Path, opts: &ReadOptions) -> Result<Record, RecordError> {
-    let io = |action, source: std::io::Error| {
-        if source.kind() == std::io::ErrorKind::NotFound {
+    let io = |action, source: io::Error| {
+        if source.kind() == io::ErrorKind::NotFound {
             RecordError::NotFound {
                 path: path.to_path_buf(),
             }
@@ -54,32 +61,93 @@ pub fn read_record(path: &Path, opts: &ReadOptions) -> Result<Record, RecordErro
         }
     };
     let meta = std::fs::metadata(path).map_err(|e| io("read", e))?;
-    if meta.is_dir() {
-        return Err(RecordError::NotAFile {
+    check_regular(path, &meta)?;
+    let max = opts.byte_limit();
+    if meta.len() > max {
+        return Err(RecordError::TooLarge {
             path: path.to_path_buf(),
+            size: meta.len(),
+            max,
         });
     }
-    let max = opts.byte_limit();
-    let too_large = |size| RecordError::TooLarge {
-        path: path.to_path_buf(),
-        size,
-        max,
-    };
-    if meta.len() > max {
-        return Err(too_large(meta.len()));
-    }
-    let file = File::open(path).map_err(|e| io("open", e))?;
-    // `take` guards files that grow after the size check, and special files of no size.
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    file.take(max.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| io("read", e))?;
-    if bytes.len() as u64 > max {
-        return Err(too_large(bytes.len() as u64));
-    }
-    let mut record = parse_record_bytes(&bytes, &path.display().to_string(), opts)?;
+    let mut file = open_regular(path).map_err(|e| io("open", e))?;
+    // A file swapped for something else since the check above is refused all the same.
+    check_regular(path, &file.metadata().map_err(|e| io("read", e))?)?;
+    let cr_only = text::cr_only(&mut file, max.saturating_add(1)).map_err(|e| io("read", e))?;
+    file.seek(SeekFrom::Start(0)).map_err(|e| io("read", e))?;
+    let name = path.display().to_string();
+    let mut record = parse_text(file, cr_only, &name, opts, |e| text_error(e, &name))?;
     record.source = Some(path.to_path_buf());
     Ok(record)
+}
+
+/// Refuses what is not a regular file: a folder, a FIFO, a device, a socket.
+fn check_regular(path: &Path, meta: &std::fs::Metadata) -> Result<(), RecordError> {
+    let kind = meta.file_type();
+    if kind.is_file() {
+        return Ok(());
+    }
+    let path = path.to_path_buf();
+    if kind.is_dir() {
+        return Err(RecordError::NotAFile { path });
+    }
+    Err(RecordError::NotARegularFile {
+        path,
+        kind: special_kind(&kind),
+    })
+}
+
+#[cfg(unix)]
+fn special_kind(kind: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "FIFO (named pipe)"
+    } else if kind.is_char_device() {
+        "character device"
+    } else if kind.is_block_device() {
+        "block device"
+    } else if kind.is_socket() {
+        "socket"
+    } else {
+        "special file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &std::fs::FileType) -> &'static str {
+    "special file"
+}
+
+/// Opens a file to read. On unix without blocking: a regular file reads as usual, and
+/// something swapped in for it since it was checked (a FIFO) cannot hang the open.
+fn open_regular(path: &Path) -> io::Result<File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    options.open(path)
+}
+
+/// The record's error for an error of its byte source: bad text, too many bytes, or I/O.
+fn text_error(e: io::Error, name: &str) -> RecordError {
+    match TextError::of(&e) {
+        Some(&TextError::InvalidUtf8 { line }) => RecordError::InvalidUtf8 {
+            at: Location::line(name, line),
+        },
+        Some(&TextError::TooLarge { size, max }) => RecordError::TooLarge {
+            path: PathBuf::from(name),
+            size,
+            max,
+        },
+        None => RecordError::Io {
+            path: PathBuf::from(name),
+            action: "read",
+            source: e,
+        },
+    }
 }
 
 /// Parses a record from bytes that should be UTF-8 text; `name` is used in errors.
@@ -92,16 +160,8 @@ pub fn parse_record_bytes(
     opts: &ReadOptions,
 ) -> Result<Record, RecordError> {
     check_size(bytes.len(), name, opts)?;
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        RecordError::InvalidUtf8 {
-            at: Location::line(name, line),
-        }
-    })?;
-    parse_record(text, name, opts)
+    let cr_only = !bytes.contains(&b'\n') && bytes.contains(&b'\r');
+    parse_text(bytes, cr_only, name, opts, |e| text_error(e, name))
 }
 
 fn check_size(len: usize, name: &str, opts: &ReadOptions) -> Result<(), RecordError> {
@@ -127,27 +187,32 @@ fn check_size(len: usize, name: &str, opts: &ReadOptions) -> Result<(), RecordEr
 /// Every rule of the format (see the crate documentation), each with its own
 /// [`RecordError`] variant.
 pub fn parse_record(text: &str, name: &str, opts: &ReadOptions) -> Result<Record, RecordError> {
-    check_size(text.len(), name, opts)?;
+    parse_record_bytes(text.as_bytes(), name, opts)
+}
+
+/// Reads a record from a byte source: preamble, header, rows (see [`TextReader`] for the
+/// byte-level rules), then the checks on the whole. `cr_only`: the source has CR line ends
+/// and no LF. `read_error` names an error of the source.
+fn parse_text(
+    source: impl io::Read,
+    cr_only: bool,
+    name: &str,
+    opts: &ReadOptions,
+    read_error: impl Fn(io::Error) -> RecordError,
+) -> Result<Record, RecordError> {
     check_option(opts.speed_kmh, name)?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // Old Mac line ends (CR only, still written by some spreadsheet exports).
-    let cr_only;
-    let text = if !text.contains('\n') && text.contains('\r') {
-        cr_only = text.replace('\r', "\n");
-        cr_only.as_str()
-    } else {
-        text
-    };
-    let pre = scan_preamble(text, name)?;
+    let mut text = TextReader::new(source, cr_only, opts.byte_limit());
+    let mut pre = scan_preamble(&mut text, name, &read_error)?;
     let header_at = Location::line(name, pre.header_line);
     let line_offset = pre.header_line - 1;
+    let header_line = std::mem::take(&mut pre.header).into_bytes();
 
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         // No csv-level trimming: every field goes through `clean`, which trims without reallocating.
         .comment(Some(b'#'))
-        .from_reader(pre.rest.as_bytes());
+        .from_reader(io::Cursor::new(header_line).chain(text));
     let mut header = csv::StringRecord::new();
     match reader.read_record(&mut header) {
         Ok(true) => {}
@@ -156,15 +221,10 @@ pub fn parse_record(text: &str, name: &str, opts: &ReadOptions) -> Result<Record
                 at: Location::file(name),
             });
         }
-        Err(e) => {
-            return Err(RecordError::Malformed {
-                at: header_at,
-                message: e.to_string(),
-            });
-        }
+        Err(e) => return Err(csv_error(e, name, pre.header_line, &read_error)),
     }
     let cols = map_columns(&header, &header_at)?;
-    let table = read_rows(&mut reader, &cols, name, line_offset)?;
+    let table = read_rows(&mut reader, &cols, name, line_offset, &read_error)?;
     if table.rows() == 0 {
         return Err(RecordError::NoData { at: header_at });
     }
@@ -198,7 +258,7 @@ pub fn parse_record(text: &str, name: &str, opts: &ReadOptions) -> Result<Record
 }
 
 /// The units of the ABA columns: the option, else the header, else m/s².
-fn units_of(opts: &ReadOptions, pre: &Preamble<'_>, name: &str) -> Result<Units, RecordError> {
+fn units_of(opts: &ReadOptions, pre: &Preamble, name: &str) -> Result<Units, RecordError> {
     if let Some(units) = opts.units {
         return Ok(units);
     }
@@ -211,7 +271,8 @@ fn units_of(opts: &ReadOptions, pre: &Preamble<'_>, name: &str) -> Result<Units,
     }
 }
 
-/// Puts the parsed columns in a record: ABA converted to m/s², upward positive.
+/// Puts the parsed columns in a record: ABA converted to m/s², upward positive. ABA and force
+/// samples beyond their physical bounds ([`MAX_ABA_MPS2`], [`MAX_FORCE_KN`]) are refused.
 fn assemble(
     cols: Columns,
     table: Table,
@@ -219,25 +280,23 @@ fn assemble(
     flip_sign: bool,
     name: &str,
 ) -> Result<Record, RecordError> {
-    let factor = units.to_mps2() * if flip_sign { -1.0 } else { 1.0 };
+    let to_mps2 = units.to_mps2();
+    let factor = to_mps2 * if flip_sign { -1.0 } else { 1.0 };
     let mut record = Record {
         source: (!name.is_empty()).then(|| PathBuf::from(name)),
         ..Record::default()
     };
     for ((role, col_name), mut values) in cols.roles.iter().zip(cols.names).zip(table.columns) {
+        let beyond = |values: &[f64], bound: Bound| {
+            check_bound(values, &bound, &col_name, |i| Location {
+                name: name.to_string(),
+                line: table.lines.line(i),
+            })
+        };
         match role {
             Role::Time => record.time_s = values,
             Role::Aba(side) => {
-                if let Some(i) = values.iter().position(|v| !(v * factor).is_finite()) {
-                    return Err(RecordError::NonFinite {
-                        at: Location {
-                            name: name.to_string(),
-                            line: table.lines.line(i),
-                        },
-                        found: format!("{} {units}, which overflows in m/s^2", values[i]),
-                        column: col_name,
-                    });
-                }
+                beyond(&values, Bound::aba(units, to_mps2))?;
                 for v in &mut values {
                     *v *= factor;
                 }
@@ -246,11 +305,62 @@ fn assemble(
                     Side::Right => record.aba_right = Some(values),
                 }
             }
-            Role::Force(Side::Left) => record.force_left_kn = Some(values),
-            Role::Force(Side::Right) => record.force_right_kn = Some(values),
+            Role::Force(side) => {
+                beyond(&values, Bound::FORCE)?;
+                match side {
+                    Side::Left => record.force_left_kn = Some(values),
+                    Side::Right => record.force_right_kn = Some(values),
+                }
+            }
             Role::Speed => {}
             Role::Extra => record.extra.push((col_name, values)),
         }
     }
     Ok(record)
+}
+
+/// A physical bound on a column's magnitude, in the file's units.
+struct Bound {
+    /// Largest magnitude accepted, in `unit`.
+    max: f64,
+    unit: &'static str,
+    /// Where the bound comes from, for the message.
+    why: &'static str,
+}
+
+impl Bound {
+    const FORCE: Bound = Bound {
+        max: MAX_FORCE_KN,
+        unit: "kN",
+        why: "MAX_FORCE_KN, 25 times the heaviest static wheel load",
+    };
+
+    /// [`MAX_ABA_MPS2`] in `units` (`to_mps2` per unit).
+    fn aba(units: Units, to_mps2: f64) -> Bound {
+        Bound {
+            max: MAX_ABA_MPS2 / to_mps2,
+            unit: units.as_str(),
+            why: "MAX_ABA_G = 5000 g, past any axle-box accelerometer's range",
+        }
+    }
+}
+
+/// Refuses the first value whose magnitude is above the bound; `at(i)` locates value `i`.
+fn check_bound(
+    values: &[f64],
+    bound: &Bound,
+    column: &str,
+    at: impl Fn(usize) -> Location,
+) -> Result<(), RecordError> {
+    match values.iter().position(|v| !(v.abs() <= bound.max)) {
+        Some(i) => Err(RecordError::OutOfRange {
+            at: at(i),
+            column: column.to_string(),
+            found: values[i],
+            bound: bound.max,
+            unit: bound.unit,
+            why: bound.why,
+        }),
+        None => Ok(()),
+    }
 }

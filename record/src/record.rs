@@ -1,8 +1,9 @@
 //! The record: the time series of one wheelset over one stretch of track.
 
+use std::collections::HashSet;
 use std::path::PathBuf;
 
-use crate::error::{Location, RecordError};
+use crate::error::{Location, RecordError, quoted};
 use crate::side::Side;
 
 /// Column names the reader gives a meaning to (matched case-insensitively).
@@ -175,17 +176,18 @@ impl Record {
                 "no ABA channel, expected aba_left or aba_right".into(),
             ));
         }
-        let mut seen: Vec<&str> = RESERVED_COLUMNS.to_vec();
+        // Names seen so far, ASCII lower case (a set: a record may have 10⁵ columns).
+        let mut seen: HashSet<String> = RESERVED_COLUMNS.iter().map(|c| c.to_string()).collect();
         for (name, _) in &self.extra {
             if let Some(problem) = name_problem(name, &[',', '"']) {
-                return Err(invalid(format!("extra column name {name:?} {problem}")));
+                return Err(invalid(format!("extra column name {} {problem}", quoted(name))));
             }
-            if seen.iter().any(|s| s.eq_ignore_ascii_case(name)) {
+            if !seen.insert(name.to_ascii_lowercase()) {
                 return Err(invalid(format!(
-                    "extra column name {name:?} repeats a column name"
+                    "extra column name {} repeats a column name",
+                    quoted(name)
                 )));
             }
-            seen.push(name);
         }
         for (name, values) in self.columns() {
             if values.len() != self.time_s.len() {
@@ -196,25 +198,27 @@ impl Record {
                 )));
             }
         }
-        for (i, (key, value)) in self.metadata.iter().enumerate() {
+        let mut keys: HashSet<String> = HashSet::with_capacity(self.metadata.len());
+        for (key, value) in &self.metadata {
+            let lower = key.to_ascii_lowercase();
             if let Some(problem) = name_problem(key, &['=']) {
-                return Err(invalid(format!("metadata key {key:?} {problem}")));
+                return Err(invalid(format!("metadata key {} {problem}", quoted(key))));
             }
-            if key.to_ascii_lowercase().starts_with("weldcheck-record") {
+            if lower.starts_with("weldcheck-record") {
                 return Err(invalid(format!(
-                    "metadata key {key:?} would read as the version line"
+                    "metadata key {} would read as the version line",
+                    quoted(key)
                 )));
             }
             if value.contains(['\n', '\r']) || value.trim() != value {
                 return Err(invalid(format!(
-                    "metadata value {value:?} of {key:?} has a line break or surrounding spaces"
+                    "metadata value {} of {} has a line break or surrounding spaces",
+                    quoted(value),
+                    quoted(key)
                 )));
             }
-            if self.metadata[..i]
-                .iter()
-                .any(|(k, _)| k.eq_ignore_ascii_case(key))
-            {
-                return Err(invalid(format!("metadata key {key:?} given twice")));
+            if !keys.insert(lower) {
+                return Err(invalid(format!("metadata key {} given twice", quoted(key))));
             }
         }
         Ok(())

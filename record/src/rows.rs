@@ -68,12 +68,14 @@ fn number(field: &str, column: &str, at: impl FnOnce() -> Location) -> Result<f6
     }
 }
 
-/// Reads every row after the header. `line_offset` + the CSV layer's line = the file line.
-pub(crate) fn read_rows(
-    reader: &mut csv::Reader<&[u8]>,
+/// Reads every row after the header. `line_offset` + the CSV layer's line = the file line;
+/// `read_error` turns an error of the byte source on a line into the record's error.
+pub(crate) fn read_rows<R: std::io::Read>(
+    reader: &mut csv::Reader<R>,
     cols: &Columns,
     name: &str,
     line_offset: usize,
+    read_error: impl Fn(std::io::Error) -> RecordError,
 ) -> Result<Table, RecordError> {
     let width = cols.names.len();
     let time_col = cols.index_of(Role::Time);
@@ -88,10 +90,7 @@ pub(crate) fn read_rows(
             Ok(false) => break,
             Err(e) => {
                 let line = e.position().map_or(0, |p| p.line() as usize) + line_offset;
-                return Err(RecordError::Malformed {
-                    at: Location::line(name, line),
-                    message: e.to_string(),
-                });
+                return Err(csv_error(e, name, line, &read_error));
             }
         }
         let line = fields.position().map_or(0, |p| p.line() as usize) + line_offset;
@@ -133,6 +132,23 @@ pub(crate) fn read_rows(
         lines,
         time_resolution_s,
     })
+}
+
+/// An error of the CSV layer on a line: the byte source's own, else text it could not split.
+pub(crate) fn csv_error(
+    e: csv::Error,
+    name: &str,
+    line: usize,
+    read_error: impl Fn(std::io::Error) -> RecordError,
+) -> RecordError {
+    let message = e.to_string();
+    match e.into_kind() {
+        csv::ErrorKind::Io(source) => read_error(source),
+        _ => RecordError::Malformed {
+            at: Location::line(name, line),
+            message,
+        },
+    }
 }
 
 #[cfg(test)]

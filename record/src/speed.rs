@@ -1,11 +1,36 @@
 //! The train speed of a record: from the options, else the header, else a column.
 
-use crate::error::{Location, RecordError};
+use crate::error::{Location, RecordError, short, speed_expected};
 use crate::header::clean;
-use crate::limits::SPEED_TOLERANCE;
+use crate::limits::{MAX_SPEED_KMH, SPEED_TOLERANCE};
+
+/// A speed no train runs at: not above 0 km/h, above [`MAX_SPEED_KMH`], or not a number.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{}, found {}", speed_expected(), short(*found_kmh))]
+pub struct SpeedOutOfRange {
+    /// The speed refused, km/h.
+    pub found_kmh: f64,
+}
+
+/// Checks a train speed, km/h: above 0 and at most [`MAX_SPEED_KMH`] (600 km/h, above the
+/// rail speed record). The reader checks every speed it uses with this (options, header,
+/// column); a caller that takes a speed from a user (the CLI's `--speed`) checks it up front
+/// with the same rule.
+///
+/// # Errors
+/// [`SpeedOutOfRange`], saying what was expected.
+pub fn check_speed_kmh(speed_kmh: f64) -> Result<f64, SpeedOutOfRange> {
+    if speed_kmh > 0.0 && speed_kmh <= MAX_SPEED_KMH {
+        Ok(speed_kmh)
+    } else {
+        Err(SpeedOutOfRange {
+            found_kmh: speed_kmh,
+        })
+    }
+}
 
 fn valid(speed_kmh: f64) -> bool {
-    speed_kmh.is_finite() && speed_kmh > 0.0
+    check_speed_kmh(speed_kmh).is_ok()
 }
 
 /// Checks a speed given in the options, km/h.
@@ -14,7 +39,7 @@ pub(crate) fn check_option(speed_kmh: Option<f64>, name: &str) -> Result<(), Rec
         Some(v) if !valid(v) => Err(RecordError::Speed {
             at: Location::file(name),
             what: "speed from the options".into(),
-            found: v.to_string(),
+            found: short(v),
         }),
         _ => Ok(()),
     }
@@ -50,7 +75,7 @@ pub(crate) fn resolve_speed(
         return Err(RecordError::Speed {
             at: Location::file(name),
             what: "mean of column speed_kmh".into(),
-            found: mean_kmh.to_string(),
+            found: short(mean_kmh),
         });
     }
     let min_kmh = values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -96,10 +121,13 @@ mod tests {
 
     #[test]
     fn rejects_bad_speeds() {
-        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY, 600.001, 1e308] {
             assert!(resolve_speed(Some(bad), None, None, "x").is_err(), "{bad}");
+            assert!(check_speed_kmh(bad).is_err(), "{bad}");
         }
-        for bad in ["0", "-3", "fast", "inf", ""] {
+        assert_eq!(check_speed_kmh(600.0), Ok(600.0));
+        assert_eq!(check_speed_kmh(1e-3), Ok(1e-3));
+        for bad in ["0", "-3", "fast", "inf", "", "601", "1e308"] {
             let e = resolve_speed(None, Some((bad, 3)), None, "x").unwrap_err();
             assert!(e.to_string().starts_with("x:3: metadata speed_kmh"), "{e}");
         }
@@ -108,9 +136,11 @@ mod tests {
             Err(RecordError::SpeedVaries { .. })
         ));
         resolve_speed(None, None, Some(&[100.0, 109.0]), "x").unwrap();
-        assert!(matches!(
-            resolve_speed(None, None, Some(&[-1.0, -1.0]), "x"),
-            Err(RecordError::Speed { .. })
-        ));
+        for bad in [[-1.0, -1.0], [700.0, 700.0], [1e308, 1e308]] {
+            assert!(matches!(
+                resolve_speed(None, None, Some(&bad), "x"),
+                Err(RecordError::Speed { .. })
+            ));
+        }
     }
 }

@@ -29,6 +29,14 @@ impl Units {
         }
     }
 
+    /// The units as written in a file: `m/s^2` or `g`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Units::MetresPerSecondSquared => "m/s^2",
+            Units::G => "g",
+        }
+    }
+
     /// Multiply a value in these units by this to get m/s².
     pub fn to_mps2(self) -> f64 {
         match self {
@@ -40,10 +48,7 @@ impl Units {
 
 impl fmt::Display for Units {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Units::MetresPerSecondSquared => "m/s^2",
-            Units::G => "g",
-        })
+        f.write_str(self.as_str())
     }
 }
 

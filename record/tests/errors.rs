@@ -18,7 +18,7 @@ fn line_of(e: &RecordError) -> Option<usize> {
         | TimeBackwards { at, .. }
         | TimeRepeats { at, .. } => at.line,
         TimeGap { at, .. } | TimeJitter { at, .. } | Units { at, .. } | Speed { at, .. } => at.line,
-        Malformed { at, .. } => at.line,
+        Malformed { at, .. } | OutOfRange { at, .. } => at.line,
         _ => None,
     }
 }
@@ -116,7 +116,11 @@ fn conversion_overflow_is_not_a_silent_infinity() {
         ..ReadOptions::default()
     };
     let e = fail_with(&text, &opts);
-    assert!(matches!(e, RecordError::NonFinite { .. }), "{e:?}");
+    // Refused as beyond the ABA bound (which it is, long before it overflows).
+    assert!(
+        matches!(e, RecordError::OutOfRange { unit: "g", .. }),
+        "{e:?}"
+    );
     assert_eq!(line_of(&e), Some(20));
 }
 
