@@ -6,3 +6,4 @@ mod simulate;
 mod assess;
 mod detect;
 mod report;
+mod records;

@@ -30,9 +30,20 @@
 //!   (20 ms).
 //! - ABA in m/s² unless `units = g` (header) or [`ReadOptions::units`] (wins); converted
 //!   with g = 9.80665 m/s². [`ReadOptions::flip_sign`] negates ABA.
+//! - Physical bounds: an ABA sample beyond ±[`MAX_ABA_G`] (5000 g, 49,033 m/s², past any
+//!   axle-box accelerometer's range) or a force beyond ±[`MAX_FORCE_KN`] (5000 kN, 25 times
+//!   the heaviest static wheel load) is an error naming its line and column.
 //! - Speed, km/h: [`ReadOptions::speed_kmh`], else `speed_kmh` in the header, else the mean
-//!   of a `speed_kmh` column (within [`SPEED_TOLERANCE`], 5 %); ≤ 0 or non-finite is an error.
-//! - Files above [`ReadOptions::max_bytes`] (default 512 MiB) are refused before reading.
+//!   of a `speed_kmh` column (within [`SPEED_TOLERANCE`], 5 %); it must be above 0 and at most
+//!   [`MAX_SPEED_KMH`] (600 km/h, above the 574.8 km/h rail record), see [`check_speed_kmh`].
+//! - Files above [`ReadOptions::max_bytes`] (default 512 MiB) are refused before reading; a
+//!   path that is not a regular file (a FIFO, a device, a socket) is refused without being
+//!   opened for reading.
+//!
+//! A file is read in one streaming pass (UTF-8 checked piece by piece), so a record costs
+//! about its parsed columns in memory; every lookup (metadata keys, column names) is by map,
+//! so reading is linear in the file. Messages quote at most 40 characters of input (then `…`
+//! and its length) and show numbers short (`1.000e308`), so a message stays one short line.
 
 mod atomic;
 mod error;

@@ -6,5 +6,6 @@ mod errors;
 mod field;
 mod files;
 mod fuzz;
+mod hardening;
 mod quirks;
 mod roundtrip;

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use weldcheck_assess::assessment::Status;
 use weldcheck_assess::window::impact_window;
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, shipped_calibration};
-use weldcheck_record::{ReadOptions, Units, list_records, read_record};
+use weldcheck_record::{ReadOptions, check_speed_kmh, Units, list_records, read_record};
 
 use crate::error::CliError;
 use crate::report::PngTarget;
@@ -54,10 +54,9 @@ struct Pictures {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    // The reader's own rule (above 0, at most MAX_SPEED_KMH), checked before any file is read.
     if let Some(v) = args.speed {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(CliError::Usage(format!("--speed {v}: expected a positive speed in km/h")));
-        }
+        check_speed_kmh(v).map_err(|e| CliError::Usage(format!("--speed: {e}")))?;
     }
     if let Some(f) = args.force_limit {
         if !(f.is_finite() && f > 0.0) {

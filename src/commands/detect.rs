@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use rayon::prelude::*;
 use weldcheck_detect::{ImpactOptions, Model, extract_with};
 use weldcheck_assess::shipped_calibration;
-use weldcheck_record::{ReadOptions, Record, Units, list_records, read_record};
+use weldcheck_record::{ReadOptions, check_speed_kmh, Record, Units, list_records, read_record};
 use weldcheck_report::Caption;
 
 use crate::error::CliError;
@@ -165,10 +165,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         Some(u) => Some(Units::parse(u).ok_or_else(|| CliError::Usage(format!("--units {u:?}: expected m/s^2 or g")))?),
         None => None,
     };
+    // The reader's own rule (above 0, at most MAX_SPEED_KMH), checked before any file is read.
     if let Some(v) = args.speed {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(CliError::Usage(format!("--speed {v}: expected a positive speed in km/h")));
-        }
+        check_speed_kmh(v).map_err(|e| CliError::Usage(format!("--speed: {e}")))?;
     }
     let opts = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, ..ReadOptions::default() };
     let model = load_model(args.model.as_deref())?;
