@@ -10,7 +10,9 @@
 use weldcheck_record::{Record, Side};
 
 use crate::error::DetectError;
-use crate::signal::{high_pass, mad_sigma, median, moving_rms};
+#[cfg(doc)]
+use crate::signal::{high_pass, moving_rms};
+use crate::signal::{high_pass_gain, mad_sigma, median};
 
 /// How impacts are found. The defaults suit 2–50 kHz records at 60–450 km/h.
 #[derive(Clone, Debug, PartialEq)]
@@ -95,11 +97,121 @@ pub struct WindowPeaks {
     pub max_down: f64,
 }
 
-/// The combined (both sides) high-passed signals and envelope of a record.
-pub(crate) struct Envelope {
-    pub hp: [Option<Vec<f64>>; 2],
+/// The combined (both sides) high-passed signals and envelope of a record. Only the combined
+/// envelope is held at the record's length; each side's high-passed signal and envelope are
+/// recomputed on the windows asked for (see [`HighPassed`]).
+pub(crate) struct Envelope<'a> {
+    pub hp: [Option<HighPassed<'a>>; 2],
     pub env: Vec<f64>,
-    pub env_side: [Option<Vec<f64>>; 2],
+    /// Half the moving-RMS window, samples.
+    half: usize,
+}
+
+/// Samples between the kept filter states of a [`HighPassed`] signal.
+const CHECKPOINT_SAMPLES: usize = 4096;
+
+/// One side's ABA high-passed as [`high_pass`] does it, held as the filter's state every
+/// [`CHECKPOINT_SAMPLES`] samples instead of a copy of the record's length: a window is
+/// recomputed from the state before it, with the same operations in the same order, so it
+/// has the same bits as the one pass over the whole record.
+pub(crate) struct HighPassed<'a> {
+    x: &'a [f64],
+    /// The filter's gain (see [`crate::signal::high_pass_gain`]).
+    a: f64,
+    /// For checkpoint c: the output before sample c·K (0 for c = 0) and the sum of the
+    /// squared outputs before it, summed in order (the running sum of [`moving_rms`]).
+    state: Vec<(f64, f64)>,
+}
+
+impl<'a> HighPassed<'a> {
+    /// Runs the filter over `x` once, keeping the checkpoints; `visit(sum)` gets the sum of
+    /// the squared outputs before each sample in turn. Returns the filter and the sum of all.
+    fn new(x: &'a [f64], a: f64, mut visit: impl FnMut(f64)) -> (HighPassed<'a>, f64) {
+        let mut state = Vec::with_capacity(x.len() / CHECKPOINT_SAMPLES + 1);
+        let mut prev_y = 0.0;
+        let total = filter(x, a, 0, (0.0, 0.0), x.len(), |i, y, sum| {
+            if i % CHECKPOINT_SAMPLES == 0 {
+                state.push((prev_y, sum));
+            }
+            prev_y = y;
+            visit(sum);
+        });
+        (HighPassed { x, a, state }, total)
+    }
+
+    /// Runs the filter from the checkpoint at or before `from` up to `to` (see [`filter`]).
+    fn replay(&self, from: usize, to: usize, visit: impl FnMut(usize, f64, f64)) -> f64 {
+        let c = from / CHECKPOINT_SAMPLES;
+        let start = self.state.get(c).copied().unwrap_or((0.0, 0.0));
+        filter(self.x, self.a, c * CHECKPOINT_SAMPLES, start, to, visit)
+    }
+
+    /// The high-passed signal on samples `lo..hi`.
+    pub fn window(&self, lo: usize, hi: usize) -> Vec<f64> {
+        let mut out = Vec::with_capacity(hi.saturating_sub(lo));
+        self.replay(lo, hi, |i, y, _| {
+            if i >= lo {
+                out.push(y);
+            }
+        });
+        out
+    }
+
+    /// Largest moving RMS (as [`moving_rms`] with `half`) over samples `lo..hi`, at least 0.
+    fn rms_max(&self, half: usize, lo: usize, hi: usize) -> f64 {
+        let n = self.x.len();
+        if lo >= hi || hi > n {
+            return 0.0;
+        }
+        // The running sums before samples first..=last, which the windows of lo..hi span.
+        let first = rms_window(lo, half, n).0;
+        let last = rms_window(hi - 1, half, n).1;
+        let mut sums = Vec::with_capacity(last + 1 - first);
+        let end = self.replay(first, last, |i, _, sum| {
+            if i >= first {
+                sums.push(sum);
+            }
+        });
+        sums.push(end);
+        (lo..hi).fold(0.0f64, |m, i| {
+            let (wlo, whi) = rms_window(i, half, n);
+            m.max(rms(sums[wlo - first], sums[whi - first], whi - wlo))
+        })
+    }
+}
+
+/// [`high_pass`] from sample `start` (with `(y[start−1], Σ y² before start)`, zeros at 0)
+/// up to `to`: `visit(i, y_i, Σ y² before i)` for each sample; returns Σ y² before `to`.
+fn filter(
+    x: &[f64],
+    a: f64,
+    start: usize,
+    (mut prev_y, mut sum): (f64, f64),
+    to: usize,
+    mut visit: impl FnMut(usize, f64, f64),
+) -> f64 {
+    let Some(&x0) = x.first() else { return sum };
+    let mut prev_x = if start == 0 { x0 } else { x[start - 1] };
+    for (i, &xi) in x.iter().enumerate().take(to).skip(start) {
+        let yi = a * (prev_y + xi - prev_x);
+        visit(i, yi, sum);
+        sum += yi * yi;
+        prev_x = xi;
+        prev_y = yi;
+    }
+    sum
+}
+
+/// The moving RMS from the running sums before and after its window of `len` samples (as
+/// [`moving_rms`]).
+fn rms(sum_before: f64, sum_after: f64, len: usize) -> f64 {
+    ((sum_after - sum_before).max(0.0) / len as f64).sqrt()
+}
+
+/// The samples `[lo, hi)` whose mean square is the moving RMS at sample `i` of `n` (as
+/// [`moving_rms`]).
+fn rms_window(i: usize, half: usize, n: usize) -> (usize, usize) {
+    (i.saturating_sub(half), i.saturating_add(half).saturating_add(1).min(n))
 }
 
 pub(crate) fn check_record(record: &Record) -> Result<f64, DetectError> {
@@ -132,23 +244,26 @@ pub(crate) fn check_record(record: &Record) -> Result<f64, DetectError> {
     Ok(fs)
 }
 
-pub(crate) fn envelope(record: &Record, opts: &ImpactOptions, fs: f64) -> Envelope {
+pub(crate) fn envelope<'a>(record: &'a Record, opts: &ImpactOptions, fs: f64) -> Envelope<'a> {
     let half = ((opts.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1);
-    let mut hp: [Option<Vec<f64>>; 2] = [None, None];
-    let mut env_side: [Option<Vec<f64>>; 2] = [None, None];
+    let a = high_pass_gain(fs, opts.highpass_hz.min(0.2 * fs));
+    let mut hp: [Option<HighPassed<'a>>; 2] = [None, None];
     let mut env = vec![0.0f64; record.len()];
+    // One side's running sums of squares (as in `moving_rms`), reused for the other side.
+    let mut sums = Vec::with_capacity(record.len() + 1);
     for (k, side) in Side::BOTH.into_iter().enumerate() {
         if let Some(x) = record.aba(side) {
-            let h = high_pass(x, fs, opts.highpass_hz.min(0.2 * fs));
-            let e = moving_rms(&h, half);
-            for (c, v) in env.iter_mut().zip(&e) {
-                *c = (*c).max(*v);
+            sums.clear();
+            let (h, total) = HighPassed::new(x, a, |sum| sums.push(sum));
+            sums.push(total);
+            for (i, c) in env.iter_mut().enumerate().take(x.len()) {
+                let (lo, hi) = rms_window(i, half, x.len());
+                *c = (*c).max(rms(sums[lo], sums[hi], hi - lo));
             }
             hp[k] = Some(h);
-            env_side[k] = Some(e);
         }
     }
-    Envelope { hp, env, env_side }
+    Envelope { hp, env, half }
 }
 
 /// Finds the impacts in a record, in time order. A smooth or noise-only record gives none.
@@ -202,7 +317,7 @@ pub fn strongest_or_loudest(record: &Record, opts: &ImpactOptions) -> Result<(Im
 }
 
 /// [`strongest_or_loudest`] with the record's envelope, so a caller needs not make it again.
-pub(crate) fn strongest_or_loudest_envelope(record: &Record, opts: &ImpactOptions) -> Result<(Impact, bool, Envelope), DetectError> {
+pub(crate) fn strongest_or_loudest_envelope<'a>(record: &'a Record, opts: &ImpactOptions) -> Result<(Impact, bool, Envelope<'a>), DetectError> {
     opts.validate()?;
     let fs = check_record(record)?;
     let en = envelope(record, opts, fs);
@@ -227,11 +342,12 @@ fn build_impact(record: &Record, opts: &ImpactOptions, fs: f64, en: &Envelope, s
     let s2 = s.saturating_sub(half);
     let e2 = (e + half).min(n);
     // Largest |hp| of either side inside the run, then the first sample reaching half of it.
+    let hp = en.hp.each_ref().map(|h| h.as_ref().map(|h| h.window(s2, e2)));
     let mut peak = 0.0f64;
     let mut peak_side = None;
     for (k, side) in Side::BOTH.into_iter().enumerate() {
-        if let Some(h) = &en.hp[k] {
-            let m = h[s2..e2].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if let Some(h) = &hp[k] {
+            let m = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if m > peak || peak_side.is_none() {
                 peak = peak.max(m);
                 peak_side = Some(side);
@@ -240,8 +356,8 @@ fn build_impact(record: &Record, opts: &ImpactOptions, fs: f64, en: &Envelope, s
     }
     let mut onset = e2 - 1;
     'outer: for j in s2..e2 {
-        for h in en.hp.iter().flatten() {
-            if h[j].abs() >= 0.5 * peak {
+        for h in hp.iter().flatten() {
+            if h[j - s2].abs() >= 0.5 * peak {
                 onset = j;
                 break 'outer;
             }
@@ -252,8 +368,8 @@ fn build_impact(record: &Record, opts: &ImpactOptions, fs: f64, en: &Envelope, s
     let side = {
         let mut best: Option<(Side, f64)> = None;
         for (k, side) in Side::BOTH.into_iter().enumerate() {
-            if let Some(es) = &en.env_side[k] {
-                let m = es[s2..e2].iter().copied().fold(0.0f64, f64::max);
+            if let Some(h) = &en.hp[k] {
+                let m = h.rms_max(en.half, s2, e2);
                 if best.is_none_or(|(_, b)| m > b) {
                     best = Some((side, m));
                 }
@@ -297,4 +413,28 @@ pub fn window_peaks(record: &Record, impact: &Impact) -> [Option<WindowPeaks>; 2
             }
         })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signal::{high_pass, moving_rms};
+
+    /// The checkpointed filter gives the same bits as one pass over the whole record, on any
+    /// window, across checkpoints and at both ends.
+    #[test]
+    fn high_passed_windows_are_the_full_pass_bit_for_bit() {
+        let n = 3 * CHECKPOINT_SAMPLES + 123;
+        let x: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1013) as f64 * 0.37 - 180.0 + (i as f64 * 0.01).sin()).collect();
+        let (fs, cutoff, half) = (25_600.0, 50.0, 13);
+        let full = high_pass(&x, fs, cutoff);
+        let env = moving_rms(&full, half);
+        let (hp, _) = HighPassed::new(&x, high_pass_gain(fs, cutoff), |_| {});
+        let k = CHECKPOINT_SAMPLES;
+        for (lo, hi) in [(0, 1), (0, n), (5, 40), (k - 3, k + 3), (k, 2 * k), (2 * k + 7, n), (n - 1, n), (n - 20, n)] {
+            assert_eq!(hp.window(lo, hi), full[lo..hi], "{lo}..{hi}");
+            let want = env[lo..hi].iter().copied().fold(0.0f64, f64::max);
+            assert_eq!(hp.rms_max(half, lo, hi).to_bits(), want.to_bits(), "{lo}..{hi}");
+        }
+    }
 }

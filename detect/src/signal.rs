@@ -7,9 +7,7 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
     if x.is_empty() {
         return y;
     }
-    let rc = 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz);
-    let dt = 1.0 / sample_rate_hz;
-    let a = rc / (rc + dt);
+    let a = high_pass_gain(sample_rate_hz, cutoff_hz);
     let mut prev_x = x[0];
     let mut prev_y = 0.0;
     for &xi in x {
@@ -19,6 +17,13 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
         prev_y = yi;
     }
     y
+}
+
+/// The gain `a` of [`high_pass`]: y[i] = a·(y[i−1] + x[i] − x[i−1]).
+pub(crate) fn high_pass_gain(sample_rate_hz: f64, cutoff_hz: f64) -> f64 {
+    let rc = 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz);
+    let dt = 1.0 / sample_rate_hz;
+    rc / (rc + dt)
 }
 
 /// A second-order Butterworth section (bilinear transform, Q = 1/√2), high- or low-pass.

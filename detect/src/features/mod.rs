@@ -205,7 +205,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     for (k, side) in Side::BOTH.into_iter().enumerate() {
         match &en.hp[k] {
             Some(h) => {
-                let w = &h[lo..hi];
+                let w = &h.window(lo, hi)[..];
                 let p = peak::peaks(w);
                 p2p[k] = p.peak_to_peak;
                 let s = spectral::spectrum(w, fs);
@@ -214,7 +214,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
                 first[k] = e.first_peak;
                 // The wheel's motion over the weld: from 1 ms before the onset to 5 ms after.
                 let (mlo, mhi) = window_range(record, impact.time_s - 1e-3, impact.time_s + 5e-3);
-                let mo = excursion::motion(&h[mlo..mhi], fs);
+                let mo = excursion::motion(&h.window(mlo, mhi), fs);
                 let t_hi = stft::high_band_peak_time_ms(w, &record.time_s[lo..hi], fs, impact.time_s);
                 values.extend([
                     p.max_up * scale,
@@ -265,7 +265,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     }
     match (&en.hp[0], &en.hp[1], &paths[0], &paths[1]) {
         (Some(l), Some(r), Some(zl), Some(zr)) => {
-            let c = cross::cross(&l[lo..hi], &r[lo..hi], (p2p[0], p2p[1]), fs, 3.0);
+            let c = cross::cross(&l.window(lo, hi), &r.window(lo, hi), (p2p[0], p2p[1]), fs, 3.0);
             let sign = |v: f64| if v.is_finite() && v != 0.0 { v.signum() } else { f64::NAN };
             let log_ratio = |a: f64, b: f64| if a != 0.0 && b != 0.0 { (a.abs() / b.abs()).ln() } else { f64::NAN };
             let ratio = log_ratio(first[0], first[1]);
