@@ -30,9 +30,20 @@
 //!   (20 ms).
 //! - ABA in m/s² unless `units = g` (header) or [`ReadOptions::units`] (wins); converted
 //!   with g = 9.80665 m/s². [`ReadOptions::flip_sign`] negates ABA.
+//! - Physical bounds: an ABA sample beyond ±[`MAX_ABA_G`] (5000 g, 49,033 m/s², past any
+//!   axle-box accelerometer's range) or a force beyond ±[`MAX_FORCE_KN`] (5000 kN, 25 times
+//!   the heaviest static wheel load) is an error naming its line and column.
 //! - Speed, km/h: [`ReadOptions::speed_kmh`], else `speed_kmh` in the header, else the mean
-//!   of a `speed_kmh` column (within [`SPEED_TOLERANCE`], 5 %); ≤ 0 or non-finite is an error.
-//! - Files above [`ReadOptions::max_bytes`] (default 512 MiB) are refused before reading.
+//!   of a `speed_kmh` column (within [`SPEED_TOLERANCE`], 5 %); it must be above 0 and at most
+//!   [`MAX_SPEED_KMH`] (600 km/h, above the 574.8 km/h rail record), see [`check_speed_kmh`].
+//! - Files above [`ReadOptions::max_bytes`] (default 512 MiB) are refused before reading; a
+//!   path that is not a regular file (a FIFO, a device, a socket) is refused without being
+//!   opened for reading.
+//!
+//! A file is read in one streaming pass (UTF-8 checked piece by piece), so a record costs
+//! about its parsed columns in memory; every lookup (metadata keys, column names) is by map,
+//! so reading is linear in the file. Messages quote at most 40 characters of input (then `…`
+//! and its length) and show numbers short (`1.000e308`), so a message stays one short line.
 
 mod atomic;
 mod error;
@@ -44,6 +55,7 @@ mod record;
 mod rows;
 mod side;
 mod speed;
+mod text;
 mod timebase;
 mod units;
 mod write;
@@ -51,13 +63,15 @@ mod write;
 pub use atomic::{temp_target, write_atomic};
 pub use error::{Location, RecordError};
 pub use limits::{
-    DEFAULT_MAX_BYTES, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ, MAX_STEP_RATIO,
-    MIN_ACCEPTED_SAMPLE_RATE_HZ, MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES,
-    SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE, STEP_TOLERANCE,
+    DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
+    MAX_SAMPLE_RATE_HZ, MAX_SPEED_KMH, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ,
+    MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES, SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE,
+    STEP_TOLERANCE,
 };
 pub use list::{Listing, NotRegular, Refused, list_records};
 pub use read::{ReadOptions, parse_record, parse_record_bytes, read_record};
 pub use record::Record;
 pub use side::Side;
+pub use speed::{SpeedOutOfRange, check_speed_kmh};
 pub use units::{STANDARD_GRAVITY, Units};
 pub use write::{TIME_DECIMALS, VALUE_DECIMALS, record_to_string, write_record};
