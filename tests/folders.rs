@@ -84,7 +84,7 @@ fn special_entries_are_refused_one_line_each() {
     // Named directly, the FIFO is one refusal at once.
     for cmd in ["assess", "detect"] {
         let (r, took) = weldcheck_within(&[cmd, path_str(&dir.join("pipe.csv"))], Duration::from_secs(10));
-        assert!(r.expect_code(2).one_line_error().contains("pipe.csv: not read: a FIFO"));
+        assert!(r.expect_code(2).one_line_error().contains("pipe.csv: is a FIFO (named pipe), expected a regular record file"));
         assert!(took < Duration::from_secs(2), "{cmd}: {took:?}");
     }
 }

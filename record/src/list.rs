@@ -1,10 +1,10 @@
 //! Finding the records a path names.
 
-use std::fs::FileType;
 use std::io;
 use std::path::{Path, PathBuf};
 
 use crate::error::RecordError;
+use crate::read::special_kind;
 
 /// The records a path names, and the entries that looked like records but are not regular
 /// files (never opened, so a FIFO without a writer cannot block the run).
@@ -18,7 +18,7 @@ pub struct Listing {
 
 /// A path named as a record (or a folder's `*.csv` entry) that is not a regular file.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: not read: {reason}", shown_path(path))]
+#[error("{}: {reason}", shown_path(path))]
 pub struct Refused {
     pub path: PathBuf,
     pub reason: NotRegular,
@@ -27,17 +27,16 @@ pub struct Refused {
 /// Why an entry is not a regular file.
 #[derive(Debug, thiserror::Error)]
 pub enum NotRegular {
-    #[error("a folder, expected a record file")]
+    #[error("is a folder, expected a record file")]
     Folder,
-    #[error("a FIFO (named pipe), expected a regular file")]
-    Fifo,
-    #[error("a {0}, expected a regular file")]
+    /// A FIFO, a device, a socket: the kind as [`RecordError::NotARegularFile`] names it.
+    #[error("is a {0}, expected a regular record file")]
     Special(&'static str),
     /// A symbolic link whose target does not exist.
-    #[error("a symbolic link to {}, which does not exist", shown_path(target))]
+    #[error("is a symbolic link to {}, which does not exist", shown_path(target))]
     DanglingLink { target: PathBuf },
     /// A symbolic link that cannot be followed (a loop, or a target that cannot be read).
-    #[error("a symbolic link that cannot be followed: {0}")]
+    #[error("is a symbolic link that cannot be followed: {0}")]
     BrokenLink(io::Error),
     /// Not a link, yet its metadata cannot be read.
     #[error("cannot be examined: {0}")]
@@ -104,34 +103,13 @@ fn not_regular(path: &Path) -> Option<NotRegular> {
     match std::fs::metadata(path) {
         Ok(meta) if meta.is_file() => None,
         Ok(meta) if meta.is_dir() => Some(NotRegular::Folder),
-        Ok(meta) => Some(special(meta.file_type())),
+        Ok(meta) => Some(NotRegular::Special(special_kind(&meta.file_type()))),
         Err(e) => Some(match std::fs::read_link(path) {
             Ok(target) if e.kind() == io::ErrorKind::NotFound => NotRegular::DanglingLink { target },
             Ok(_) => NotRegular::BrokenLink(e),
             Err(_) => NotRegular::Unreadable(e),
         }),
     }
-}
-
-#[cfg(unix)]
-fn special(t: FileType) -> NotRegular {
-    use std::os::unix::fs::FileTypeExt;
-    if t.is_fifo() {
-        NotRegular::Fifo
-    } else if t.is_socket() {
-        NotRegular::Special("socket")
-    } else if t.is_block_device() {
-        NotRegular::Special("block device")
-    } else if t.is_char_device() {
-        NotRegular::Special("character device")
-    } else {
-        NotRegular::Special("special file")
-    }
-}
-
-#[cfg(not(unix))]
-fn special(_: FileType) -> NotRegular {
-    NotRegular::Special("special file")
 }
 
 /// A path as shown in a message: control characters escaped so the message stays one line.

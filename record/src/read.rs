@@ -97,8 +97,9 @@ fn check_regular(path: &Path, meta: &std::fs::Metadata) -> Result<(), RecordErro
     })
 }
 
+/// What a special file is, in words (`FIFO (named pipe)`, `character device` …).
 #[cfg(unix)]
-fn special_kind(kind: &std::fs::FileType) -> &'static str {
+pub(crate) fn special_kind(kind: &std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if kind.is_fifo() {
         "FIFO (named pipe)"
@@ -114,7 +115,7 @@ fn special_kind(kind: &std::fs::FileType) -> &'static str {
 }
 
 #[cfg(not(unix))]
-fn special_kind(_: &std::fs::FileType) -> &'static str {
+pub(crate) fn special_kind(_: &std::fs::FileType) -> &'static str {
     "special file"
 }
 

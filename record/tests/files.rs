@@ -80,7 +80,7 @@ fn list_a_folder_sorted_csv_only() {
     assert_eq!(listing.refused.len(), 1, "{:?}", listing.refused);
     assert!(matches!(listing.refused[0].reason, NotRegular::Folder));
     let msg = listing.refused[0].to_string();
-    assert!(msg.ends_with("sub.csv: not read: a folder, expected a record file"), "{msg}");
+    assert!(msg.ends_with("sub.csv: is a folder, expected a record file"), "{msg}");
 }
 
 #[test]
@@ -144,13 +144,13 @@ fn list_refuses_special_entries() {
     assert!(matches!(r[0].reason, NotRegular::DanglingLink { .. }), "{}", r[0]);
     assert!(r[0].to_string().contains("gone.csv"), "{}", r[0]);
     assert!(matches!(r[1].reason, NotRegular::BrokenLink(_)), "{}", r[1]);
-    assert!(matches!(r[3].reason, NotRegular::Fifo), "{}", r[3]);
+    assert!(matches!(r[3].reason, NotRegular::Special("FIFO (named pipe)")), "{}", r[3]);
     for e in r {
         assert!(!e.to_string().contains('\n'), "{e}");
     }
     // Named directly, a FIFO is refused too (a listing of it alone).
     let fifo = list_records(&d.join("pipe.csv")).unwrap();
-    assert!(fifo.records.is_empty() && matches!(fifo.refused[0].reason, NotRegular::Fifo));
+    assert!(fifo.records.is_empty() && matches!(fifo.refused[0].reason, NotRegular::Special("FIFO (named pipe)")));
     // A folder of nothing but refused entries is a listing of refusals, not "no records".
     let only = tempfile::tempdir().unwrap();
     symlink(only.path().join("gone.csv"), only.path().join("x.csv")).unwrap();
