@@ -15,6 +15,12 @@ pub enum DetectError {
     /// A model file that cannot be read, parsed or used.
     #[error("{path}: {message}")]
     Model { path: PathBuf, message: String },
+    /// A model file with a value out of its range.
+    #[error("{path}: {source}")]
+    InvalidModel { path: PathBuf, source: crate::model::ModelError },
+    /// A trained model with a value out of its range (not written).
+    #[error("the trained model is unusable, not written: {0}")]
+    TrainedModel(#[source] crate::model::ModelError),
     /// A training set that cannot be used.
     #[error("{0}")]
     Training(String),
@@ -23,5 +29,32 @@ pub enum DetectError {
 impl DetectError {
     pub(crate) fn record(name: impl Into<String>, message: impl Into<String>) -> Self {
         DetectError::Unusable { name: name.into(), message: message.into() }
+    }
+}
+
+/// A number as an error message shows it: plain where that is short, in exponent form
+/// otherwise (1e308 would print 309 digits).
+#[derive(Clone, Copy, Debug)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) { write!(f, "{:e}", self.0) } else { write!(f, "{}", self.0) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(Num(1e308).to_string(), "1e308");
+        assert_eq!(Num(-1.0).to_string(), "-1");
+        assert_eq!(Num(0.4147).to_string(), "0.4147");
+        assert_eq!(Num(-3.4e306).to_string(), "-3.4e306");
+        assert_eq!(Num(f64::NAN).to_string(), "NaN");
+        assert_eq!(Num(2e-7).to_string(), "2e-7");
     }
 }

@@ -12,6 +12,10 @@ use rayon::prelude::*;
 
 use crate::trees::Tree;
 
+/// Base score of a class with no training rows: far below the others instead of ln 0
+/// (e^−30 ≈ 1e−13, below any share of a training set that fits in memory).
+pub const ABSENT_CLASS_SCORE: f64 = -30.0;
+
 /// Bins per feature (codes fit one byte).
 pub const MAX_BINS: usize = 256;
 
@@ -274,8 +278,7 @@ impl Softmax {
         let n = x.len();
         let b = Binned::new(x);
         let counts = (0..classes).map(|k| y.iter().filter(|&&v| v == k).count()).collect::<Vec<_>>();
-        // An absent class starts far below the others instead of at ln 0.
-        let base: Vec<f64> = counts.iter().map(|&c| if c == 0 { -30.0 } else { (c as f64 / n as f64).ln() }).collect();
+        let base: Vec<f64> = counts.iter().map(|&c| if c == 0 { ABSENT_CLASS_SCORE } else { (c as f64 / n as f64).ln() }).collect();
         let mut f: Vec<f64> = (0..n).flat_map(|_| base.iter().copied()).collect();
         let mut all = Vec::with_capacity(rounds);
         let mut prob = vec![0.0; n * classes];

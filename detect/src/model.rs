@@ -14,17 +14,70 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::DetectError;
-use crate::features::matched::FilterBank;
+use crate::error::{DetectError, Num};
+use crate::features::matched::{FilterBank, FilterBankError};
 use crate::features::{ANTISYMMETRIC, SCHEMA_VERSION, feature_names};
 use crate::label::{Class, DefectSide, Label};
-use crate::gbdt::{Binned, GrowHist, Regression, Softmax};
-use crate::trees::Tree;
+use crate::gbdt::{ABSENT_CLASS_SCORE, Binned, GrowHist, Regression, Softmax};
+use crate::trees::{Tree, TreeError};
 
 /// What the model file says it is.
 pub const MODEL_FORMAT: &str = "weldcheck-classifier";
 /// Version of the model file layout.
 pub const MODEL_FORMAT_VERSION: u32 = 3;
+
+/// The weld heights the δ regression answers, mm: its output is clamped to this range (the
+/// solver's welds reach ±2 mm; below 0.01 mm a weld is under the rail's roughness).
+pub const DELTA_RANGE_MM: (f64, f64) = (0.01, 2.0);
+/// The weld lengths the λ regression answers, m (clamped: 2 cm to 1 m).
+pub const LAMBDA_RANGE_M: (f64, f64) = (0.02, 1.0);
+/// Largest magnitude of one tree's leaf, in the log units the trees add up (logits, ln mm,
+/// ln m): ln(f64::MAX) ≈ 709.8. One tree moving a probability or a height by a factor
+/// f64 cannot hold is no fitted value but damage.
+pub const MAX_LEAF_LOG: f64 = 709.782_712_893_384;
+/// Largest magnitude of an imputed feature value: the trees compare features with f32
+/// thresholds, and no feature leaves f32's range (≈ 3.4e38).
+pub const MAX_FEATURE: f64 = f32::MAX as f64;
+
+/// A value of a model that is out of its range; every variant names the field path in the
+/// model file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error("model format version {found}: expected {MODEL_FORMAT_VERSION}; retrain it with `weldcheck train`")]
+    Version { found: String },
+    #[error("no format_version: expected {MODEL_FORMAT_VERSION}")]
+    NoVersion,
+    #[error("format {found:?}: expected {MODEL_FORMAT:?}")]
+    Format { found: String },
+    #[error(
+        "feature schema v{version} ({features} features): this weldcheck reads schema v{SCHEMA_VERSION} ({} features); retrain it with `weldcheck train`",
+        feature_names().len()
+    )]
+    Schema { version: u32, features: usize },
+    #[error("{field} has {len} values: expected {expected}")]
+    Length { field: String, len: usize, expected: usize },
+    #[error("{field} = {}: expected {expected}", Num(*value))]
+    Value { field: String, value: f64, expected: String },
+    #[error("smooth_threshold = null: expected a probability in [0, 1] (leave the field out for none)")]
+    NullThreshold,
+    #[error("labels[{index}] = {found:?}: expected {expected:?}")]
+    Label { index: usize, found: String, expected: String },
+    #[error("{field}: {source}")]
+    Tree { field: String, source: TreeError },
+    #[error("{field} has a leaf of {}: expected leaves within ±{MAX_LEAF_LOG:.1} (log units)", Num(f64::from(*value)))]
+    Leaf { field: String, value: f32 },
+    #[error("matched_filters.{0}")]
+    Filters(#[from] FilterBankError),
+}
+
+/// At most 40 characters of a string read from a file, for an error message.
+fn excerpt(s: &str) -> String {
+    let mut e: String = s.chars().take(40).collect();
+    if e.len() < s.len() {
+        e.push('…');
+    }
+    e
+}
 
 /// One training example: a feature vector with its labels.
 #[derive(Clone, Debug)]
@@ -141,13 +194,19 @@ struct ModelFile {
     trained_on: String,
     impute: Vec<f64>,
     labels: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    smooth_threshold: Option<f64>,
+    /// Absent: no threshold; `null` is refused (a threshold lost to a NaN).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    smooth_threshold: Option<Option<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     matched_filters: Option<FilterBank>,
     classifier: SoftmaxFile,
     delta: RegressionFile,
     lambda: RegressionFile,
+}
+
+/// A field that is present (maybe `null`), told apart from an absent one (`None`).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    Option::<f64>::deserialize(d).map(Some)
 }
 
 #[derive(Serialize, Deserialize)]
@@ -312,8 +371,8 @@ impl Model {
             if signs[side] != 0.0 {
                 let view = if side == 0 { &x } else { &m };
                 let r = regression_inputs(view, signs[side], signs[1 - side]);
-                delta_mm[side] = signs[side] * self.delta.predict(&r).exp().clamp(0.01, 2.0);
-                lambda_m[side] = self.lambda.predict(&r).exp().clamp(0.02, 1.0);
+                delta_mm[side] = signs[side] * self.delta.predict(&r).exp().clamp(DELTA_RANGE_MM.0, DELTA_RANGE_MM.1);
+                lambda_m[side] = self.lambda.predict(&r).exp().clamp(LAMBDA_RANGE_M.0, LAMBDA_RANGE_M.1);
             }
         }
         Prediction { label, probabilities: p, delta_mm, lambda_m }
@@ -329,7 +388,7 @@ impl Model {
             trained_on: self.trained_on.clone(),
             impute: self.impute.clone(),
             labels: self.labels.clone(),
-            smooth_threshold: self.smooth_threshold,
+            smooth_threshold: self.smooth_threshold.map(Some),
             matched_filters: self.matched_filters.clone(),
             classifier: SoftmaxFile {
                 base: self.classifier.base.clone(),
@@ -341,74 +400,152 @@ impl Model {
         serde_json::to_string(&file).expect("model serializes")
     }
 
-    /// Reads a model from JSON text; `path` names it in errors. A model of another format,
-    /// format version or feature schema is refused.
+    /// Reads a model from JSON text and checks every value ([`Model::validate`]); `path`
+    /// names it in errors. A model of another format, format version or feature schema is
+    /// refused.
     pub fn from_json(text: &str, path: &std::path::Path) -> Result<Model, DetectError> {
         let err = |message: String| DetectError::Model { path: path.to_path_buf(), message };
+        let invalid = |source: ModelError| DetectError::InvalidModel { path: path.to_path_buf(), source };
         #[derive(Deserialize)]
         struct Head {
             format: Option<String>,
-            format_version: Option<u64>,
+            format_version: Option<serde_json::Value>,
             schema: Option<Schema>,
         }
         let head: Head = serde_json::from_str(text).map_err(|e| err(format!("not a model file (JSON: {e})")))?;
         if head.format.as_deref() != Some(MODEL_FORMAT) {
             return Err(err(format!("not a {MODEL_FORMAT} model file (no \"format\": \"{MODEL_FORMAT}\")")));
         }
-        if head.format_version != Some(MODEL_FORMAT_VERSION as u64) {
-            return Err(err(format!("model format version {:?}, expected {MODEL_FORMAT_VERSION}; retrain it with `weldcheck train`", head.format_version)));
+        match head.format_version {
+            None => return Err(invalid(ModelError::NoVersion)),
+            Some(v) if v.as_u64() == Some(MODEL_FORMAT_VERSION as u64) => {}
+            Some(v) => return Err(invalid(ModelError::Version { found: excerpt(&v.to_string()) })),
         }
+        // The schema before the rest: an older model's other fields may not parse.
         let schema = head.schema.ok_or_else(|| err("model has no readable feature schema".into()))?;
-        let current = Schema::current();
-        if schema != current {
-            return Err(err(format!(
-                "model feature schema v{} ({} features) does not match this weldcheck's schema v{} ({} features); retrain it with `weldcheck train`",
-                schema.version,
-                schema.names.len(),
-                current.version,
-                current.names.len()
-            )));
-        }
+        check_schema(&schema).map_err(invalid)?;
         let f: ModelFile = serde_json::from_str(text).map_err(|e| err(format!("model file is damaged: {e}")))?;
-        let d = current.names.len();
-        let k = Label::all().len();
-        let c = &f.classifier;
-        if f.impute.len() != d || f.labels.len() != k || c.base.len() != k || c.rounds.is_empty() || c.rounds.iter().any(|r| r.len() != k) {
-            return Err(err("model file is damaged: impute, label or tree list has the wrong length".into()));
-        }
-        if let Some(bank) = &f.matched_filters {
-            bank.check().map_err(|e| err(format!("model file is damaged: {e}")))?;
-        }
-        if c.base.iter().any(|b| !b.is_finite()) {
-            return Err(err("model file is damaged: a classifier base score is not a number".into()));
-        }
-        let trees = |v: &[String], features: usize, what: &str| -> Result<Vec<Tree>, DetectError> {
+        let smooth_threshold = match f.smooth_threshold {
+            Some(None) => return Err(invalid(ModelError::NullThreshold)),
+            t => t.flatten(),
+        };
+        let d = schema.names.len();
+        let trees = |v: &[String], features: usize, field: &dyn Fn(usize) -> String| -> Result<Vec<Tree>, DetectError> {
             v.iter()
                 .enumerate()
-                .map(|(i, s)| Tree::from_hex(s, features).map_err(|e| err(format!("model file is damaged: {what} tree {i}: {e}"))))
+                .map(|(i, s)| Tree::from_hex(s, features).map_err(|source| invalid(ModelError::Tree { field: field(i), source })))
                 .collect()
         };
-        let rounds = c.rounds.iter().map(|r| trees(r, d, "classifier")).collect::<Result<Vec<_>, _>>()?;
-        let classifier = Softmax { base: c.base.clone(), rounds };
-        let boosted = |b: &RegressionFile, what: &str| -> Result<Regression, DetectError> {
-            if !b.base.is_finite() {
-                return Err(err(format!("model file is damaged: the {what} base is not a number")));
-            }
-            Ok(Regression { base: b.base, trees: trees(&b.trees, d + 2, what)? })
+        let rounds = (f.classifier.rounds.iter().enumerate())
+            .map(|(r, round)| trees(round, d, &|k| format!("classifier.rounds[{r}][{k}]")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let boosted = |b: &RegressionFile, name: &str| -> Result<Regression, DetectError> {
+            Ok(Regression { base: b.base, trees: trees(&b.trees, d + 2, &|i| format!("{name}.trees[{i}]"))? })
         };
-        Ok(Model {
+        let model = Model {
             format: f.format,
             format_version: f.format_version,
             schema,
             trained_on: f.trained_on,
             impute: f.impute,
             labels: f.labels,
-            smooth_threshold: f.smooth_threshold.filter(|t| t.is_finite() && *t > 0.0 && *t <= 1.0),
+            smooth_threshold,
             matched_filters: f.matched_filters,
-            classifier,
-            delta: boosted(&f.delta, "δ")?,
-            lambda: boosted(&f.lambda, "λ")?,
-        })
+            classifier: Softmax { base: f.classifier.base, rounds },
+            delta: boosted(&f.delta, "delta")?,
+            lambda: boosted(&f.lambda, "lambda")?,
+        };
+        // The trees' structure was checked as they were read.
+        model.check_values(false).map_err(invalid)?;
+        Ok(model)
+    }
+
+    /// Checks every value of the model against what its use requires: format, version and
+    /// schema; imputed values finite within [`MAX_FEATURE`]; the label names and their order;
+    /// the smooth threshold a probability in [0, 1]; the matched filters
+    /// ([`FilterBank::check`]); the classifier's base scores the logs of class shares
+    /// (−30 for an absent class, up to 0), one tree per label a round; the regressions' bases
+    /// inside their output ranges ([`DELTA_RANGE_MM`], [`LAMBDA_RANGE_M`]); every tree's
+    /// features in range, its children forward, its thresholds finite and its leaves within
+    /// [`MAX_LEAF_LOG`]. `train` runs it before writing, loading after reading.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.check_values(true)
+    }
+
+    fn check_values(&self, tree_structure: bool) -> Result<(), ModelError> {
+        if self.format != MODEL_FORMAT {
+            return Err(ModelError::Format { found: excerpt(&self.format) });
+        }
+        if self.format_version != MODEL_FORMAT_VERSION {
+            return Err(ModelError::Version { found: self.format_version.to_string() });
+        }
+        check_schema(&self.schema)?;
+        let d = self.schema.names.len();
+        let value = |field: String, value: f64, expected: &str| ModelError::Value { field, value, expected: expected.into() };
+        let length = |field: &str, len: usize, expected: usize| {
+            if len == expected { Ok(()) } else { Err(ModelError::Length { field: field.into(), len, expected }) }
+        };
+        length("impute", self.impute.len(), d)?;
+        if let Some((i, &v)) = self.impute.iter().enumerate().find(|(_, v)| !(v.abs() <= MAX_FEATURE)) {
+            return Err(value(format!("impute[{i}]"), v, "a finite feature value within f32's range"));
+        }
+        let all = Label::all();
+        length("labels", self.labels.len(), all.len())?;
+        for (index, (found, l)) in self.labels.iter().zip(&all).enumerate() {
+            if *found != l.name() {
+                return Err(ModelError::Label { index, found: excerpt(found), expected: l.name() });
+            }
+        }
+        if let Some(t) = self.smooth_threshold {
+            if !(0.0..=1.0).contains(&t) {
+                return Err(value("smooth_threshold".into(), t, "a probability in [0, 1]"));
+            }
+        }
+        if let Some(bank) = &self.matched_filters {
+            bank.check()?;
+        }
+        let c = &self.classifier;
+        length("classifier.base", c.base.len(), all.len())?;
+        if let Some((k, &b)) = c.base.iter().enumerate().find(|(_, b)| !(ABSENT_CLASS_SCORE..=0.0).contains(*b)) {
+            return Err(value(format!("classifier.base[{k}]"), b, "the log of a class share, in [−30, 0]"));
+        }
+        if c.rounds.is_empty() {
+            return Err(ModelError::Length { field: "classifier.rounds".into(), len: 0, expected: 1 });
+        }
+        let tree = |t: &Tree, features: usize, field: &dyn Fn() -> String| -> Result<(), ModelError> {
+            if tree_structure {
+                t.check(features).map_err(|source| ModelError::Tree { field: field(), source })?;
+            }
+            let leaf = t.max_abs_leaf();
+            if f64::from(leaf) > MAX_LEAF_LOG {
+                return Err(ModelError::Leaf { field: field(), value: leaf });
+            }
+            Ok(())
+        };
+        for (r, round) in c.rounds.iter().enumerate() {
+            length(&format!("classifier.rounds[{r}]"), round.len(), all.len())?;
+            for (k, t) in round.iter().enumerate() {
+                tree(t, d, &|| format!("classifier.rounds[{r}][{k}]"))?;
+            }
+        }
+        for (name, m, (lo, hi), unit) in [("delta", &self.delta, DELTA_RANGE_MM, "mm"), ("lambda", &self.lambda, LAMBDA_RANGE_M, "m")] {
+            if !(m.base >= lo.ln() && m.base <= hi.ln()) {
+                return Err(value(format!("{name}.base"), m.base, &format!("the log of a value in {lo}–{hi} {unit}")));
+            }
+            for (i, t) in m.trees.iter().enumerate() {
+                tree(t, d + 2, &|| format!("{name}.trees[{i}]"))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The model's feature schema must be this build's.
+fn check_schema(schema: &Schema) -> Result<(), ModelError> {
+    if *schema == Schema::current() {
+        Ok(())
+    } else {
+        Err(ModelError::Schema { version: schema.version, features: schema.names.len() })
     }
 }
 

@@ -5,6 +5,23 @@
 //! keeps each tree as one hex string of packed little-endian nodes (10 bytes a node), so a
 //! model of a few hundred thousand nodes parses in milliseconds.
 
+/// What is wrong with a stored tree.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TreeError {
+    #[error("{digits} hex digits: expected a positive multiple of 20 (10 bytes a node)")]
+    Length { digits: usize },
+    #[error("{0:?} is not a lowercase hex digit")]
+    NotHex(char),
+    #[error("node {node} splits on feature {feature}: expected a feature below {features}")]
+    Feature { node: usize, feature: u16, features: usize },
+    #[error("node {node} has its right child at {right}: expected one after its left child and below {nodes}")]
+    Child { node: usize, right: u32, nodes: usize },
+    #[error("node {node} has threshold {value}: expected a finite number")]
+    Threshold { node: usize, value: f32 },
+    #[error("leaf {node} holds {value}: expected a finite number")]
+    Leaf { node: usize, value: f32 },
+}
+
 /// Feature index that marks a leaf.
 const LEAF: u16 = u16::MAX;
 
@@ -59,18 +76,18 @@ impl Tree {
         s
     }
 
-    /// Reads packed hex nodes; checks every child index and feature against `features` so a
-    /// damaged file cannot make [`Tree::eval`] loop or index out of bounds.
-    pub fn from_hex(s: &str, features: usize) -> Result<Tree, String> {
+    /// Reads packed hex nodes and checks them ([`Tree::check`]) so a damaged file cannot make
+    /// [`Tree::eval`] loop, index out of bounds or answer NaN.
+    pub fn from_hex(s: &str, features: usize) -> Result<Tree, TreeError> {
         let bytes = s.as_bytes();
         if !bytes.len().is_multiple_of(20) || bytes.is_empty() {
-            return Err(format!("tree of {} hex digits, expected a positive multiple of 20", bytes.len()));
+            return Err(TreeError::Length { digits: bytes.len() });
         }
-        let nib = |c: u8| -> Result<u8, String> {
+        let nib = |c: u8| -> Result<u8, TreeError> {
             match c {
                 b'0'..=b'9' => Ok(c - b'0'),
                 b'a'..=b'f' => Ok(c - b'a' + 10),
-                _ => Err(format!("{:?} is not a hex digit", c as char)),
+                _ => Err(TreeError::NotHex(c as char)),
             }
         };
         let n = bytes.len() / 20;
@@ -84,17 +101,43 @@ impl Tree {
             t.value.push(f32::from_le_bytes([b[2], b[3], b[4], b[5]]));
             t.right.push(u32::from_le_bytes([b[6], b[7], b[8], b[9]]));
         }
+        t.check(features)?;
+        Ok(t)
+    }
+
+    /// Checks every node: a split's feature below `features`, its right child after its left
+    /// one and inside the tree (so [`Tree::eval`] always moves forward and ends on a leaf),
+    /// every threshold and leaf value finite.
+    pub fn check(&self, features: usize) -> Result<(), TreeError> {
+        let n = self.len();
+        if n == 0 {
+            return Err(TreeError::Length { digits: 0 });
+        }
         for i in 0..n {
-            if t.feature[i] != LEAF {
-                let r = t.right[i] as usize;
-                if t.feature[i] as usize >= features || i + 1 >= n || r <= i + 1 || r >= n {
-                    return Err(format!("node {i} has a bad feature or child index"));
+            let value = self.value[i];
+            if self.feature[i] == LEAF {
+                if !value.is_finite() {
+                    return Err(TreeError::Leaf { node: i, value });
                 }
-            } else if !t.value[i].is_finite() {
-                return Err(format!("leaf {i} holds a non-finite value"));
+                continue;
+            }
+            let (feature, right) = (self.feature[i], self.right[i]);
+            if feature as usize >= features {
+                return Err(TreeError::Feature { node: i, feature, features });
+            }
+            if i + 1 >= n || right as usize <= i + 1 || right as usize >= n {
+                return Err(TreeError::Child { node: i, right, nodes: n });
+            }
+            if !value.is_finite() {
+                return Err(TreeError::Threshold { node: i, value });
             }
         }
-        Ok(t)
+        Ok(())
+    }
+
+    /// The largest leaf value's magnitude.
+    pub fn max_abs_leaf(&self) -> f32 {
+        self.feature.iter().zip(&self.value).filter(|(f, _)| **f == LEAF).fold(0.0, |m, (_, v)| m.max(v.abs()))
     }
 
     pub(crate) fn push_leaf(&mut self, v: f32) {
@@ -145,6 +188,30 @@ mod tests {
         // A right child pointing backwards would loop: refused.
         let mut hex = t.to_hex();
         hex.replace_range(12..20, "00000000");
-        assert!(Tree::from_hex(&hex, 2).is_err());
+        assert_eq!(Tree::from_hex(&hex, 2), Err(TreeError::Child { node: 0, right: 0, nodes: 5 }));
+        assert_eq!(Tree::from_hex("zz", 2), Err(TreeError::Length { digits: 2 }));
+        assert_eq!(t.max_abs_leaf(), 7.0);
+    }
+
+    #[test]
+    fn non_finite_thresholds_and_leaves_are_refused() {
+        // x0 ≤ 1.5 ? -1 : 2, then the threshold and a leaf made NaN / infinite in the hex.
+        let mut t = Tree::default();
+        let root = t.push_split(0, 1.5);
+        t.push_leaf(-1.0);
+        t.set_right(root);
+        t.push_leaf(2.0);
+        let hex = t.to_hex();
+        let with = |node: usize, v: f32| {
+            let mut h = hex.clone();
+            let bytes: String = v.to_le_bytes().iter().map(|b| format!("{b:02x}")).collect();
+            h.replace_range(node * 20 + 4..node * 20 + 12, &bytes);
+            h
+        };
+        assert!(Tree::from_hex(&with(0, 1.5), 1).is_ok());
+        assert!(matches!(Tree::from_hex(&with(0, f32::NAN), 1), Err(TreeError::Threshold { node: 0, .. })));
+        assert!(matches!(Tree::from_hex(&with(2, f32::INFINITY), 1), Err(TreeError::Leaf { node: 2, .. })));
+        let msg = Tree::from_hex(&with(1, f32::NAN), 1).unwrap_err().to_string();
+        assert_eq!(msg, "leaf 1 holds NaN: expected a finite number");
     }
 }

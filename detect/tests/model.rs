@@ -43,7 +43,7 @@ fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused
     // fewest in the slowest speed band's shortest welds, the narrowest bands of the draws).
     assert_eq!(bank.filters.len(), (SPEED_EDGES_KMH.len() - 1) * 2 * (LAMBDA_EDGES_M.len() - 1));
     assert!(bank.filters.iter().all(|f| f.welds >= 300 && f.weights.len() == 2 * window_len()), "{:?}", bank.filters.iter().map(|f| f.welds).collect::<Vec<_>>());
-    assert!(bank.shrinkage.iter().all(|s| *s > 0.0 && *s < 0.1), "{:?}", bank.shrinkage);
+    assert!(bank.shrinkage.iter().all(|s| s.is_some_and(|s| s > 0.0 && s < 0.1)), "{:?}", bank.shrinkage);
     // The joint fit's Gram matrix: 1 on its diagonal, symmetric, each band's own.
     let per_band = bank.filters.len() / (SPEED_EDGES_KMH.len() - 1);
     for (i, f) in bank.filters.iter().enumerate() {
@@ -60,9 +60,82 @@ fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused
         let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
         assert!(e.starts_with("bad.json:") && e.contains(says), "{e}");
     };
-    refused("weights", serde_json::json!([1.0, 2.0]), "matched filter 3 has 2 weights");
-    refused("same_rail", serde_json::json!([1.0]), "matched filter 3 has 1 same-rail correlations");
-    refused("response_per_mm", serde_json::json!(-1.0), "matched filter 3 has response -1 per mm");
+    refused("weights", serde_json::json!([1.0, 2.0]), "matched_filters.filters[3].weights has 2 values: expected 200");
+    refused("same_rail", serde_json::json!([1.0]), "matched_filters.filters[3].same_rail has 1 values: expected 6");
+    refused("response_per_mm", serde_json::json!(-1.0), "matched_filters.filters[3].response_per_mm = -1: expected a positive finite number");
+    refused("speed_band", serde_json::json!(8), "matched_filters.filters[3].speed_band = 8: expected a band that exists");
+    let mut weights = vec![1.0; 200];
+    weights[7] = 1e200;
+    refused("weights", serde_json::json!(weights), "matched_filters.filters[3].weights: expected finite numbers");
+    let mut own = m.matched_filters.as_ref().unwrap().filters[3].same_rail.clone();
+    own[3] = 0.5;
+    refused("same_rail", serde_json::json!(own), "matched_filters.filters[3].same_rail[3] = 0.5: expected 1");
+}
+
+/// The shipped model's text with `edit` applied, loaded as `bad.json`: its error.
+fn shipped_edited(edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(include_str!("../../data/synthetic/classifier.json")).unwrap();
+    edit(&mut v);
+    let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
+    assert!(e.starts_with("bad.json: ") && !e.contains('\n') && e.len() < 300, "{e}");
+    e
+}
+
+#[test]
+fn every_value_of_a_model_file_is_checked_and_named() {
+    use serde_json::json;
+    let says = |edit: &dyn Fn(&mut serde_json::Value), want: &str| {
+        let e = shipped_edited(edit);
+        assert!(e.contains(want), "{e}\nwanted: {want}");
+    };
+    says(&|v| v["format_version"] = json!(99), "bad.json: model format version 99: expected 3");
+    says(&|v| { v.as_object_mut().unwrap().remove("format_version"); }, "no format_version: expected 3");
+    says(&|v| v["smooth_threshold"] = json!(null), "smooth_threshold = null: expected a probability in [0, 1]");
+    says(&|v| v["smooth_threshold"] = json!(-1.0), "smooth_threshold = -1: expected a probability in [0, 1]");
+    says(&|v| v["smooth_threshold"] = json!(1e308), "smooth_threshold = 1e308: expected a probability in [0, 1]");
+    says(&|v| v["impute"][5] = json!(1e308), "impute[5] = 1e308: expected a finite feature value");
+    says(&|v| v["classifier"]["base"][2] = json!(1e308), "classifier.base[2] = 1e308: expected the log of a class share");
+    says(&|v| v["classifier"]["base"][0] = json!(0.5), "classifier.base[0] = 0.5");
+    says(&|v| v["delta"]["base"] = json!(1e308), "delta.base = 1e308: expected the log of a value in 0.01–2 mm");
+    says(&|v| v["lambda"]["base"] = json!(-20.0), "lambda.base = -20");
+    says(&|v| v["labels"][1] = json!("concave"), "labels[1] = \"concave\": expected \"convex\"");
+    says(&|v| { v["classifier"]["rounds"][4].as_array_mut().unwrap().pop(); }, "classifier.rounds[4] has 8 values: expected 9");
+    says(&|v| v["matched_filters"]["shrinkage"][2] = json!(null), "matched_filters.shrinkage[2] = null, from 25240 background stretches");
+    says(&|v| v["matched_filters"]["shrinkage"][2] = json!(1.5), "matched_filters.shrinkage[2] = 1.5");
+    // A tree's leaf of 1e30 (a finite f32 far beyond any log-odds or log-height step).
+    let leaf = |tree: &str| -> String {
+        let i = (0..tree.len() / 20).find(|i| &tree[i * 20..i * 20 + 4] == "ffff").unwrap();
+        let v: String = 1e30f32.to_le_bytes().iter().map(|b| format!("{b:02x}")).collect();
+        let mut t = tree.to_string();
+        t.replace_range(i * 20 + 4..i * 20 + 12, &v);
+        t
+    };
+    says(&|v| { let t = leaf(v["classifier"]["rounds"][7][3].as_str().unwrap()); v["classifier"]["rounds"][7][3] = json!(t); },
+        "classifier.rounds[7][3] has a leaf of 1.0000000150474662e30: expected leaves within ±709.8");
+    says(&|v| { let t = leaf(v["lambda"]["trees"][9].as_str().unwrap()); v["lambda"]["trees"][9] = json!(t); }, "lambda.trees[9] has a leaf of");
+    says(&|v| v["delta"]["trees"][2] = json!("ffff"), "delta.trees[2]: 4 hex digits: expected a positive multiple of 20");
+}
+
+#[test]
+fn a_model_with_every_number_1e308_is_refused() {
+    fn all_huge(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) if n.is_f64() => *v = serde_json::json!(1e308),
+            serde_json::Value::Array(a) => a.iter_mut().for_each(all_huge),
+            serde_json::Value::Object(o) => o.iter_mut().filter(|(k, _)| *k != "schema" && *k != "format_version").for_each(|(_, v)| all_huge(v)),
+            _ => {}
+        }
+    }
+    let e = shipped_edited(all_huge);
+    assert!(e.contains("= 1e308: expected"), "{e}");
+}
+
+#[test]
+fn validate_passes_a_trained_model_and_names_what_a_bad_one_has() {
+    let mut m = Model::train(&samples(), &TrainOptions { class_rounds: 5, regression_rounds: 5, ..Default::default() }, "test").unwrap();
+    assert_eq!(m.validate(), Ok(()));
+    m.smooth_threshold = Some(f64::NAN);
+    assert_eq!(m.validate().unwrap_err().to_string(), "smooth_threshold = NaN: expected a probability in [0, 1]");
 }
 
 #[test]

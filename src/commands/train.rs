@@ -125,7 +125,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     println!(
         "matched filters: {made} from {welds} one-sided welds, background from {} stretches (Ledoit–Wolf shrinkage {})",
         filters.background_windows.iter().sum::<usize>(),
-        filters.shrinkage.iter().map(|s| format!("{s:.4}")).collect::<Vec<_>>().join(", ")
+        filters.shrinkage.iter().map(|s| s.map_or("none (no background)".into(), |s| format!("{s:.4}"))).collect::<Vec<_>>().join(", ")
     );
     apply_filters(&mut loaded, &filters);
     let samples: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
@@ -181,6 +181,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             None => println!("no smooth threshold: no smooth records in the training set"),
         }
     }
+    // A model that `detect` would refuse is not written; the error names the part.
+    model.validate().map_err(|e| other(weldcheck_detect::DetectError::TrainedModel(e)))?;
     write_atomic(&args.out, model.to_json().as_bytes())?;
     println!("wrote {}", args.out.display());
     if let Some(h) = &args.holdout {

@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use weldcheck_record::{Record, Side};
 
-use crate::error::DetectError;
+use crate::error::{DetectError, Num};
 use crate::signal::{Biquad, robust_sigma};
 
 /// Step of the track grid the ABA is read on, m. Its Nyquist (50 cycles/m) keeps the
@@ -194,6 +194,35 @@ pub fn trace(record: &Record, speed_kmh: Option<f64>, around_m: Option<f64>) -> 
     Some(tr)
 }
 
+/// What is wrong with a bank of matched filters (field paths within `matched_filters`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FilterBankError {
+    #[error(
+        "made on a {} m grid over −{}…+{} m: this weldcheck reads {GRID_STEP_M} m over −{BEFORE_M}…+{AFTER_M} m",
+        Num(*grid_step_m), Num(*before_m), Num(*after_m)
+    )]
+    Grid { grid_step_m: f64, before_m: f64, after_m: f64 },
+    #[error("{field} has {len} values: expected {expected}")]
+    Length { field: String, len: usize, expected: usize },
+    #[error(
+        "shrinkage[{band}] = {}, from {windows} background stretches: expected a number in [0, 1] from 2 or more stretches, or null from fewer",
+        shrinkage.map_or("null".to_string(), |s| Num(s).to_string())
+    )]
+    Shrinkage { band: usize, shrinkage: Option<f64>, windows: usize },
+    #[error("filters[{filter}].{field} = {band}: expected a band that exists and has a background")]
+    Band { filter: usize, field: &'static str, band: usize },
+    #[error("filters[{filter}].welds = 0: expected at least 1")]
+    Welds { filter: usize },
+    #[error("filters[{filter}].weights: expected finite numbers whose squares sum to a finite number")]
+    Weights { filter: usize },
+    #[error("{field} = {}: expected a correlation within ±1", Num(*value))]
+    Correlation { field: String, value: f64 },
+    #[error("{field} = {}: expected 1 (a filter's correlation with itself)", Num(*value))]
+    Normalisation { field: String, value: f64 },
+    #[error("filters[{filter}].response_per_mm = {}: expected a positive finite number", Num(*value))]
+    Response { filter: usize, value: f64 },
+}
+
 /// One matched filter: a weld of one sign and length band, at one speed band, on the first
 /// box's rail.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -228,9 +257,10 @@ pub struct FilterBank {
     pub grid_step_m: f64,
     pub before_m: f64,
     pub after_m: f64,
-    /// Ledoit–Wolf shrinkage of each speed band's background covariance, and how many
-    /// background stretches it was measured on.
-    pub shrinkage: Vec<f64>,
+    /// Ledoit–Wolf shrinkage of each speed band's background covariance (None — `null` in
+    /// the file — for a band with fewer than 2 background stretches, which has no filters),
+    /// and how many background stretches it was measured on.
+    pub shrinkage: Vec<Option<f64>>,
     pub background_windows: Vec<usize>,
     pub filters: Vec<Filter>,
 }
@@ -423,11 +453,12 @@ impl FilterBank {
         let mut shrinkage = Vec::new();
         for (sb, m) in moments.iter().enumerate() {
             if m.n < 2 {
-                shrinkage.push(f64::NAN);
+                // No covariance to whiten with: this band gets no filters.
+                shrinkage.push(None);
                 continue;
             }
             let (c, s) = ledoit_wolf(m);
-            shrinkage.push(s);
+            shrinkage.push(Some(s));
             let Some(chol) = c.clone().cholesky() else {
                 return Err(DetectError::Training(format!("speed band {sb}: background covariance is not positive definite")));
             };
@@ -486,31 +517,68 @@ impl FilterBank {
         })
     }
 
-    /// Checks a bank read from a file against this build's grid and window.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks a bank read from a file (or just fitted) against this build's grid and window,
+    /// and every value in it: lengths, band indexes, finite numbers, correlations within ±1.
+    pub fn check(&self) -> Result<(), FilterBankError> {
+        use FilterBankError as E;
         if self.grid_step_m != GRID_STEP_M || self.before_m != BEFORE_M || self.after_m != AFTER_M {
-            return Err(format!(
-                "matched filters made on a {} m grid over −{}…+{} m, this weldcheck reads {GRID_STEP_M} m over −{BEFORE_M}…+{AFTER_M} m",
-                self.grid_step_m, self.before_m, self.after_m
-            ));
+            return Err(E::Grid { grid_step_m: self.grid_step_m, before_m: self.before_m, after_m: self.after_m });
+        }
+        let bands = SPEED_EDGES_KMH.len() - 1;
+        if self.shrinkage.len() != bands {
+            return Err(E::Length { field: "shrinkage".into(), len: self.shrinkage.len(), expected: bands });
+        }
+        if self.background_windows.len() != bands {
+            return Err(E::Length { field: "background_windows".into(), len: self.background_windows.len(), expected: bands });
+        }
+        for (b, (s, &n)) in self.shrinkage.iter().zip(&self.background_windows).enumerate() {
+            match s {
+                None if n < 2 => {}
+                Some(s) if n >= 2 && (0.0..=1.0).contains(s) => {}
+                _ => return Err(E::Shrinkage { band: b, shrinkage: *s, windows: n }),
+            }
+        }
+        // The bands first: the correlations' lengths follow from them.
+        for (k, f) in self.filters.iter().enumerate() {
+            if f.speed_band >= bands || self.shrinkage[f.speed_band].is_none() {
+                return Err(E::Band { filter: k, field: "speed_band", band: f.speed_band });
+            }
+            if f.lambda_band >= LAMBDA_EDGES_M.len() - 1 {
+                return Err(E::Band { filter: k, field: "lambda_band", band: f.lambda_band });
+            }
         }
         let p = 2 * window_len();
         for (k, f) in self.filters.iter().enumerate() {
-            if f.weights.len() != p || f.weights.iter().any(|w| !w.is_finite()) {
-                return Err(format!("matched filter {k} has {} weights (expected {p} finite ones)", f.weights.len()));
+            let field = |name: &str| format!("filters[{k}].{name}");
+            if f.welds == 0 {
+                return Err(E::Welds { filter: k });
             }
-            let in_band = self.filters.iter().filter(|g| g.speed_band == f.speed_band).count();
-            if f.cross_rail.len() != in_band || f.cross_rail.iter().any(|r| !(r.abs() < 1.0)) {
-                return Err(format!("matched filter {k} has {} cross-rail correlations (expected {in_band}, each within ±1)", f.cross_rail.len()));
+            if f.weights.len() != p {
+                return Err(E::Length { field: field("weights"), len: f.weights.len(), expected: p });
             }
-            if f.same_rail.len() != in_band || f.same_rail.iter().any(|r| !(r.abs() <= 1.0 + 1e-9)) {
-                return Err(format!("matched filter {k} has {} same-rail correlations (expected {in_band}, each within ±1)", f.same_rail.len()));
+            // The outputs are dot products of the weights with windows of unit level: a
+            // sum of squares that overflows would overflow them.
+            if !f.weights.iter().map(|w| w * w).sum::<f64>().is_finite() {
+                return Err(E::Weights { filter: k });
+            }
+            let in_band: Vec<usize> = (0..self.filters.len()).filter(|&j| self.filters[j].speed_band == f.speed_band).collect();
+            for (name, rho, open) in [("cross_rail", &f.cross_rail, true), ("same_rail", &f.same_rail, false)] {
+                if rho.len() != in_band.len() {
+                    return Err(E::Length { field: field(name), len: rho.len(), expected: in_band.len() });
+                }
+                // A correlation of the filter with a different one is inside ±1 (1 only with
+                // itself, allowing for rounding).
+                if let Some((i, &r)) = rho.iter().enumerate().find(|(_, r)| !(if open { r.abs() < 1.0 } else { r.abs() <= 1.0 + 1e-9 })) {
+                    return Err(E::Correlation { field: format!("{}[{i}]", field(name)), value: r });
+                }
+            }
+            // Scaled so that wᵀΣw = 1: its correlation with itself.
+            let own = in_band.iter().position(|&j| j == k).unwrap_or(0);
+            if (f.same_rail[own] - 1.0).abs() > 1e-6 {
+                return Err(E::Normalisation { field: format!("{}[{own}]", field("same_rail")), value: f.same_rail[own] });
             }
             if !(f.response_per_mm > 0.0 && f.response_per_mm.is_finite()) {
-                return Err(format!("matched filter {k} has response {} per mm (expected a positive number)", f.response_per_mm));
-            }
-            if f.speed_band >= SPEED_EDGES_KMH.len() - 1 || f.lambda_band >= LAMBDA_EDGES_M.len() - 1 {
-                return Err(format!("matched filter {k} names a speed or length band that does not exist"));
+                return Err(E::Response { filter: k, value: f.response_per_mm });
             }
         }
         Ok(())
