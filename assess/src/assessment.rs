@@ -11,12 +11,31 @@ use crate::estimator::AbaTable;
 use crate::powerlaw::law_speed;
 use crate::root::BRACKET_KMH;
 use crate::window::impact_window;
+use weldcheck_detect::error::Num;
 
 /// Settings of an assessment.
 #[derive(Clone, Debug, Default)]
 pub struct AssessOptions {
     /// Force limit, kN; `None`: the calibration's.
     pub force_limit_kn: Option<f64>,
+}
+
+/// The largest weld height the calibration's relations are carried to, mm: the solver's weld
+/// range (±2 mm, `RunParams::validate`); beyond it the ABA table's extrapolation has no physics.
+pub const MAX_WELD_MM: f64 = 2.0;
+
+/// Where the calibration's relations would give a number that is no answer: refused
+/// instead of reported.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OutOfDomain {
+    #[error("train speed {} km/h: expected at most {top} km/h, the solver's validated range the calibration is made for", Num(*speed_kmh))]
+    Speed { speed_kmh: f64, top: f64 },
+    #[error("{side} rail: {quantity} would be {}: expected {expected}", Num(*value))]
+    Value { side: &'static str, quantity: &'static str, value: f64, expected: &'static str },
+    #[error("{side} rail: force limit {limit_kn} kN: at δ {} mm the calibrated limit is passed at any speed, so the law cannot be scaled to it; assess with the calibration's limit", Num(*delta_mm))]
+    Scaling { side: &'static str, limit_kn: f64, delta_mm: f64 },
+    #[error("no ABA channel to assess")]
+    NoChannel,
 }
 
 /// "ok" or "exceeds".
@@ -92,7 +111,11 @@ pub fn assess_record(record: &Record, cal: &Calibration, opts: &AssessOptions) -
         why: "no train speed: give --speed KMH, a `# speed_kmh = 300` header line or a speed_kmh column".into(),
     })?;
     if !(speed.is_finite() && speed > 0.0) {
-        return Err(AssessError::Input { file, why: format!("train speed {speed} km/h: expected a positive number") });
+        return Err(AssessError::Input { file, why: format!("train speed {} km/h: expected a positive number", Num(speed)) });
+    }
+    // The force surface is checked positive over 0–500 km/h only (Calibration::validate).
+    if speed > BRACKET_KMH.1 {
+        return Err(AssessError::OutOfDomain { file, source: OutOfDomain::Speed { speed_kmh: speed, top: BRACKET_KMH.1 } });
     }
     let limit = opts.force_limit_kn.unwrap_or(cal.force_limit_kn);
     if !(limit.is_finite() && limit > 0.0) {
@@ -114,10 +137,17 @@ pub fn assess_record(record: &Record, cal: &Calibration, opts: &AssessOptions) -
             cal.force_limit_kn
         ));
     }
-    let side = |k: usize| win.peaks[k].map(|p| assess_side(p.max_up, speed, limit, cal, &table));
-    let left = side(0);
-    let right = side(1);
+    let domain = |source: OutOfDomain| AssessError::OutOfDomain { file: file.clone(), source };
+    let side = |k: usize| {
+        let name = ["left", "right"][k];
+        win.peaks[k].map(|p| assess_side(p.max_up, speed, limit, cal, &table, name).map_err(domain)).transpose()
+    };
+    let left = side(0)?;
+    let right = side(1)?;
     let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
+    if sides.is_empty() {
+        return Err(domain(OutOfDomain::NoChannel));
+    }
     let status = if sides.iter().any(|s| s.status == Status::Exceeds) { Status::Exceeds } else { Status::Ok };
     let worst = sides.iter().min_by(|a, b| a.allowable_speed_kmh.total_cmp(&b.allowable_speed_kmh));
     let allowable = worst.map_or(f64::NAN, |s| s.allowable_speed_kmh);
@@ -139,15 +169,37 @@ pub fn assess_record(record: &Record, cal: &Calibration, opts: &AssessOptions) -
     })
 }
 
-fn assess_side(aba: f64, speed: f64, limit: f64, cal: &Calibration, table: &AbaTable) -> SideAssessment {
+fn assess_side(
+    aba: f64,
+    speed: f64,
+    limit: f64,
+    cal: &Calibration,
+    table: &AbaTable,
+    side: &'static str,
+) -> Result<SideAssessment, OutOfDomain> {
+    let out = |quantity: &'static str, value: f64, expected: &'static str| OutOfDomain::Value { side, quantity, value, expected };
+    if !(aba.is_finite() && aba >= 0.0) {
+        return Err(out("the max upward ABA", aba, "a finite peak ≥ 0 m/s²"));
+    }
     let surf = &cal.force_surface;
     let reading = table.height_for(aba, speed);
     let mut notes = reading.notes;
     let delta = reading.delta_mm.max(0.0);
+    if !(delta <= MAX_WELD_MM) {
+        return Err(out("the weld height from the ABA table", delta, "at most 2 mm, the solver's weld range the table extrapolates"));
+    }
     let force = surf.force_kn(delta, speed);
+    // Positive for a validated surface at δ ≥ 0 and 0–500 km/h; finite unless δ is huge.
+    if !(force.is_finite() && force >= 0.0) {
+        return Err(out("the max contact force from the force surface", force, "a finite force ≥ 0 kN"));
+    }
     let t = crate::stats::t_two_sided(cal.level, cal.estimator.cv_n as f64 - 1.0).unwrap_or(f64::NAN);
     let half = t * cal.estimator.cv_rms_kn * (1.0 + 1.0 / cal.estimator.cv_n as f64).sqrt();
-    let interval = (force - half, force + half);
+    if !half.is_finite() {
+        return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
+    }
+    // A contact force is compressive: the interval's lower end stops at 0.
+    let interval = ((force - half).max(0.0), force + half);
     let d_lo = surf.delta_for_force(interval.0, speed).max(0.0);
     let d_hi = surf.delta_for_force(interval.1, speed).max(0.0);
     let status = if force > limit { Status::Exceeds } else { Status::Ok };
@@ -170,10 +222,24 @@ fn assess_side(aba: f64, speed: f64, limit: f64, cal: &Calibration, table: &AbaT
             let c = &surf.coefficients;
             (lim - c[0] - c[1] * delta) / (c[2] + c[3] * delta)
         };
-        (at(limit) / at(cal.force_limit_kn)).max(0.0)
+        let (v_new, v_cal) = (at(limit), at(cal.force_limit_kn));
+        if surf.coefficients[2] + surf.coefficients[3] * delta <= 0.0 {
+            // The force does not rise with speed at this height: it is at most its value at
+            // rest, so the limit is reached at no speed (∞) or at any (0).
+            if surf.force_kn(delta, 0.0) < limit { f64::INFINITY } else { 0.0 }
+        } else if v_new <= 0.0 {
+            0.0
+        } else if v_cal > 0.0 && v_new.is_finite() {
+            v_new / v_cal
+        } else {
+            // The calibrated limit is passed at any speed but the new one is not: no ratio.
+            return Err(OutOfDomain::Scaling { side, limit_kn: limit, delta_mm: delta });
+        }
     };
-    let mut allowable = law_at(delta) * scale;
-    let mut a_int = ((pi_at(d_hi).0) * scale, (pi_at(d_lo).1) * scale);
+    // A scale of 0 (the limit is reached at any speed) holds even where the law says ∞.
+    let scaled = |v: f64| if scale == 0.0 { 0.0 } else { v * scale };
+    let mut allowable = scaled(law_at(delta));
+    let mut a_int = (scaled(pi_at(d_hi).0), scaled(pi_at(d_lo).1));
     if delta > 0.0 && (delta < law_lo || delta > law_hi) {
         notes.push(format!(
             "weld height {delta:.3} mm is outside the {law_lo}–{law_hi} mm the critical-speed law was fitted on"
@@ -197,11 +263,34 @@ fn assess_side(aba: f64, speed: f64, limit: f64, cal: &Calibration, table: &AbaT
             }
         }
     };
-    SideAssessment {
+    let master_line_force_kn = cal.master_line.line().predict(aba);
+    for (quantity, value) in [
+        ("the allowable speed", allowable),
+        ("the allowable speed interval's lower end", a_int.0),
+        ("the allowable speed interval's upper end", a_int.1),
+        ("the reference law's allowable speed", reference),
+    ] {
+        // 0 is an answer (the limit is reached at any speed: grind); below or NaN is not.
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(out(quantity, value, "a speed ≥ 0 km/h"));
+        }
+    }
+    if !(master_line_force_kn.is_finite() && master_line_force_kn >= 0.0) {
+        return Err(out("the master line's force", master_line_force_kn, "a finite force ≥ 0 kN"));
+    }
+    for (quantity, value) in [("the weld height interval's lower end", d_lo), ("the weld height interval's upper end", d_hi)] {
+        if !value.is_finite() {
+            return Err(out(quantity, value, "a finite height in mm"));
+        }
+    }
+    if !interval.1.is_finite() {
+        return Err(out("the force interval's upper end", interval.1, "a finite force"));
+    }
+    Ok(SideAssessment {
         max_up_aba: aba,
         max_force_kn: force,
         max_force_interval_kn: interval,
-        master_line_force_kn: cal.master_line.line().predict(aba),
+        master_line_force_kn,
         weld_height_mm: delta,
         weld_height_interval_mm: (d_lo, d_hi),
         allowable_speed_kmh: allowable,
@@ -210,5 +299,5 @@ fn assess_side(aba: f64, speed: f64, limit: f64, cal: &Calibration, table: &AbaT
         status,
         recommendation,
         notes,
-    }
+    })
 }

@@ -14,7 +14,8 @@ use crate::error::AssessError;
 use crate::estimator::{AbaTable, ForceSurface, cross_validate};
 use crate::fit::LineFit;
 use crate::powerlaw::PowerLaw;
-use crate::root::{CriticalSpeed, critical_speed, weld_params};
+use crate::root::{BRACKET_KMH, CriticalSpeed, critical_speed, weld_params};
+use weldcheck_detect::error::Num;
 
 /// The file format's version; loading refuses any other.
 pub const VERSION: u32 = 1;
@@ -332,7 +333,7 @@ impl Calibration {
             None => return Err(bad("missing or non-integer \"version\"".into())),
         }
         let cal: Calibration = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
-        cal.check().map_err(bad)?;
+        cal.validate().map_err(|source| AssessError::InvalidCalibration { file: name.to_string(), source })?;
         Ok(cal)
     }
 
@@ -344,32 +345,235 @@ impl Calibration {
         Calibration::from_json(&text, &name)
     }
 
-    fn check(&self) -> Result<(), String> {
-        let finite = |name: &str, v: f64| if v.is_finite() { Ok(()) } else { Err(format!("{name} is not a finite number")) };
-        if !(self.force_limit_kn > 0.0) {
-            return Err(format!("force_limit_kn {} must be positive", self.force_limit_kn));
+    /// Checks every value of the calibration against what the physics and the fits require,
+    /// naming the field path: numbers finite; the force limit, master-line slopes, the laws'
+    /// A, B, δ0 and v0, the sweep's heights, speeds and forces positive; spreads and ABA
+    /// peaks ≥ 0; fractions in their ranges; intervals ordered around their estimates; the
+    /// sweep a δ-major grid of its definition; the law's A and B those of its log-space line;
+    /// the force surface positive and rising with δ over 0–500 km/h (the solver's validated
+    /// range, where `assess` uses it); the solver's base parameters in their ranges.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        use CalibrationError as E;
+        let c = Checker;
+        c.positive("force_limit_kn", self.force_limit_kn)?;
+        c.open_fraction("level", self.level)?;
+        for (name, m) in [("master_line", &self.master_line), ("master_line_down", &self.master_line_down)] {
+            let f = |k: &str| format!("{name}.{k}");
+            // A contact force is compressive: the line's force at zero ABA is not below 0.
+            c.at_least(&f("intercept_kn"), m.intercept_kn, 0.0)?;
+            c.positive(&f("slope_kn_per_ms2"), m.slope_kn_per_ms2)?;
+            c.fraction(&f("r2"), m.r2)?;
+            c.at_least(&f("residual_sd_kn"), m.residual_sd_kn, 0.0)?;
+            c.positive(&f("aba_limit_ms2"), m.aba_limit_ms2)?;
+            c.around(&f("intercept_ci_kn"), m.intercept_ci_kn, m.intercept_kn)?;
+            c.around(&f("slope_ci_kn_per_ms2"), m.slope_ci_kn_per_ms2, m.slope_kn_per_ms2)?;
+            c.count(&f("n"), m.n, 3)?;
+            c.at_least(&f("aba_mean_ms2"), m.aba_mean_ms2, 0.0)?;
+            c.positive(&f("aba_sxx"), m.aba_sxx)?;
         }
-        for (n, v) in [
-            ("master_line.intercept_kn", self.master_line.intercept_kn),
-            ("master_line.slope_kn_per_ms2", self.master_line.slope_kn_per_ms2),
-            ("master_line.residual_sd_kn", self.master_line.residual_sd_kn),
-            ("critical_speed_law.A", self.critical_speed_law.a),
-            ("critical_speed_law.B", self.critical_speed_law.b),
-            ("estimator.cv_rms_kn", self.estimator.cv_rms_kn),
-        ] {
-            finite(n, v)?;
+        let surf = &self.force_surface;
+        let terms = ["1", "delta_mm", "speed_kmh", "delta_mm*speed_kmh"];
+        if surf.terms != terms {
+            return Err(E::Terms { expected: terms.join(", ") });
         }
-        if self.force_surface.coefficients.len() != 4 {
-            return Err(format!("force_surface has {} coefficients, expected 4", self.force_surface.coefficients.len()));
+        if surf.coefficients.len() != 4 {
+            return Err(E::Length { field: "force_surface.coefficients".into(), len: surf.coefficients.len(), expected: 4 });
         }
-        if !(self.level > 0.0 && self.level < 1.0) {
-            return Err(format!("level {} must be between 0 and 1", self.level));
+        for (i, &v) in surf.coefficients.iter().enumerate() {
+            c.finite(&format!("force_surface.coefficients[{i}]"), v)?;
         }
-        if self.estimator.cv_n < 2 {
-            return Err("estimator.cv_n must be at least 2".into());
+        // F is linear in δ and in v: positive at δ = 0 and rising with δ at both ends of
+        // 0–500 km/h makes it positive and rising over the whole domain.
+        let k = &surf.coefficients;
+        for v in [0.0, BRACKET_KMH.1] {
+            let (smooth, rise) = (k[0] + k[2] * v, k[1] + k[3] * v);
+            if !(smooth > 0.0 && rise > 0.0 && smooth.is_finite() && rise.is_finite()) {
+                return Err(E::Surface { speed_kmh: v, force_kn: smooth, per_mm: rise });
+            }
         }
-        self.table().map_err(|e| e.to_string().trim_start_matches("fit: ").to_string())?;
+        c.fraction("force_surface.r2", surf.r2)?;
+        c.at_least("force_surface.residual_sd_kn", surf.residual_sd_kn, 0.0)?;
+        c.count("force_surface.n", surf.n, 5)?;
+        let est = &self.estimator;
+        c.at_least("estimator.cv_rms_kn", est.cv_rms_kn, 0.0)?;
+        c.at_least("estimator.cv_max_abs_kn", est.cv_max_abs_kn, 0.0)?;
+        c.count("estimator.cv_n", est.cv_n, 2)?;
+        let law = &self.critical_speed_law;
+        c.positive("critical_speed_law.A", law.a)?;
+        c.positive("critical_speed_law.B", law.b)?;
+        c.around("critical_speed_law.A_ci", law.a_ci, law.a)?;
+        c.around("critical_speed_law.B_ci", law.b_ci, law.b)?;
+        c.positive("critical_speed_law.delta0_mm", law.delta0_mm)?;
+        c.positive("critical_speed_law.v0_kmh", law.v0_kmh)?;
+        c.open_fraction("critical_speed_law.level", law.level)?;
+        let lf = &law.log_fit;
+        c.finite("critical_speed_law.log_fit.intercept", lf.intercept)?;
+        c.finite("critical_speed_law.log_fit.slope", lf.slope)?;
+        c.fraction("critical_speed_law.log_fit.r2", lf.r2)?;
+        c.at_least("critical_speed_law.log_fit.residual_sd", lf.residual_sd, 0.0)?;
+        c.count("critical_speed_law.log_fit.n", lf.n, 3)?;
+        c.finite("critical_speed_law.log_fit.x_mean", lf.x_mean)?;
+        c.positive("critical_speed_law.log_fit.sxx", lf.sxx)?;
+        // A and B are the line's, which gives the speed interval: they must agree.
+        c.agrees("critical_speed_law.A", law.a, lf.intercept.exp(), "exp(log_fit.intercept)")?;
+        c.agrees("critical_speed_law.B", law.b, -lf.slope, "−log_fit.slope")?;
+        let r = &self.reference_law;
+        c.positive("reference_law.A", r.a)?;
+        c.positive("reference_law.B", r.b)?;
+        c.positive("reference_law.delta0_mm", r.delta0_mm)?;
+        c.positive("reference_law.v0_kmh", r.v0_kmh)?;
+        let sd = &self.sweep_definition;
+        c.positive("sweep_definition.wavelength_m", sd.wavelength_m)?;
+        c.increasing("sweep_definition.deltas_mm", &sd.deltas_mm)?;
+        c.increasing("sweep_definition.speeds_kmh", &sd.speeds_kmh)?;
+        c.positive("sweep_definition.bracket_kmh[0]", sd.bracket_kmh.0)?;
+        if !(sd.bracket_kmh.1 > sd.bracket_kmh.0 && sd.bracket_kmh.1.is_finite()) {
+            return Err(E::Value { field: "sweep_definition.bracket_kmh[1]".into(), value: sd.bracket_kmh.1, expected: "a finite speed above bracket_kmh[0]".into() });
+        }
+        for (i, p) in self.sweep.iter().enumerate() {
+            c.positive(&format!("sweep[{i}].max_force_kn"), p.max_force_kn)?;
+            c.at_least(&format!("sweep[{i}].max_up_aba"), p.max_up_aba, 0.0)?;
+            c.at_least(&format!("sweep[{i}].max_down_aba"), p.max_down_aba, 0.0)?;
+        }
+        self.table().map_err(|e| E::Sweep(e.to_string().trim_start_matches("fit: ").to_string()))?;
+        if self.critical_speeds.len() != sd.deltas_mm.len() {
+            return Err(E::Length { field: "critical_speeds".into(), len: self.critical_speeds.len(), expected: sd.deltas_mm.len() });
+        }
+        for (i, (cs, &d)) in self.critical_speeds.iter().zip(&sd.deltas_mm).enumerate() {
+            if cs.delta_mm != d {
+                return Err(E::Value { field: format!("critical_speeds[{i}].delta_mm"), value: cs.delta_mm, expected: format!("{d} (sweep_definition.deltas_mm[{i}])") });
+            }
+            if let Some(v) = cs.speed_kmh {
+                if !(v >= sd.bracket_kmh.0 && v <= sd.bracket_kmh.1) {
+                    return Err(E::Value { field: format!("critical_speeds[{i}].speed_kmh"), value: v, expected: "a speed inside sweep_definition.bracket_kmh".into() });
+                }
+            }
+        }
+        let found = self.critical_speeds.iter().filter(|c| c.speed_kmh.is_some()).count();
+        if found < 3 || found != lf.n {
+            return Err(E::Law { found, n: lf.n });
+        }
+        // The fits must be fits of the sweep they were made from.
+        let residuals = |pred: &dyn Fn(&SweepPoint) -> f64| self.sweep.iter().map(|p| p.max_force_kn - pred(p)).collect::<Vec<_>>();
+        c.fits("force_surface", &residuals(&|p| surf.force_kn(p.delta_mm, p.speed_kmh)), surf.residual_sd_kn, 4)?;
+        let up = self.master_line.line();
+        c.fits("master_line", &residuals(&|p| up.predict(p.max_up_aba)), up.residual_sd, 2)?;
+        let down = self.master_line_down.line();
+        c.fits("master_line_down", &residuals(&|p| down.predict(p.max_down_aba)), down.residual_sd, 2)?;
+        let log_resid: Vec<f64> = (self.critical_speeds.iter())
+            .filter_map(|cs| cs.speed_kmh.map(|v| (v / law.v0_kmh).ln() - lf.predict((cs.delta_mm / law.delta0_mm).ln())))
+            .collect();
+        c.fits("critical_speed_law.log_fit", &log_resid, lf.residual_sd, 2)?;
+        if self.solver.numerics != self.solver.base.numerics {
+            return Err(E::Numerics);
+        }
+        self.solver.base.clone().validate().map_err(E::Solver)?;
         Ok(())
+    }
+}
+
+/// A value of a calibration file out of its range; every variant names the field path.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    #[error("{field} = {}: expected {expected}", Num(*value))]
+    Value { field: String, value: f64, expected: String },
+    #[error("{field} = [{}, {}]: expected an ordered interval holding {}", Num(*lo), Num(*hi), Num(*estimate))]
+    Interval { field: String, lo: f64, hi: f64, estimate: f64 },
+    #[error("{field} = {}: expected {}, its {what}", Num(*value), Num(*expected))]
+    Disagrees { field: String, value: f64, expected: f64, what: &'static str },
+    #[error("{field} has {len} values: expected {expected}")]
+    Length { field: String, len: usize, expected: usize },
+    #[error(
+        "{field} misses its point {point} by {}: expected at most {} (its residual_sd × √(n − coefficients)), the fit of the stored points",
+        Num(*residual), Num(*bound)
+    )]
+    Residual { field: String, point: usize, residual: f64, bound: f64 },
+    #[error("{field} = {value}: expected at least {least}")]
+    Count { field: String, value: usize, least: usize },
+    #[error("force_surface.terms: expected {expected}")]
+    Terms { expected: String },
+    #[error(
+        "force_surface at {speed_kmh} km/h gives {} kN at δ 0 rising {} kN per mm: expected a positive force rising with δ over 0–500 km/h",
+        Num(*force_kn), Num(*per_mm)
+    )]
+    Surface { speed_kmh: f64, force_kn: f64, per_mm: f64 },
+    #[error("sweep: {0}")]
+    Sweep(String),
+    #[error("{found} critical speeds found, the law's log_fit.n is {n}: expected the same number, at least 3")]
+    Law { found: usize, n: usize },
+    #[error("solver.numerics differs from solver.base.numerics: expected the same")]
+    Numerics,
+    #[error("solver.base: {0}")]
+    Solver(weldcheck_solver::ParamError),
+}
+
+/// The range checks of [`Calibration::validate`], each naming its field.
+struct Checker;
+
+impl Checker {
+    fn bad(field: &str, value: f64, expected: &str) -> Result<(), CalibrationError> {
+        Err(CalibrationError::Value { field: field.into(), value, expected: expected.into() })
+    }
+    fn finite(&self, field: &str, v: f64) -> Result<(), CalibrationError> {
+        if v.is_finite() { Ok(()) } else { Self::bad(field, v, "a finite number") }
+    }
+    fn positive(&self, field: &str, v: f64) -> Result<(), CalibrationError> {
+        if v.is_finite() && v > 0.0 { Ok(()) } else { Self::bad(field, v, "> 0") }
+    }
+    fn at_least(&self, field: &str, v: f64, least: f64) -> Result<(), CalibrationError> {
+        if v.is_finite() && v >= least { Ok(()) } else { Self::bad(field, v, &format!(">= {least}")) }
+    }
+    /// A share such as R² of a least-squares fit with an intercept: 0–1.
+    fn fraction(&self, field: &str, v: f64) -> Result<(), CalibrationError> {
+        if (0.0..=1.0).contains(&v) { Ok(()) } else { Self::bad(field, v, "a fraction in [0, 1]") }
+    }
+    /// A confidence level: strictly between 0 and 1.
+    fn open_fraction(&self, field: &str, v: f64) -> Result<(), CalibrationError> {
+        if v > 0.0 && v < 1.0 { Ok(()) } else { Self::bad(field, v, "a level between 0 and 1") }
+    }
+    fn count(&self, field: &str, value: usize, least: usize) -> Result<(), CalibrationError> {
+        if value >= least { Ok(()) } else { Err(CalibrationError::Count { field: field.into(), value, least }) }
+    }
+    /// An interval: finite ends, lo ≤ estimate ≤ hi.
+    fn around(&self, field: &str, (lo, hi): (f64, f64), estimate: f64) -> Result<(), CalibrationError> {
+        if lo.is_finite() && hi.is_finite() && lo <= estimate && estimate <= hi {
+            Ok(())
+        } else {
+            Err(CalibrationError::Interval { field: field.into(), lo, hi, estimate })
+        }
+    }
+    /// Positive, finite and strictly increasing, at least 3 values (a sweep axis).
+    fn increasing(&self, field: &str, v: &[f64]) -> Result<(), CalibrationError> {
+        if v.len() < 3 {
+            return Err(CalibrationError::Count { field: field.into(), value: v.len(), least: 3 });
+        }
+        for (i, &x) in v.iter().enumerate() {
+            let f = format!("{field}[{i}]");
+            self.positive(&f, x)?;
+            if i > 0 && x <= v[i - 1] {
+                return Self::bad(&f, x, &format!("above {field}[{}]", i - 1));
+            }
+        }
+        Ok(())
+    }
+    /// The residuals of a least-squares fit of k coefficients to n points: each one's square
+    /// is at most their sum, (n − k)·s², so |rᵢ| ≤ s·√(n − k) (to rounding) for the fit's
+    /// stored residual sd s; a fit's stored values that break this are not that fit's.
+    fn fits(&self, field: &str, residuals: &[f64], sd: f64, k: usize) -> Result<(), CalibrationError> {
+        let bound = sd * (residuals.len().saturating_sub(k) as f64).sqrt();
+        match residuals.iter().enumerate().find(|(_, r)| !(r.abs() <= bound * (1.0 + 1e-9) + 1e-9)) {
+            None => Ok(()),
+            Some((i, &r)) => Err(CalibrationError::Residual { field: field.into(), point: i, residual: r, bound }),
+        }
+    }
+
+    /// Two stored forms of one number agree to rounding (relative 1e-9).
+    fn agrees(&self, field: &str, value: f64, expected: f64, what: &'static str) -> Result<(), CalibrationError> {
+        if (value - expected).abs() <= 1e-9 * expected.abs().max(1e-300) {
+            Ok(())
+        } else {
+            Err(CalibrationError::Disagrees { field: field.into(), value, expected, what })
+        }
     }
 }
 
@@ -426,6 +630,54 @@ mod tests {
         let mut v = shipped();
         v["sweep"].as_array_mut().unwrap().pop();
         one_line_naming(Calibration::from_json(&v.to_string(), "s.json").unwrap_err(), "s.json", "sweep");
+    }
+
+    /// The shipped calibration with `edit` applied: the one-line error, which must name
+    /// `want` (a field path, its value and what was expected).
+    fn refused(edit: impl FnOnce(&mut serde_json::Value), want: &str) {
+        let mut v = shipped();
+        edit(&mut v);
+        let e = Calibration::from_json(&v.to_string(), "cal.json").unwrap_err();
+        assert!(matches!(e, AssessError::InvalidCalibration { .. }), "{e}");
+        let s = e.to_string();
+        assert!(s.starts_with("cal.json: invalid calibration: ") && s.contains(want) && !s.contains('\n') && s.len() < 300, "{s}\nwanted: {want}");
+    }
+
+    #[test]
+    fn shipped_calibration_validates() {
+        let c = Calibration::from_json(crate::SHIPPED_CALIBRATION, "cal.json").unwrap();
+        assert_eq!(c.validate(), Ok(()));
+    }
+
+    #[test]
+    fn every_value_is_range_checked_and_named() {
+        use serde_json::json;
+        refused(|v| v["critical_speed_law"]["A"] = json!(-1.0), "critical_speed_law.A = -1: expected > 0");
+        refused(|v| v["critical_speed_law"]["B"] = json!(0.0), "critical_speed_law.B = 0: expected > 0");
+        refused(|v| v["critical_speed_law"]["A"] = json!(1.7), "critical_speed_law.A = 1.7: expected 1.648498115248583, its exp(log_fit.intercept)");
+        refused(|v| v["critical_speed_law"]["delta0_mm"] = json!(0.0), "critical_speed_law.delta0_mm = 0: expected > 0");
+        refused(|v| v["critical_speed_law"]["v0_kmh"] = json!(-200.0), "critical_speed_law.v0_kmh = -200: expected > 0");
+        refused(|v| v["critical_speed_law"]["B_ci"] = json!([1.3, 1.0]), "critical_speed_law.B_ci = [1.3, 1]: expected an ordered interval");
+        refused(|v| v["reference_law"]["delta0_mm"] = json!(0.0), "reference_law.delta0_mm = 0: expected > 0");
+        refused(|v| v["force_surface"]["coefficients"][1] = json!(1e308), "force_surface misses its point 0 by -5.0000000000000006e306: expected at most 27.36");
+        refused(|v| v["force_surface"]["coefficients"][2] = json!(1e308), "force_surface at 500 km/h gives inf kN");
+        refused(|v| v["sweep"][5]["max_force_kn"] = json!(500.0), "force_surface misses its point 5 by 428.4");
+        refused(|v| v["critical_speeds"][5]["speed_kmh"] = json!(300.0), "critical_speed_law.log_fit misses its point 2");
+        refused(|v| v["force_surface"]["coefficients"][0] = json!(-1e308), "force_surface at 0 km/h gives -1e308 kN at δ 0");
+        refused(|v| v["force_surface"]["coefficients"][3] = json!(-1.0), "rising");
+        refused(|v| v["master_line"]["slope_kn_per_ms2"] = json!(0.0), "master_line.slope_kn_per_ms2 = 0: expected > 0");
+        refused(|v| v["master_line_down"]["slope_kn_per_ms2"] = json!(-0.3), "master_line_down.slope_kn_per_ms2 = -0.3: expected > 0");
+        refused(|v| v["master_line"]["residual_sd_kn"] = json!(-1.0), "master_line.residual_sd_kn = -1: expected >= 0");
+        refused(|v| v["master_line"]["r2"] = json!(1.5), "master_line.r2 = 1.5: expected a fraction in [0, 1]");
+        refused(|v| v["estimator"]["cv_rms_kn"] = json!(-7.0), "estimator.cv_rms_kn = -7: expected >= 0");
+        refused(|v| v["force_limit_kn"] = json!(0.0), "force_limit_kn = 0: expected > 0");
+        refused(|v| v["level"] = json!(1.0), "level = 1: expected a level between 0 and 1");
+        refused(|v| v["sweep"][5]["max_force_kn"] = json!(-10.0), "sweep[5].max_force_kn = -10: expected > 0");
+        refused(|v| v["sweep"][5]["max_up_aba"] = json!(1e308), "master_line misses its point 5 by -4.5");
+        refused(|v| v["sweep_definition"]["speeds_kmh"][2] = json!(100.0), "sweep_definition.speeds_kmh[2] = 100: expected above sweep_definition.speeds_kmh[1]");
+        refused(|v| v["sweep_definition"]["wavelength_m"] = json!(0.0), "sweep_definition.wavelength_m = 0: expected > 0");
+        refused(|v| v["critical_speeds"][4]["speed_kmh"] = json!(900.0), "critical_speeds[4].speed_kmh = 900");
+        refused(|v| v["solver"]["base"]["vehicle"]["wheelset_mass_kg"] = json!(-5.0), "solver.base: parameter vehicle.wheelset_mass_kg = -5");
     }
 
     #[test]

@@ -12,6 +12,10 @@ pub enum AssessError {
     Fit(String),
     #[error("{file}: invalid calibration: {why}")]
     Calibration { file: String, why: String },
+    #[error("{file}: invalid calibration: {source}")]
+    InvalidCalibration { file: String, source: crate::calibration::CalibrationError },
+    #[error("{file}: {source}")]
+    OutOfDomain { file: String, source: crate::assessment::OutOfDomain },
     #[error("{file}: {why}")]
     Input { file: String, why: String },
     #[error("parameter {name}: {why}")]

@@ -1,0 +1,97 @@
+//! Whatever the record and the calibration, an assessment never reports a non-finite number,
+//! a negative force or a negative speed: what would give one is refused.
+
+use weldcheck_assess::assessment::OutOfDomain;
+use weldcheck_assess::{AssessError, AssessOptions, RecordAssessment, assess_record, shipped_calibration};
+use weldcheck_record::{Record, parse_record};
+
+fn example() -> Record {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/synthetic/example_weld.csv")).unwrap();
+    parse_record(&text, "example.csv", &Default::default()).unwrap()
+}
+
+/// Every number the assessment reports is finite, and forces and speeds are ≥ 0.
+fn all_physical(a: &RecordAssessment) {
+    assert!(a.allowable_speed_kmh.is_finite() && a.allowable_speed_kmh >= 0.0, "{a:?}");
+    for (_, s) in a.sides() {
+        let v = [
+            s.max_up_aba,
+            s.max_force_kn,
+            s.max_force_interval_kn.0,
+            s.max_force_interval_kn.1,
+            s.master_line_force_kn,
+            s.weld_height_mm,
+            s.weld_height_interval_mm.0,
+            s.weld_height_interval_mm.1,
+            s.allowable_speed_kmh,
+            s.allowable_speed_interval_kmh.0,
+            s.allowable_speed_interval_kmh.1,
+            s.reference_allowable_speed_kmh,
+        ];
+        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{s:?}");
+    }
+}
+
+#[test]
+fn a_speed_beyond_the_validated_range_is_refused_not_reported() {
+    let cal = shipped_calibration().unwrap();
+    for speed in [10_000.0, 1e308, 500.1] {
+        let mut rec = example();
+        rec.speed_kmh = Some(speed);
+        let e = assess_record(&rec, &cal, &AssessOptions::default()).unwrap_err();
+        assert!(matches!(e, AssessError::OutOfDomain { source: OutOfDomain::Speed { .. }, .. }), "{e}");
+        let s = e.to_string();
+        assert!(s.starts_with("example.csv: train speed") && s.contains("expected at most 500 km/h") && s.len() < 200, "{s}");
+    }
+    // Up to 500 km/h every number stays physical (the surface is validated to 500).
+    for speed in [10.0, 100.0, 300.0, 450.0, 500.0] {
+        let mut rec = example();
+        rec.speed_kmh = Some(speed);
+        all_physical(&assess_record(&rec, &cal, &AssessOptions::default()).unwrap());
+    }
+}
+
+#[test]
+fn an_aba_beyond_any_weld_is_refused_not_reported() {
+    let cal = shipped_calibration().unwrap();
+    let mut rec = example();
+    let aba = rec.aba_right.as_mut().unwrap();
+    let i = aba.len() / 2;
+    aba[i] = 1e308;
+    let e = assess_record(&rec, &cal, &AssessOptions::default()).unwrap_err().to_string();
+    assert!(e.starts_with("example.csv: right rail: the weld height from the ABA table would be 9.58") && e.contains("expected at most 2 mm"), "{e}");
+    assert!(e.len() < 200, "{e}");
+}
+
+#[test]
+fn another_force_limit_gives_physical_numbers_or_a_refusal() {
+    let cal = shipped_calibration().unwrap();
+    let rec = example();
+    for limit in [20.0, 60.0, 150.0, 250.0, 1e6] {
+        match assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(limit) }) {
+            Ok(a) => all_physical(&a),
+            Err(e) => assert!(matches!(e, AssessError::OutOfDomain { .. }), "{limit}: {e}"),
+        }
+    }
+    // A limit below the smooth rail's force is reached at any speed: allowable 0, exceeds.
+    let a = assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(20.0) }).unwrap();
+    assert_eq!(a.allowable_speed_kmh, 0.0);
+    assert_eq!(a.status.as_str(), "exceeds");
+}
+
+#[test]
+fn a_quiet_record_has_a_force_interval_that_stops_at_zero() {
+    // A calibration whose cross-validated spread is wider than the force: the interval's
+    // lower end would be negative.
+    let mut cal = shipped_calibration().unwrap();
+    cal.estimator.cv_rms_kn = 100.0;
+    let mut rec = example();
+    for a in [rec.aba_left.as_mut().unwrap(), rec.aba_right.as_mut().unwrap()] {
+        a.iter_mut().for_each(|v| *v *= 1e-3);
+    }
+    let a = assess_record(&rec, &cal, &AssessOptions::default()).unwrap();
+    all_physical(&a);
+    for (_, s) in a.sides() {
+        assert_eq!(s.max_force_interval_kn.0, 0.0, "{s:?}");
+    }
+}
