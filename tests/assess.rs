@@ -83,3 +83,20 @@ fn bad_flags_are_usage_errors() {
     weldcheck(&["assess", EXAMPLE, "--units", "furlongs"]).expect_code(2);
     weldcheck(&["assess", "no/such/file.csv"]).expect_code(2);
 }
+
+#[test]
+fn out_of_range_calibration_values_and_speeds_are_refused_naming_them() {
+    let dir = scratch();
+    let mut cal: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(crate::util::repo_root().join("data/synthetic/calibration.json")).unwrap()).unwrap();
+    cal["critical_speed_law"]["A"] = serde_json::json!(-1.0);
+    let f = dir.path().join("cal.json");
+    std::fs::write(&f, cal.to_string()).unwrap();
+    let run = weldcheck(&["assess", EXAMPLE, "--calibration", path_str(&f)]).expect_code(2);
+    let line = run.one_line_error();
+    assert!(line.contains("cal.json: invalid calibration: critical_speed_law.A = -1: expected > 0"), "{line}");
+    // A speed the calibration does not reach: refused, not a negative force reported "ok".
+    let run = weldcheck(&["assess", EXAMPLE, "--speed", "10000", "--json"]).expect_code(2);
+    let line = run.one_line_error();
+    assert!(line.contains("train speed 10000 km/h: expected at most 500 km/h"), "{line}");
+    assert!(run.stdout.is_empty(), "{}", run.stdout);
+}

@@ -230,3 +230,21 @@ fn missing_arguments_are_named_on_the_error_line() {
     let r = weldcheck(&["detect"]).expect_code(2);
     assert!(r.one_line_error().contains("<PATH>"), "{}", r.one_line_error());
 }
+
+#[test]
+fn a_model_trained_on_a_small_set_without_folds_is_one_detect_reads() {
+    // 60 records leave speed bands without smooth records (no background for their filters):
+    // their Ledoit–Wolf shrinkage was NaN, written as null, and detect refused the model.
+    let dir = scratch();
+    let set = dir.path().join("set");
+    weldcheck(&["generate", "--count", "60", "--seed", "3", "--out", path_str(&set), "--fast"]).expect_code(0);
+    let model = dir.path().join("m.json");
+    let run = weldcheck(&[
+        "train", path_str(&set), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0", "--rounds", "5", "--height-rounds", "5",
+    ])
+    .expect_code(0);
+    assert!(!run.stdout.contains("NaN"), "{}", run.stdout);
+    let run = weldcheck(&["detect", "--model", path_str(&model), "data/synthetic/example_weld.csv", "--json"]);
+    assert_ne!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.is_empty(), "{}", run.stderr);
+}
