@@ -9,10 +9,8 @@
 //! mean response per millimetre of weld, and Σ the covariance of weld-free stretches, both
 //! measured on a training set (the welds' true positions are in its records' headers); Σ is
 //! shrunk towards a multiple of the identity by Ledoit and Wolf's (2004) rule, which needs no
-//! tuning. Told where the weld is, a prototype of these filters found 0.05–0.1 mm one-sided
-//! welds on drawn vehicles and tracks 9 times in 10 at 1 % false alarms; scanning the record,
-//! about half the time (data/synthetic/README.md), which the classifier then weighs with the
-//! other features.
+//! tuning. Their outputs are features ([`MatchedSide`]) that the classifier weighs with the
+//! others; how often they find such welds is in data/synthetic/README.md.
 //!
 //! The response is read on a *track* grid ([`GRID_STEP_M`]) so a filter covers welds of one
 //! length at a range of speeds; the wheelset's dynamics are not scale-free in space, so there
@@ -74,22 +72,31 @@ const FIT_CHUNK: usize = 4096;
 /// Background stretches drawn per smooth training record (each also read mirrored).
 pub const BACKGROUND_PER_RECORD: usize = 4;
 
-/// Per-side features, in schema order.
-pub const SIDE_FEATURES: [&str; 11] = [
-    "mf_convex_z",
-    "mf_concave_z",
-    "mf_convex_at_event",
-    "mf_concave_at_event",
-    "mf_convex_partial",
-    "mf_concave_partial",
-    "mf_lambda_m",
-    "mf_convex_joint",
-    "mf_concave_joint",
-    "mf_height_mm",
-    "mf_level_mps2",
-];
-/// Global feature: where the filters' strongest response lies from the impact, m.
-pub const GLOBAL_FEATURE: &str = "mf_from_impact_m";
+feature_group! {
+    /// What the filters say about one side's rail (the filters read for a weld on it);
+    /// responses in background standard deviations.
+    pub struct MatchedSide {
+        /// Strongest convex and concave response over the scan.
+        mf_convex_z,
+        mf_concave_z,
+        /// Strongest convex and concave response at the event (the scan's strongest of
+        /// either side).
+        mf_convex_at_event,
+        mf_concave_at_event,
+        /// At the event, with the other rail's strongest filter's response taken out.
+        mf_convex_partial,
+        mf_concave_partial,
+        /// Length-band centre of the strongest filter, m.
+        mf_lambda_m,
+        /// At the event, fitted jointly with all the other rail's filters.
+        mf_convex_joint,
+        mf_concave_joint,
+        /// Weld height the best joint fit says, mm (negative: sunk).
+        mf_height_mm,
+        /// The side's robust trace level, m/s².
+        mf_level_mps2,
+    }
+}
 
 /// Samples of one box in a filter's window.
 pub fn window_len() -> usize {
@@ -235,15 +242,16 @@ pub struct FilterBank {
     pub filters: Vec<Filter>,
 }
 
-/// What the filters say about one record ([`SIDE_FEATURES`] per side, then the global one).
+/// What the filters say about one record: per side ([left, right]), and where their
+/// strongest response lies from the impact, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matched {
-    pub side: [[f64; 11]; 2],
+    pub side: [MatchedSide; 2],
     pub from_impact_m: f64,
 }
 
 impl Matched {
-    pub const NAN: Matched = Matched { side: [[f64::NAN; 11]; 2], from_impact_m: f64::NAN };
+    pub const NAN: Matched = Matched { side: [MatchedSide::NAN; 2], from_impact_m: f64::NAN };
 }
 
 /// One training record as the filters need it.
@@ -632,19 +640,19 @@ impl FilterBank {
                 }
             }
             let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
-            out.side[side] = [
-                best[0].0,
-                best[1].0,
-                best_at(side, true, event.0),
-                best_at(side, false, event.0),
-                partial(side, true),
-                partial(side, false),
-                lambda,
-                best_joint(true),
-                best_joint(false),
-                height_mm,
-                trace.level_mps2[side],
-            ];
+            out.side[side] = MatchedSide {
+                mf_convex_z: best[0].0,
+                mf_concave_z: best[1].0,
+                mf_convex_at_event: best_at(side, true, event.0),
+                mf_concave_at_event: best_at(side, false, event.0),
+                mf_convex_partial: partial(side, true),
+                mf_concave_partial: partial(side, false),
+                mf_lambda_m: lambda,
+                mf_convex_joint: best_joint(true),
+                mf_concave_joint: best_joint(false),
+                mf_height_mm: height_mm,
+                mf_level_mps2: trace.level_mps2[side],
+            };
         }
         out.from_impact_m = trace.start_m + (lo + event.0) as f64 * GRID_STEP_M - impact_m;
         out
@@ -654,6 +662,7 @@ impl FilterBank {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::features::vector::FeatureGroup;
 
     fn record(fs: f64, speed: f64, left: impl Fn(f64) -> f64, right: impl Fn(f64) -> f64, seconds: f64) -> Record {
         let n = (seconds * fs) as usize;
@@ -780,22 +789,22 @@ mod tests {
         // 0.3 m from where the impact was said to be: found there.
         let tr = make([0.0, 1.5], noise(), noise());
         let m = bank.features(&tr, speed, weld_t * v - 0.3);
-        assert!(m.side[1][0] > 4.0, "{:?}", m);
-        assert!(m.side[1][0] > m.side[0][0] + 2.0, "{:?}", m);
+        assert!(m.side[1].mf_convex_z > 4.0, "{:?}", m);
+        assert!(m.side[1].mf_convex_z > m.side[0].mf_convex_z + 2.0, "{:?}", m);
         assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
-        assert!(m.side[0][1].is_nan() && m.side[1][1].is_nan());
+        assert!(m.side[0].mf_concave_z.is_nan() && m.side[1].mf_concave_z.is_nan());
         // The left box moves too, the other way: at the event the left filter reads the right
         // weld's response negatively; with it taken out, what is left on the left is
         // background, while the right keeps most of its own (ρ is near −0.8 here, √(1 − ρ²) near 0.6).
         let strong_trace = make([0.0, 3.0], noise(), noise());
         let strong = bank.features(&strong_trace, speed, weld_t * v);
-        assert!(strong.side[0][2] < -4.0, "{strong:?}");
-        assert!(strong.side[0][4].abs() < 3.0, "{strong:?}");
-        assert!(strong.side[1][4] > 4.0 && strong.side[1][4] < strong.side[1][2], "{strong:?}");
+        assert!(strong.side[0].mf_convex_at_event < -4.0, "{strong:?}");
+        assert!(strong.side[0].mf_convex_partial.abs() < 3.0, "{strong:?}");
+        assert!(strong.side[1].mf_convex_partial > 4.0 && strong.side[1].mf_convex_partial < strong.side[1].mf_convex_at_event, "{strong:?}");
         // With one filter a band the joint fit is that same removal; the height it reads is
         // the burst's on average (one record's is noisy: the joint fit pays 1/√(1 − ρ²)).
-        assert!((strong.side[0][7] - strong.side[0][4]).abs() < 1e-9 * strong.side[0][4].abs(), "{strong:?}");
-        let mean_height = (0..20).map(|_| bank.features(&make([0.0, 3.0], noise(), noise()), speed, weld_t * v).side[1][9]).sum::<f64>() / 20.0;
+        assert!((strong.side[0].mf_convex_joint - strong.side[0].mf_convex_partial).abs() < 1e-9 * strong.side[0].mf_convex_partial.abs(), "{strong:?}");
+        let mean_height = (0..20).map(|_| bank.features(&make([0.0, 3.0], noise(), noise()), speed, weld_t * v).side[1].mf_height_mm).sum::<f64>() / 20.0;
         assert!((mean_height / 3.0 - 1.0).abs() < 0.1, "{mean_height}");
         // The wheelset is symmetric: the same record with the boxes swapped reads swapped.
         let swapped = Trace {
@@ -804,13 +813,13 @@ mod tests {
             level_mps2: [strong_trace.level_mps2[1], strong_trace.level_mps2[0]],
         };
         let back = bank.features(&swapped, speed, weld_t * v);
-        let bits = |a: &[f64; 11]| a.map(f64::to_bits);
+        let bits = |a: &MatchedSide| a.values().into_iter().map(f64::to_bits).collect::<Vec<_>>();
         assert_eq!(bits(&back.side[0]), bits(&strong.side[1]));
         assert_eq!(bits(&back.side[1]), bits(&strong.side[0]));
         assert_eq!(back.from_impact_m, strong.from_impact_m);
         // Background alone: of the order of the scan's extreme of unit-variance noise.
         let quiet = bank.features(&make([0.0, 0.0], noise(), noise()), speed, weld_t * v);
-        assert!(quiet.side[1][0] < 4.0, "{:?}", quiet);
+        assert!(quiet.side[1].mf_convex_z < 4.0, "{:?}", quiet);
     }
 
     /// Two weld lengths, two filters: a strong weld on the right rail whose response is
@@ -870,16 +879,16 @@ mod tests {
         // left box background in every one of 20 records.
         for _ in 0..20 {
             let m = bank.features(&make([0.0, 6.0], [0.5; 2], noise(), noise()), speed, weld_t * v);
-            assert!(m.side[1][7] > 8.0, "{m:?}");
-            assert!(m.side[0][7] < 3.5, "{m:?}");
+            assert!(m.side[1].mf_convex_joint > 8.0, "{m:?}");
+            assert!(m.side[0].mf_convex_joint < 3.5, "{m:?}");
         }
         // A weak left weld beside it is seen, and its height read without bias (the mean of
         // 20 records: the estimate is linear in the record and the response is a template's).
         let mut heights = 0.0;
         for _ in 0..20 {
             let m = bank.features(&make([2.0, 6.0], [0.0, 0.5], noise(), noise()), speed, weld_t * v);
-            assert!(m.side[0][7] > 3.0, "{m:?}");
-            heights += m.side[0][9] / 20.0;
+            assert!(m.side[0].mf_convex_joint > 3.0, "{m:?}");
+            heights += m.side[0].mf_height_mm / 20.0;
         }
         assert!((heights / 2.0 - 1.0).abs() < 0.1, "{heights}");
     }

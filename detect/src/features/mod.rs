@@ -13,7 +13,11 @@
 //! above their floors. A feature that cannot be measured (a side without a channel,
 //! a band above Nyquist, an unknown speed) is NaN: the model imputes it and the caller reports
 //! it as missing.
+//!
+//! The vector's names, order and values come from its groups' definitions ([`vector`]).
 
+#[macro_use]
+pub mod vector;
 pub mod cross;
 pub mod excursion;
 pub mod matched;
@@ -26,6 +30,8 @@ use weldcheck_record::{Record, Side};
 
 use crate::error::DetectError;
 use crate::impact::{Impact, ImpactOptions, strongest_or_loudest_envelope, window_range};
+pub use vector::{ANTISYMMETRIC, FeatureVector};
+use vector::{CrossFeatures, ExcursionFeatures, GlobalFeatures, MotionFeatures, PathFeatures, PeakFeatures, SideFeatures, SpectralFeatures};
 
 /// Version of the feature schema: bump when a feature's meaning changes.
 pub const SCHEMA_VERSION: u32 = 5;
@@ -36,59 +42,22 @@ pub const FEATURE_WINDOW_MS: (f64, f64) = (1.5, 8.0);
 /// Reference speed for amplitude scaling, km/h.
 pub const REFERENCE_SPEED_KMH: f64 = 300.0;
 
-const SIDE_FEATURES: [&str; 45] = [
-    "max_up_n", "max_down_n", "p2p_n", "rms_n", "crest", "kurtosis", "asymmetry", "band_50_250", "band_250_900",
-    "band_900_2000", "band_2000_5000", "log_band_600_1500", "dominant_hz", "high_band_peak_ms", "first_sign",
-    "up_to_down_ms", "first_peak_n", "second_peak_n", "lobe_ratio", "first_lobe_ms", "first_lobe_m", "rise_ms",
-    "onset_ms", "disp_up_um", "disp_down_um", "disp_asymmetry", "disp_first_sign", "vel_first_sign", "path_up_um",
-    "path_down_um", "path_asymmetry", "path_main_um", "path_log_snr", "path_width_m", "path_offset_m", "path_order_m",
-    "path_at_m0.20", "path_at_m0.15", "path_at_m0.10", "path_at_m0.05", "path_at_0.00", "path_at_p0.05",
-    "path_at_p0.10", "path_at_p0.15", "path_at_p0.20",
-];
-const CROSS_FEATURES: [&str; 10] = [
-    "log_amplitude_ratio", "lag_ms", "correlation", "max_xcorr", "onset_lead_ms", "first_sign_product",
-    "log_first_peak_ratio", "path_log_ratio", "path_sign_product", "path_correlation",
-];
-
-/// Cross-side features that change sign when left and right swap (the rest of the cross-side
-/// and global features are symmetric; per-side features swap).
-pub const ANTISYMMETRIC: [&str; 5] = [
-    "cross.log_amplitude_ratio",
-    "cross.lag_ms",
-    "cross.onset_lead_ms",
-    "cross.log_first_peak_ratio",
-    "cross.path_log_ratio",
-];
-const GLOBAL_FEATURES: [&str; 3] = ["log10_score", "speed_kmh", "path_from_impact_m"];
-
-/// The names of the features, in vector order: per side the window's and the path's, then
-/// the matched filters' ([`matched::SIDE_FEATURES`]); cross-side; global, the matched
-/// filters' last.
+/// The names of the features, in vector order ([`FeatureVector::names`]: per side the
+/// window's, the path's and the matched filters'; cross-side; global).
 pub fn feature_names() -> Vec<String> {
-    let mut names = Vec::new();
-    for side in ["left", "right"] {
-        for f in SIDE_FEATURES.iter().chain(&matched::SIDE_FEATURES) {
-            names.push(format!("{side}.{f}"));
-        }
-    }
-    for f in CROSS_FEATURES {
-        names.push(format!("cross.{f}"));
-    }
-    for f in GLOBAL_FEATURES.iter().chain([&matched::GLOBAL_FEATURE]) {
-        names.push(f.to_string());
-    }
-    names
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(FeatureVector::names).clone()
 }
 
 /// Puts the matched filters' features into a vector in [`feature_names`] order.
+///
+/// # Panics
+/// When `values` is not a feature vector's length (not made by [`extract`]).
 pub fn set_matched(values: &mut [f64], m: &matched::Matched) {
-    let per_side = SIDE_FEATURES.len() + matched::SIDE_FEATURES.len();
-    for side in 0..2 {
-        let at = side * per_side + SIDE_FEATURES.len();
-        values[at..at + matched::SIDE_FEATURES.len()].copy_from_slice(&m.side[side]);
-    }
-    let last = values.len() - 1;
-    values[last] = m.from_impact_m;
+    let mut v = FeatureVector::from_values(values)
+        .unwrap_or_else(|| panic!("a feature vector has {} values, the schema {}", values.len(), feature_names().len()));
+    v.set_matched(m);
+    values.copy_from_slice(&v.values());
 }
 
 /// What the matched filters read from a record: its track-grid trace, the speed and the
@@ -197,98 +166,49 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     let path_shape = paths.each_ref().map(|p| {
         p.as_ref().map_or(wheel_path::PathShape::NAN, |p| wheel_path::shape(p, plo, phi, event, metres_per_sample, samples_per_m))
     });
-    let mut values = Vec::with_capacity(feature_names().len());
-    let mut p2p = [f64::NAN; 2];
+    let mut side = [SideFeatures::NAN; 2];
     let mut onset_ms = [f64::NAN; 2];
     let mut first = [f64::NAN; 2];
+    let mut p2p = [f64::NAN; 2];
     let metres_per_ms = speed.map_or(f64::NAN, |v| v / 3.6 * 1e-3);
-    for (k, side) in Side::BOTH.into_iter().enumerate() {
-        match &en.hp[k] {
-            Some(h) => {
-                let w = &h[lo..hi];
-                let p = peak::peaks(w);
-                p2p[k] = p.peak_to_peak;
-                let s = spectral::spectrum(w, fs);
-                let e = excursion::excursion(w, fs, 0.3);
-                onset_ms[k] = e.onset.map_or(f64::NAN, |i| (record.time_s[lo + i] - impact.time_s) * 1e3);
-                first[k] = e.first_peak;
-                // The wheel's motion over the weld: from 1 ms before the onset to 5 ms after.
-                let (mlo, mhi) = window_range(record, impact.time_s - 1e-3, impact.time_s + 5e-3);
-                let mo = excursion::motion(&h[mlo..mhi], fs);
-                let t_hi = stft::high_band_peak_time_ms(w, &record.time_s[lo..hi], fs, impact.time_s);
-                values.extend([
-                    p.max_up * scale,
-                    p.max_down * scale,
-                    p.peak_to_peak * scale,
-                    p.rms * scale,
-                    p.crest,
-                    p.kurtosis,
-                    (p.max_up - p.max_down) / p.peak_to_peak.max(1e-12),
-                    s.band_fraction[0],
-                    s.band_fraction[1],
-                    s.band_fraction[2],
-                    s.band_fraction[3],
-                    ((s.band_fraction[1] + 1e-9) / (s.band_fraction[2] + 1e-9)).ln(),
-                    s.dominant_hz,
-                    t_hi,
-                    e.first_sign,
-                    e.up_to_down_ms,
-                    e.first_peak * scale,
-                    e.second_peak * scale,
-                    e.second_peak / e.first_peak,
-                    e.first_lobe_ms,
-                    e.first_lobe_ms * metres_per_ms,
-                    e.rise_ms,
-                    onset_ms[k],
-                    mo.disp_up_um,
-                    mo.disp_down_um,
-                    (mo.disp_up_um - mo.disp_down_um) / (mo.disp_up_um + mo.disp_down_um).max(1e-12),
-                    mo.disp_first_sign,
-                    mo.vel_first_sign,
-                    path_shape[k].up_um,
-                    path_shape[k].down_um,
-                    path_shape[k].asymmetry,
-                    path_shape[k].main_um,
-                    path_shape[k].log_snr,
-                    path_shape[k].width_m,
-                    path_shape[k].offset_m,
-                    path_shape[k].order_m,
-                ]);
-                values.extend(path_shape[k].profile);
-                values.extend([f64::NAN; matched::SIDE_FEATURES.len()]);
-            }
-            None => {
-                notes.push(format!("no {side} channel: {side} and cross-side features missing"));
-                values.extend([f64::NAN; SIDE_FEATURES.len() + matched::SIDE_FEATURES.len()]);
-            }
-        }
+    for (k, name) in Side::BOTH.into_iter().enumerate() {
+        let Some(h) = &en.hp[k] else {
+            notes.push(format!("no {name} channel: {name} and cross-side features missing"));
+            continue;
+        };
+        let w = &h[lo..hi];
+        let p = peak::peaks(w);
+        p2p[k] = p.peak_to_peak;
+        let e = excursion::excursion(w, fs, 0.3);
+        onset_ms[k] = e.onset.map_or(f64::NAN, |i| (record.time_s[lo + i] - impact.time_s) * 1e3);
+        first[k] = e.first_peak;
+        // The wheel's motion over the weld: from 1 ms before the onset to 5 ms after.
+        let (mlo, mhi) = window_range(record, impact.time_s - 1e-3, impact.time_s + 5e-3);
+        let t_hi = stft::high_band_peak_time_ms(w, &record.time_s[lo..hi], fs, impact.time_s);
+        side[k] = SideFeatures {
+            peak: PeakFeatures::new(&p, scale),
+            spectral: SpectralFeatures::new(&spectral::spectrum(w, fs), t_hi),
+            excursion: ExcursionFeatures::new(&e, scale, onset_ms[k], metres_per_ms),
+            motion: MotionFeatures::new(&excursion::motion(&h[mlo..mhi], fs)),
+            path: PathFeatures::new(&path_shape[k]),
+            matched: matched::MatchedSide::NAN,
+        };
     }
-    match (&en.hp[0], &en.hp[1], &paths[0], &paths[1]) {
+    let cross = match (&en.hp[0], &en.hp[1], &paths[0], &paths[1]) {
         (Some(l), Some(r), Some(zl), Some(zr)) => {
             let c = cross::cross(&l[lo..hi], &r[lo..hi], (p2p[0], p2p[1]), fs, 3.0);
-            let sign = |v: f64| if v.is_finite() && v != 0.0 { v.signum() } else { f64::NAN };
-            let log_ratio = |a: f64, b: f64| if a != 0.0 && b != 0.0 { (a.abs() / b.abs()).ln() } else { f64::NAN };
-            let ratio = log_ratio(first[0], first[1]);
-            values.extend([
-                c.log_amplitude_ratio,
-                c.lag_ms,
-                c.correlation,
-                c.max_xcorr,
-                onset_ms[1] - onset_ms[0],
-                sign(first[0]) * sign(first[1]),
-                ratio,
-                log_ratio(path_shape[0].main_um, path_shape[1].main_um),
-                sign(path_shape[0].main_um) * sign(path_shape[1].main_um),
-                cross::cross(&zl[plo..phi], &zr[plo..phi], (f64::NAN, f64::NAN), fs, 0.0).correlation,
-            ]);
+            let path_correlation = cross::cross(&zl[plo..phi], &zr[plo..phi], (f64::NAN, f64::NAN), fs, 0.0).correlation;
+            CrossFeatures::new(&c, onset_ms, first, [&path_shape[0], &path_shape[1]], path_correlation)
         }
-        _ => values.extend([f64::NAN; CROSS_FEATURES.len()]),
-    }
-    values.push(impact.score.max(1e-12).log10());
-    values.push(speed.unwrap_or(f64::NAN));
-    values.push((event as f64 - impact_idx as f64) * metres_per_sample);
-    values.push(f64::NAN);
-    debug_assert_eq!(values.len(), feature_names().len());
+        _ => CrossFeatures::NAN,
+    };
+    let global = GlobalFeatures {
+        log10_score: impact.score.max(1e-12).log10(),
+        speed_kmh: speed.unwrap_or(f64::NAN),
+        path_from_impact_m: (event as f64 - impact_idx as f64) * metres_per_sample,
+        mf_from_impact_m: f64::NAN,
+    };
+    let values = FeatureVector { side, cross, global }.values();
     Ok(Features { values, impact, impact_found, notes })
 }
 
