@@ -79,14 +79,14 @@ feature_group! {
         /// Strongest convex and concave response over the scan.
         mf_convex_z,
         mf_concave_z,
-        /// Strongest convex and concave response at the event (the scan's strongest of
-        /// either side).
+        /// Strongest convex and concave response at the event (where any filter of either
+        /// side responds most).
         mf_convex_at_event,
         mf_concave_at_event,
         /// At the event, with the other rail's strongest filter's response taken out.
         mf_convex_partial,
         mf_concave_partial,
-        /// Length-band centre of the strongest filter, m.
+        /// Centre (geometric) of the strongest filter's length band, m.
         mf_lambda_m,
         /// At the event, fitted jointly with all the other rail's filters.
         mf_convex_joint,
