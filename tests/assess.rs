@@ -94,9 +94,10 @@ fn out_of_range_calibration_values_and_speeds_are_refused_naming_them() {
     let run = weldcheck(&["assess", EXAMPLE, "--calibration", path_str(&f)]).expect_code(2);
     let line = run.one_line_error();
     assert!(line.contains("cal.json: invalid calibration: critical_speed_law.A = -1: expected > 0"), "{line}");
-    // A speed the calibration does not reach: refused, not a negative force reported "ok".
-    let run = weldcheck(&["assess", EXAMPLE, "--speed", "10000", "--json"]).expect_code(2);
+    // A speed a train can run but the calibration does not reach: refused, not a negative force
+    // reported "ok" (10000 km/h is already refused by the reader's physical bound).
+    let run = weldcheck(&["assess", EXAMPLE, "--speed", "550", "--json"]).expect_code(2);
     let line = run.one_line_error();
-    assert!(line.contains("train speed 10000 km/h: expected at most 500 km/h"), "{line}");
+    assert!(line.contains("train speed 550 km/h: expected at most 500 km/h"), "{line}");
     assert!(run.stdout.is_empty(), "{}", run.stdout);
 }

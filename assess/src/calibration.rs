@@ -8,6 +8,7 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use weldcheck_solver::params::Numerics;
+use weldcheck_record::passed_message;
 use weldcheck_solver::{RunParams, simulate};
 
 use crate::error::AssessError;
@@ -326,13 +327,13 @@ impl Calibration {
     pub fn from_json(text: &str, name: &str) -> Result<Calibration, AssessError> {
         let bad = |why: String| AssessError::Calibration { file: name.to_string(), why };
         let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| bad(format!("not JSON ({e})")))?;
+            serde_json::from_str(text).map_err(|e| bad(format!("not JSON ({})", passed_message(&e.to_string()))))?;
         match value.get("version").and_then(|v| v.as_u64()) {
             Some(v) if v == VERSION as u64 => {}
             Some(v) => return Err(bad(format!("version {v}, this weldcheck reads version {VERSION}"))),
             None => return Err(bad("missing or non-integer \"version\"".into())),
         }
-        let cal: Calibration = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+        let cal: Calibration = serde_json::from_value(value).map_err(|e| bad(passed_message(&e.to_string())))?;
         cal.validate().map_err(|source| AssessError::InvalidCalibration { file: name.to_string(), source })?;
         Ok(cal)
     }

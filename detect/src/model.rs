@@ -12,6 +12,7 @@
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use weldcheck_record::passed_message;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{DetectError, Num};
@@ -412,7 +413,7 @@ impl Model {
             format_version: Option<serde_json::Value>,
             schema: Option<Schema>,
         }
-        let head: Head = serde_json::from_str(text).map_err(|e| err(format!("not a model file (JSON: {e})")))?;
+        let head: Head = serde_json::from_str(text).map_err(|e| err(format!("not a model file (JSON: {})", passed_message(&e.to_string()))))?;
         if head.format.as_deref() != Some(MODEL_FORMAT) {
             return Err(err(format!("not a {MODEL_FORMAT} model file (no \"format\": \"{MODEL_FORMAT}\")")));
         }
@@ -424,7 +425,7 @@ impl Model {
         // The schema before the rest: an older model's other fields may not parse.
         let schema = head.schema.ok_or_else(|| err("model has no readable feature schema".into()))?;
         check_schema(&schema).map_err(invalid)?;
-        let f: ModelFile = serde_json::from_str(text).map_err(|e| err(format!("model file is damaged: {e}")))?;
+        let f: ModelFile = serde_json::from_str(text).map_err(|e| err(format!("model file is damaged: {}", passed_message(&e.to_string()))))?;
         let smooth_threshold = match f.smooth_threshold {
             Some(None) => return Err(invalid(ModelError::NullThreshold)),
             t => t.flatten(),

@@ -51,6 +51,12 @@ pub(crate) fn excerpt(text: &str) -> String {
     excerpt_of(text, EXCERPT_CHARS)
 }
 
+/// Another layer's message (a CSV or JSON parser's, which may quote the input) as passed on in
+/// one of ours: at most 160 characters, ending in `…` and its full length when cut.
+pub fn passed_message(message: &str) -> String {
+    excerpt_of(message, PASSED_MESSAGE_CHARS)
+}
+
 fn excerpt_of(text: &str, max_chars: usize) -> String {
     match cut(text, max_chars) {
         (shown, true) => format!("{shown}… ({} bytes)", text.len()),
@@ -363,7 +369,7 @@ pub enum RecordError {
     },
 
     /// Text that the CSV layer could not split into fields.
-    #[error("{at}: {}", excerpt_of(message, PASSED_MESSAGE_CHARS))]
+    #[error("{at}: {}", passed_message(message))]
     Malformed { at: Location, message: String },
 
     /// An in-memory record that cannot be written as it is.

@@ -61,7 +61,7 @@ mod units;
 mod write;
 
 pub use atomic::{temp_target, write_atomic};
-pub use error::{Location, RecordError};
+pub use error::{passed_message, Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
     MAX_SAMPLE_RATE_HZ, MAX_SPEED_KMH, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ,

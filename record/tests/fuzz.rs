@@ -30,11 +30,14 @@ fn assert_consistent(r: &Record) {
         assert!(values.iter().all(|v| v.is_finite()), "{name}");
     }
     assert!(r.time_s.windows(2).all(|w| w[1] > w[0]));
+    // In range within the time column's printed rounding (the reader allows that much: a
+    // nominal 1900 Hz printed to 10 ns reads back a few mHz low).
     let rate = r.sample_rate_hz();
     assert!(
-        (weldcheck_record::MIN_ACCEPTED_SAMPLE_RATE_HZ
-            ..=weldcheck_record::MAX_ACCEPTED_SAMPLE_RATE_HZ)
-            .contains(&rate)
+        (weldcheck_record::MIN_ACCEPTED_SAMPLE_RATE_HZ * (1.0 - 1e-3)
+            ..=weldcheck_record::MAX_ACCEPTED_SAMPLE_RATE_HZ * (1.0 + 1e-3))
+            .contains(&rate),
+        "{rate} Hz"
     );
     if let Some(v) = r.speed_kmh {
         assert!(v.is_finite() && v > 0.0);
