@@ -8,7 +8,6 @@ use weldcheck_record::{Record, Side};
 use crate::calibration::Calibration;
 use crate::error::AssessError;
 use crate::estimator::AbaTable;
-use crate::powerlaw::law_speed;
 use crate::root::BRACKET_KMH;
 use crate::window::impact_window;
 
@@ -184,7 +183,7 @@ fn assess_side(aba: f64, speed: f64, limit: f64, cal: &Calibration, table: &AbaT
         allowable = top;
     }
     a_int = (a_int.0.min(top), a_int.1.min(top));
-    let reference = law_speed(cal.reference_law.a, cal.reference_law.b, cal.reference_law.delta0_mm, cal.reference_law.v0_kmh, delta.max(1e-9)).min(top);
+    let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(top);
     let recommendation = match status {
         Status::Ok => "within limits".to_string(),
         Status::Exceeds => {

@@ -13,7 +13,8 @@ use weldcheck_solver::{RunParams, simulate};
 use crate::error::AssessError;
 use crate::estimator::{AbaTable, ForceSurface, cross_validate};
 use crate::fit::LineFit;
-use crate::powerlaw::PowerLaw;
+use crate::powerlaw::{Law, PowerLaw};
+use crate::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
 use crate::root::{CriticalSpeed, critical_speed, weld_params};
 
 /// The file format's version; loading refuses any other.
@@ -50,7 +51,9 @@ pub struct MasterLine {
 }
 
 impl MasterLine {
-    fn from_fit(f: &LineFit, limit_kn: f64, level: f64) -> MasterLine {
+    /// The master line of fit `f` (force kN against ABA m/s²), its ABA limit at `limit_kn` and
+    /// its intervals at confidence `level`.
+    pub fn from_fit(f: &LineFit, limit_kn: f64, level: f64) -> MasterLine {
         MasterLine {
             intercept_kn: f.intercept,
             slope_kn_per_ms2: f.slope,
@@ -77,17 +80,6 @@ impl MasterLine {
             sxx: self.aba_sxx,
         }
     }
-}
-
-/// The reference study's law, for comparison only.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReferenceLaw {
-    #[serde(rename = "A")]
-    pub a: f64,
-    #[serde(rename = "B")]
-    pub b: f64,
-    pub delta0_mm: f64,
-    pub v0_kmh: f64,
 }
 
 /// What the sweep covers.
@@ -128,7 +120,8 @@ pub struct Calibration {
     pub force_surface: ForceSurface,
     pub estimator: EstimatorFit,
     pub critical_speed_law: PowerLaw,
-    pub reference_law: ReferenceLaw,
+    /// The reference study's law, for comparison only.
+    pub reference_law: Law,
     pub sweep_definition: SweepDefinition,
     pub sweep: Vec<SweepPoint>,
     pub critical_speeds: Vec<CriticalSpeed>,
@@ -149,7 +142,7 @@ pub struct CalibrateOptions {
 impl Default for CalibrateOptions {
     fn default() -> Self {
         CalibrateOptions {
-            force_limit_kn: 170.0,
+            force_limit_kn: FORCE_LIMIT_KN,
             level: 0.95,
             wavelength_m: 0.1,
             // 0.05, 0.10, …, 0.40 mm, written as k/100 so each is the nearest double.
@@ -266,7 +259,7 @@ pub fn fit_calibration(
         )));
     }
     let (ds, vs): (Vec<f64>, Vec<f64>) = found.into_iter().unzip();
-    let critical_speed_law = PowerLaw::fit(&ds, &vs, 0.2, 200.0, opts.level)?;
+    let critical_speed_law = PowerLaw::fit(&ds, &vs, REFERENCE_LAW.delta0_mm, REFERENCE_LAW.v0_kmh, opts.level)?;
     Ok(Calibration {
         version: VERSION,
         force_limit_kn: opts.force_limit_kn,
@@ -276,8 +269,7 @@ pub fn fit_calibration(
         force_surface,
         estimator,
         critical_speed_law,
-        // The reference study's law (shared/design/physics.md), for comparison only.
-        reference_law: ReferenceLaw { a: 2.06, b: 2.07, delta0_mm: 0.2, v0_kmh: 200.0 },
+        reference_law: REFERENCE_LAW,
         sweep_definition: SweepDefinition {
             wavelength_m: opts.wavelength_m,
             deltas_mm: opts.deltas_mm.clone(),

@@ -7,6 +7,7 @@
 //!   against the limit → weld height → allowable speed → recommendation.
 //! - Building blocks: [`fit`] (least squares with intervals), [`stats`] (Student's t),
 //!   [`powerlaw`], [`root`] (Brent), [`estimator`] (ABA → height → force).
+//! - [`study`]: the reference study's force limit and critical-speed law, stated once.
 
 pub mod assessment;
 pub mod calibration;
@@ -16,6 +17,7 @@ pub mod fit;
 pub mod powerlaw;
 pub mod root;
 pub mod stats;
+pub mod study;
 pub mod window;
 
 pub use assessment::{AssessOptions, RecordAssessment, SideAssessment, assess_record};

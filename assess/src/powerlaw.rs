@@ -6,6 +6,34 @@ use serde::{Deserialize, Serialize};
 use crate::error::AssessError;
 use crate::fit::LineFit;
 
+/// A critical-speed law v = v0·A·(δ/δ0)^−B: the speed (km/h) at which a weld δ mm high drives
+/// the contact force to the limit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Law {
+    /// Dimensionless factor A.
+    #[serde(rename = "A")]
+    pub a: f64,
+    /// Exponent B (the speed falls as δ^−B).
+    #[serde(rename = "B")]
+    pub b: f64,
+    /// Reference height δ0, mm.
+    pub delta0_mm: f64,
+    /// Reference speed v0, km/h.
+    pub v0_kmh: f64,
+}
+
+impl Law {
+    /// The law's speed at weld height `delta_mm`, km/h.
+    pub fn speed_kmh(&self, delta_mm: f64) -> f64 {
+        self.v0_kmh * self.a * (delta_mm / self.delta0_mm).powf(-self.b)
+    }
+
+    /// The weld height whose critical speed is `speed_kmh`, mm (the inverse of [`Law::speed_kmh`]).
+    pub fn delta_mm(&self, speed_kmh: f64) -> f64 {
+        self.delta0_mm * (speed_kmh / (self.v0_kmh * self.a)).powf(-1.0 / self.b)
+    }
+}
+
 /// The fitted law with its confidence intervals.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PowerLaw {
@@ -56,9 +84,14 @@ impl PowerLaw {
         })
     }
 
+    /// The fitted law itself, without its intervals.
+    pub fn law(&self) -> Law {
+        Law { a: self.a, b: self.b, delta0_mm: self.delta0_mm, v0_kmh: self.v0_kmh }
+    }
+
     /// The law's speed at weld height δ, km/h.
     pub fn speed_at(&self, delta_mm: f64) -> f64 {
-        self.v0_kmh * self.a * (delta_mm / self.delta0_mm).powf(-self.b)
+        self.law().speed_kmh(delta_mm)
     }
 
     /// Prediction interval of the critical speed at δ (from the log-space line), km/h.
@@ -68,22 +101,20 @@ impl PowerLaw {
     }
 }
 
-/// v/v0 = A·(δ/δ0)^−B with given constants (the reference study's law).
-pub fn law_speed(a: f64, b: f64, delta0_mm: f64, v0_kmh: f64, delta_mm: f64) -> f64 {
-    v0_kmh * a * (delta_mm / delta0_mm).powf(-b)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use crate::study::REFERENCE_LAW as PUBLISHED;
+
     #[test]
     fn exact_law_is_recovered() {
         let d = [0.15, 0.2, 0.25, 0.3, 0.4];
-        let v: Vec<f64> = d.iter().map(|&d| law_speed(2.06, 2.07, 0.2, 200.0, d)).collect();
+        let v: Vec<f64> = d.iter().map(|&d| PUBLISHED.speed_kmh(d)).collect();
         let law = PowerLaw::fit(&d, &v, 0.2, 200.0, 0.95).unwrap();
         assert!((law.a - 2.06).abs() < 1e-12 && (law.b - 2.07).abs() < 1e-12);
         assert!((law.speed_at(0.3) - v[3]).abs() < 1e-9);
+        assert!((law.law().delta_mm(v[3]) - 0.3).abs() < 1e-12);
         // At δ0 the law gives A·v0 = 412 km/h.
         assert!((law.speed_at(0.2) - 412.0).abs() < 1e-9);
     }
@@ -95,7 +126,7 @@ mod tests {
         let v: Vec<f64> = d
             .iter()
             .enumerate()
-            .map(|(i, &d)| law_speed(2.06, 2.07, 0.2, 200.0, d) * if i % 2 == 0 { 1.03 } else { 0.97 })
+            .map(|(i, &d)| PUBLISHED.speed_kmh(d) * if i % 2 == 0 { 1.03 } else { 0.97 })
             .collect();
         let law = PowerLaw::fit(&d, &v, 0.2, 200.0, 0.95).unwrap();
         assert!(law.a_ci.0 < 2.06 && 2.06 < law.a_ci.1, "{:?}", law.a_ci);

@@ -15,7 +15,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE", default_value = "calibration.json")]
     pub out: PathBuf,
     /// Vertical wheel–rail force limit, kN.
-    #[arg(long, value_name = "KN", default_value_t = 170.0)]
+    #[arg(long, value_name = "KN", default_value_t = weldcheck_assess::study::FORCE_LIMIT_KN)]
     pub force_limit: f64,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
