@@ -7,6 +7,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use weldcheck_solver::params::SEAT_SPACING_M;
 
 use crate::label::{Class, DefectSide};
 
@@ -16,9 +17,6 @@ pub const CLASS_CYCLE: [Class; 6] =
 
 /// Sample rates a case is recorded at, Hz (those of common measuring systems).
 pub const SAMPLE_RATES_HZ: [f64; 5] = [10_240.0, 12_800.0, 20_000.0, 25_600.0, 51_200.0];
-
-/// Rail-seat spacing of the reference track, m: weld positions are drawn over its bay.
-pub const REFERENCE_SEAT_SPACING_M: f64 = 0.65;
 
 /// ISO 3095:2013 rail roughness limit spectrum: one-third-octave band centre wavelength, m →
 /// level, dB re 1 µm.
@@ -50,8 +48,8 @@ pub struct Case {
     /// Weld length per rail, m, [left, right] (drawn for smooth rails too, unused there).
     pub lambda_m: [f64; 2],
     pub speed_kmh: f64,
-    /// Weld centre from the nearest sleeper, m, over the reference bay (±0.325; `generate`
-    /// scales it to another seat spacing).
+    /// Weld centre from the nearest sleeper, m, over the reference bay ([`SEAT_SPACING_M`]:
+    /// ±0.325; `generate` scales it to another seat spacing).
     pub weld_position_m: f64,
     pub fastener_stiffness_n_per_m: f64,
     /// Factor on the reference sprung mass (wheel load), 0.8–1.2.
@@ -157,7 +155,7 @@ pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     };
     let lambda_m = [rng.gen_range(0.05..=0.3), rng.gen_range(0.05..=0.3)];
     let speed_kmh = rng.gen_range(160.0..=420.0);
-    let half_bay = 0.5 * REFERENCE_SEAT_SPACING_M;
+    let half_bay = 0.5 * SEAT_SPACING_M;
     let weld_position_m = rng.gen_range(-half_bay..=half_bay);
     let fastener_stiffness_n_per_m = rng.gen_range(10e6..=50e6);
     let load_factor = rng.gen_range(0.8..=1.2);

@@ -11,6 +11,11 @@ use crate::error::ParamError;
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.80665;
 
+/// Rail-seat (sleeper) spacing of the reference track, m: the reference study's slab track
+/// (0.65 m, seats 0.26 m wide). The default track's spacing, the default mesh's unit and the bay
+/// that synthetic weld positions are drawn over.
+pub const SEAT_SPACING_M: f64 = 0.65;
+
 /// One complete run: vehicle, track, the two rails' welds, and the numerics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -212,7 +217,7 @@ pub struct TrackParams {
     pub fastener_stiffness_n_per_m: f64,
     /// Fastener damping per rail seat, N·s/m (200 kN·s/m).
     pub fastener_damping_ns_per_m: f64,
-    /// Rail-seat spacing, m (0.65 m).
+    /// Rail-seat spacing, m ([`SEAT_SPACING_M`], 0.65 m).
     pub seat_spacing_m: f64,
     /// Rail-seat (support) width along the rail, m (0.26 m): the fastener spring is spread over it.
     pub seat_width_m: f64,
@@ -259,7 +264,7 @@ impl Default for TrackParams {
         TrackParams {
             fastener_stiffness_n_per_m: 22e6,
             fastener_damping_ns_per_m: 200e3,
-            seat_spacing_m: 0.65,
+            seat_spacing_m: SEAT_SPACING_M,
             seat_width_m: 0.26,
             rail_youngs_modulus_pa: 205.9e9,
             rail_poisson: 0.3,
@@ -326,7 +331,7 @@ pub struct Numerics {
 
 impl Default for Numerics {
     fn default() -> Self {
-        Numerics { dt_s: None, element_length_m: 0.65 / 20.0, track_margin_m: 3.0, sample_rate_hz: 25_600.0 }
+        Numerics { dt_s: None, element_length_m: SEAT_SPACING_M / 20.0, track_margin_m: 3.0, sample_rate_hz: 25_600.0 }
     }
 }
 

@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use weldcheck_detect::synth::{self, Case, SystemFactors};
 use weldcheck_record::{write_atomic, write_record};
-use weldcheck_solver::params::{ContactModel, Profile};
+use weldcheck_solver::params::{ContactModel, Profile, SEAT_SPACING_M};
 use weldcheck_solver::{RunParams, simulate};
 
 use crate::error::CliError;
@@ -90,7 +90,7 @@ pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
     }
     // Drawn over the reference's 0.65 m bay; a base file's other seat spacing scales it, so the
     // weld still ranges over its whole bay (×1 exactly for the reference).
-    p.weld_position_m = case.weld_position_m * (base.track.seat_spacing_m / synth::REFERENCE_SEAT_SPACING_M);
+    p.weld_position_m = case.weld_position_m * (base.track.seat_spacing_m / SEAT_SPACING_M);
     p.end_after_weld_m = END_AFTER_WELD_M;
     p.track.fastener_stiffness_n_per_m = case.fastener_stiffness_n_per_m;
     p.vehicle.sprung_mass_kg *= case.load_factor;
