@@ -1,4 +1,4 @@
-//! Small signal helpers shared by the impact finder and the features.
+//! Small signal helpers shared by the impact finder, the features and the report's spectra.
 
 /// First-order IIR high-pass (RC) at `cutoff_hz`, run forward from a zero state that
 /// starts at the first sample (so a constant offset gives no start transient).
@@ -100,6 +100,16 @@ pub fn high_pass_zero_phase(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> V
     y.into_iter().map(|[v]| v).collect()
 }
 
+/// Periodic Hann window of `n` points, `w[i] = ½(1 − cos(2πi/n))`, whose sum is `n/2`: one
+/// period of a raised cosine, the point after the last being the next zero. This is the
+/// DFT-even form that spectral estimates need: over an `n`-point transform its spectrum has
+/// exactly three non-zero bins, so a sinusoid on a bin keeps its amplitude once the sum is
+/// divided out, and frames `n/2` apart add up to a constant. A taper that is zero on both end
+/// samples of an `m`-sample segment is `hann(m − 1)` with the last sample weighted zero.
+pub fn hann(n: usize) -> Vec<f64> {
+    (0..n).map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos()).collect()
+}
+
 /// Robust level of a signal: 1.4826 × its median absolute deviation from its median (σ for
 /// Gaussian data), with one scratch copy.
 pub fn robust_sigma(x: &[f64]) -> f64 {
@@ -160,6 +170,17 @@ pub fn mad_sigma(x: &[f64], med: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hann_is_periodic_and_sums_to_half_its_length() {
+        let w = hann(512);
+        assert!((w.iter().sum::<f64>() - 256.0).abs() < 1e-9);
+        assert_eq!(w[0], 0.0);
+        assert!((w[256] - 1.0).abs() < 1e-12);
+        // Symmetric about n/2: w[i] = w[n − i].
+        assert!((1..512).all(|i| (w[i] - w[512 - i]).abs() < 1e-12));
+        assert!(hann(0).is_empty());
+    }
 
     #[test]
     fn median_odd_even() {

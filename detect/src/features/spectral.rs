@@ -8,19 +8,20 @@
 
 use rustfft::{FftPlanner, num_complex::Complex};
 
+use crate::signal::hann;
+
 /// The analysis bands, Hz.
 pub const BANDS_HZ: [(f64, f64); 4] = [(50.0, 250.0), (250.0, 900.0), (900.0, 2000.0), (2000.0, 5000.0)];
 
-/// One-sided power spectrum of a Hann-windowed, zero-padded segment: (frequency step Hz, power).
+/// One-sided power spectrum of a Hann-tapered, zero-padded segment: (frequency step Hz, power).
+/// The taper is zero on the segment's first and last samples: [`hann`] over all samples but the
+/// last, which is weighted zero (left to the zero padding).
 pub fn power_spectrum(x: &[f64], sample_rate_hz: f64, min_nfft: usize) -> (f64, Vec<f64>) {
     let n = x.len();
     let nfft = n.max(min_nfft).max(2).next_power_of_two();
+    let window = hann(n.saturating_sub(1));
     let mut buf: Vec<Complex<f64>> = Vec::with_capacity(nfft);
-    let denom = (n.max(2) - 1) as f64;
-    for (i, &v) in x.iter().enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / denom).cos();
-        buf.push(Complex::new(v * w, 0.0));
-    }
+    buf.extend(x.iter().zip(&window).map(|(v, w)| Complex::new(v * w, 0.0)));
     buf.resize(nfft, Complex::new(0.0, 0.0));
     FftPlanner::new().plan_fft_forward(nfft).process(&mut buf);
     let power = buf[..nfft / 2 + 1].iter().map(|c| c.norm_sqr()).collect();
@@ -68,6 +69,40 @@ pub fn spectrum(x: &[f64], sample_rate_hz: f64) -> Spectrum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The taper as the features were first written: ½(1 − cos(2πi/(n − 1))) on every sample.
+    fn power_spectrum_symmetric_taper(x: &[f64], sample_rate_hz: f64, min_nfft: usize) -> (f64, Vec<f64>) {
+        let n = x.len();
+        let nfft = n.max(min_nfft).max(2).next_power_of_two();
+        let denom = (n.max(2) - 1) as f64;
+        let mut buf: Vec<Complex<f64>> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| Complex::new(v * (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / denom).cos()), 0.0))
+            .collect();
+        buf.resize(nfft, Complex::new(0.0, 0.0));
+        FftPlanner::new().plan_fft_forward(nfft).process(&mut buf);
+        (sample_rate_hz / nfft as f64, buf[..nfft / 2 + 1].iter().map(|c| c.norm_sqr()).collect())
+    }
+
+    #[test]
+    fn taper_gives_the_same_spectrum_bit_for_bit_as_the_symmetric_window() {
+        // The shipped classifier was trained on these features: not one bit may move.
+        let fs = 25_600.0;
+        let mut lengths: Vec<usize> = (0..300).collect();
+        lengths.extend([511, 512, 513, 1000, 2560, 2561, 4096, 9999]);
+        for n in lengths {
+            let x: Vec<f64> =
+                (0..n).map(|i| (0.37 * i as f64).sin() * 40.0 - 3.0 + (i % 7) as f64 * (-1f64).powi(i as i32)).collect();
+            let (df, p) = power_spectrum(&x, fs, 2560);
+            let (df_old, p_old) = power_spectrum_symmetric_taper(&x, fs, 2560);
+            assert_eq!(df.to_bits(), df_old.to_bits());
+            assert_eq!(p.len(), p_old.len());
+            for (k, (a, b)) in p.iter().zip(&p_old).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "n {n}, bin {k}: {a} vs {b}");
+            }
+        }
+    }
 
     fn tone(f: f64, fs: f64, n: usize) -> Vec<f64> {
         (0..n).map(|i| (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin()).collect()
