@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use weldcheck_assess::{Calibration, RecordAssessment, SideAssessment};
 use weldcheck_record::Record;
 use weldcheck_report::{
-    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, LineFit, MasterLine, PointSet,
-    PowerLaw, PredictionBand, RecordReport, render_calibration_report, render_record_report,
+    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, MasterLinePanel, PointSet, PredictionBand,
+    RecordReport, render_calibration_report, render_record_report,
 };
 
 use crate::error::CliError;
@@ -272,22 +272,18 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
     CalibrationReport {
         title,
         lines,
-        master_line: MasterLine {
+        master_line: MasterLinePanel {
             upward,
-            fit: LineFit { intercept_kn: m.intercept_kn, slope_kn_per_ms2: m.slope_kn_per_ms2 },
+            fit: m.clone(),
             band,
             force_limit_kn: cal.force_limit_kn,
-            aba_limit_ms2: positive(m.aba_limit_ms2),
-            downward: Some(ComparisonFit {
-                points: downward,
-                fit: LineFit { intercept_kn: md.intercept_kn, slope_kn_per_ms2: md.slope_kn_per_ms2 },
-            }),
+            downward: Some(ComparisonFit { points: downward, fit: md.clone() }),
             this_record: this_master,
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: critical,
-            fit: PowerLaw { a: law.a, b: law.b, delta0_mm: law.delta0_mm, v0_kmh: law.v0_kmh },
-            reference: PowerLaw { a: r.a, b: r.b, delta0_mm: r.delta0_mm, v0_kmh: r.v0_kmh },
+            fit: law.law(),
+            reference: cal.reference_law,
             this_record: this_speed,
         },
     }

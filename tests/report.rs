@@ -5,9 +5,10 @@
 use std::path::Path;
 
 use image::RgbImage;
+use weldcheck_assess::shipped_calibration;
 use weldcheck_report::{
-    CalibrationReport, CriticalSpeedCurve, LineFit, MasterLine, PageLayout, Panel, PanelKind,
-    PointSet, PowerLaw, RecordReport, Rect,
+    CalibrationReport, CriticalSpeedCurve, MasterLinePanel, PageLayout, Panel, PanelKind, PointSet, RecordReport,
+    Rect,
 };
 
 use crate::util::{path_str, repo_root, scratch, weldcheck};
@@ -58,20 +59,25 @@ fn record_panels(img: &RgbImage, with_force: bool) -> Vec<Panel> {
 }
 
 fn calibration_panels(img: &RgbImage) -> Vec<Panel> {
-    let law = PowerLaw::REFERENCE;
+    // The layout depends on the caption's line count only; the shipped calibration fills the rest.
+    let cal = shipped_calibration().unwrap();
     let c = CalibrationReport {
         title: "t".into(),
         lines: vec![],
-        master_line: MasterLine {
+        master_line: MasterLinePanel {
             upward: PointSet { aba_ms2: vec![1.0], force_kn: vec![1.0], speed_kmh: vec![1.0] },
-            fit: LineFit { intercept_kn: 0.0, slope_kn_per_ms2: 1.0 },
+            fit: cal.master_line,
             band: None,
-            force_limit_kn: 170.0,
-            aba_limit_ms2: None,
+            force_limit_kn: cal.force_limit_kn,
             downward: None,
             this_record: None,
         },
-        critical_speed: CriticalSpeedCurve { points_mm_kmh: vec![], fit: law, reference: law, this_record: None },
+        critical_speed: CriticalSpeedCurve {
+            points_mm_kmh: vec![],
+            fit: cal.critical_speed_law.law(),
+            reference: cal.reference_law,
+            this_record: None,
+        },
     };
     shifted(c.layout(), img)
 }

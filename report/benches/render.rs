@@ -11,9 +11,12 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use weldcheck_report::spectrum::amplitude_spectrum;
 use weldcheck_report::stft::{StftParams, spectrogram};
+use weldcheck_assess::calibration::MasterLine;
+use weldcheck_assess::fit::LineFit;
+use weldcheck_assess::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
 use weldcheck_report::{
-    CalibrationReport, Caption, CriticalSpeedCurve, LineFit, MasterLine, PointSet, PowerLaw,
-    PredictionBand, RecordReport, render_calibration_report, render_record_report,
+    CalibrationReport, Caption, CriticalSpeedCurve, MasterLinePanel, PointSet, PredictionBand,
+    RecordReport, render_calibration_report, render_record_report,
 };
 
 /// One second at 25.6 kHz, both rails, forces, a damped 600 Hz burst at 0.5 s on hiss.
@@ -71,39 +74,37 @@ fn short_record() -> RecordReport {
 }
 
 fn calibration() -> CalibrationReport {
-    let fit = LineFit {
-        intercept_kn: 60.0,
-        slope_kn_per_ms2: 0.5,
-    };
     let aba: Vec<f64> = (0..60).map(|i| 30.0 + 10.0 * i as f64).collect();
+    let force: Vec<f64> = aba.iter().map(|a| 60.0 + 0.5 * a).collect();
+    let fit = MasterLine::from_fit(&LineFit::fit(&aba, &force).unwrap(), FORCE_LIMIT_KN, 0.95);
+    let line = fit.line();
     let band_x: Vec<f64> = (0..=50).map(|i| 13.0 * i as f64).collect();
     CalibrationReport {
         title: "Benchmark calibration".into(),
         lines: vec![],
-        master_line: MasterLine {
+        master_line: MasterLinePanel {
             upward: PointSet {
-                force_kn: aba.iter().map(|a| fit.force_kn(*a)).collect(),
+                force_kn: force,
                 speed_kmh: (0..60).map(|i| 200.0 + 50.0 * (i % 5) as f64).collect(),
                 aba_ms2: aba,
             },
             fit,
             band: Some(PredictionBand {
-                lower_kn: band_x.iter().map(|x| fit.force_kn(*x) - 10.0).collect(),
-                upper_kn: band_x.iter().map(|x| fit.force_kn(*x) + 10.0).collect(),
+                lower_kn: band_x.iter().map(|x| line.predict(*x) - 10.0).collect(),
+                upper_kn: band_x.iter().map(|x| line.predict(*x) + 10.0).collect(),
                 aba_ms2: band_x,
             }),
-            force_limit_kn: 170.0,
-            aba_limit_ms2: Some(220.0),
+            force_limit_kn: FORCE_LIMIT_KN,
             downward: None,
             this_record: Some((240.0, 180.0)),
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: [0.1, 0.2, 0.3, 0.5]
                 .iter()
-                .map(|d| (*d, PowerLaw::REFERENCE.speed_kmh(*d)))
+                .map(|d| (*d, REFERENCE_LAW.speed_kmh(*d)))
                 .collect(),
-            fit: PowerLaw::REFERENCE,
-            reference: PowerLaw::REFERENCE,
+            fit: REFERENCE_LAW,
+            reference: REFERENCE_LAW,
             this_record: None,
         },
     }

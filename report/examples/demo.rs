@@ -12,9 +12,14 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
+use weldcheck_assess::calibration::MasterLine;
+use weldcheck_assess::fit::LineFit;
+use weldcheck_assess::powerlaw::Law;
+use weldcheck_assess::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
+use weldcheck_solver::params::SEAT_SPACING_M;
 use weldcheck_report::{
-    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, LineFit, MasterLine, PointSet,
-    PowerLaw, PredictionBand, RecordReport, render_calibration_report, render_record_report,
+    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, MasterLinePanel, PointSet,
+    PredictionBand, RecordReport, render_calibration_report, render_record_report,
 };
 
 /// A small deterministic noise source (xorshift64*, then Box–Muller), so the demo needs no crate.
@@ -52,7 +57,7 @@ pub fn synthetic_record() -> RecordReport {
     let speed_ms = 300.0 / 3.6;
     let mut noise = Noise(0x5eed_1234_abcd_0001);
     let time: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
-    let sleeper_hz = speed_ms / 0.65;
+    let sleeper_hz = speed_ms / SEAT_SPACING_M;
     let mut aba_l = Vec::with_capacity(n);
     let mut aba_r = Vec::with_capacity(n);
     let mut f_l = Vec::with_capacity(n);
@@ -113,16 +118,14 @@ pub fn synthetic_calibration() -> CalibrationReport {
     let mut noise = Noise(42);
     let speeds = [200.0, 250.0, 300.0, 350.0, 400.0];
     let heights = [0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5];
-    let fit = LineFit {
-        intercept_kn: 62.0,
-        slope_kn_per_ms2: 0.52,
-    };
+    // The sweep's points scatter about F = 62 kN + 0.52 kN/(m/s²)·ABA.
+    let (intercept_kn, slope_kn_per_ms2) = (62.0, 0.52);
     let mut up = PointSet::default();
     let mut down = PointSet::default();
     for &v in &speeds {
         for &d in &heights {
             let aba = 40.0 + 900.0 * d * (v / 300.0f64).powf(1.6) + 8.0 * noise.gauss();
-            let force = fit.intercept_kn + fit.slope_kn_per_ms2 * aba + 6.0 * noise.gauss();
+            let force = intercept_kn + slope_kn_per_ms2 * aba + 6.0 * noise.gauss();
             up.aba_ms2.push(aba);
             up.force_kn.push(force);
             up.speed_kmh.push(v);
@@ -131,11 +134,16 @@ pub fn synthetic_calibration() -> CalibrationReport {
             down.speed_kmh.push(v);
         }
     }
+    let master_line = |p: &PointSet| {
+        let f = LineFit::fit(&p.aba_ms2, &p.force_kn).expect("the synthetic sweep has a line");
+        MasterLine::from_fit(&f, FORCE_LIMIT_KN, 0.95)
+    };
+    let (fit, fit_down) = (master_line(&up), master_line(&down));
     let (lo, hi) = (0.0, 600.0);
     let band_x: Vec<f64> = (0..=60).map(|i| lo + (hi - lo) * i as f64 / 60.0).collect();
-    let half = |x: f64| 12.0 * (1.0 + ((x - 250.0) / 300.0).powi(2)).sqrt();
-    let reference = PowerLaw::REFERENCE;
-    let fitted = PowerLaw {
+    let band: Vec<(f64, f64)> = band_x.iter().map(|x| fit.line().prediction_interval(*x, 0.95)).collect();
+    let reference = REFERENCE_LAW;
+    let fitted = Law {
         a: 2.15,
         b: 1.95,
         ..reference
@@ -150,22 +158,18 @@ pub fn synthetic_calibration() -> CalibrationReport {
             "Solver sweep: convex welds on both rails, λ = 0.1 m, 5 speeds × 7 heights. R² = 0.97."
                 .into(),
         ],
-        master_line: MasterLine {
+        master_line: MasterLinePanel {
             upward: up,
             fit,
             band: Some(PredictionBand {
-                aba_ms2: band_x.clone(),
-                lower_kn: band_x.iter().map(|x| fit.force_kn(*x) - half(*x)).collect(),
-                upper_kn: band_x.iter().map(|x| fit.force_kn(*x) + half(*x)).collect(),
+                aba_ms2: band_x,
+                lower_kn: band.iter().map(|b| b.0).collect(),
+                upper_kn: band.iter().map(|b| b.1).collect(),
             }),
-            force_limit_kn: 170.0,
-            aba_limit_ms2: Some(fit.aba_for_force(170.0)),
+            force_limit_kn: FORCE_LIMIT_KN,
             downward: Some(ComparisonFit {
                 points: down,
-                fit: LineFit {
-                    intercept_kn: 55.0,
-                    slope_kn_per_ms2: 0.55,
-                },
+                fit: fit_down,
             }),
             this_record: Some((243.0, 188.0)),
         },
@@ -275,7 +279,7 @@ fn main() {
     let mut minimal = calibration;
     minimal.master_line.band = None;
     minimal.master_line.downward = None;
-    minimal.master_line.aba_limit_ms2 = None;
+    minimal.master_line.fit.aba_limit_ms2 = f64::NAN; // as a line that never reaches the limit
     minimal.master_line.this_record = None;
     minimal.critical_speed.points_mm_kmh.clear();
     minimal.critical_speed.this_record = None;

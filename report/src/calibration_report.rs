@@ -7,13 +7,18 @@
 //! ABA with that fit for comparison, and optionally where the record being judged lies.
 //! Right: the **critical-speed curve**, critical speed (km/h) against weld height δ (mm) on
 //! log–log axes, where the law `v = v0·A·(δ/δ0)^−B` is a straight line: the solver's points, the
-//! fitted law, the reference study's law ([`PowerLaw::REFERENCE`]) and optionally this record.
+//! fitted law, the reference study's law
+//! ([`REFERENCE_LAW`](weldcheck_assess::study::REFERENCE_LAW)) and optionally this record.
+//!
+//! The fits and laws are assess's own types ([`MasterLine`], [`Law`]), drawn as they are.
 
 use std::iter::once;
 use std::path::Path;
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
+use weldcheck_assess::calibration::MasterLine;
+use weldcheck_assess::powerlaw::Law;
 
 use crate::canvas::write_report;
 use crate::caption::{caption_lines, draw_caption};
@@ -50,31 +55,6 @@ pub struct PointSet {
     pub speed_kmh: Vec<f64>,
 }
 
-/// A straight line `force = intercept + slope · ABA`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LineFit {
-    /// Force at zero ABA, kN.
-    pub intercept_kn: f64,
-    /// kN per m/s².
-    pub slope_kn_per_ms2: f64,
-}
-
-impl LineFit {
-    /// The line's force at `aba_ms2`, kN.
-    pub fn force_kn(&self, aba_ms2: f64) -> f64 {
-        self.intercept_kn + self.slope_kn_per_ms2 * aba_ms2
-    }
-
-    /// The ABA at which the line reaches `force_kn` (NaN for a flat line).
-    pub fn aba_for_force(&self, force_kn: f64) -> f64 {
-        if self.slope_kn_per_ms2 == 0.0 {
-            f64::NAN
-        } else {
-            (force_kn - self.intercept_kn) / self.slope_kn_per_ms2
-        }
-    }
-}
-
 /// The master line's prediction band, sampled: at each `aba_ms2` (increasing) the band runs from
 /// `lower_kn` to `upper_kn`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -92,72 +72,46 @@ pub struct PredictionBand {
 pub struct ComparisonFit {
     /// Points (ABA is the magnitude of the max downward ABA, m/s²).
     pub points: PointSet,
-    /// The line fitted to them.
-    pub fit: LineFit,
+    /// The line fitted to them (its ABA limit is not drawn).
+    pub fit: MasterLine,
 }
 
 /// The master-line panel.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MasterLine {
+pub struct MasterLinePanel {
     /// Max contact force against max upward ABA, one point per solver run. At least one.
     pub upward: PointSet,
-    /// The fitted master line.
-    pub fit: LineFit,
+    /// The master line fitted to them. Its ABA limit, where it reaches `force_limit_kn`, is drawn
+    /// vertically when it lies above zero ABA (a line that never reaches the limit has none).
+    pub fit: MasterLine,
     /// Its prediction band, if computed.
     pub band: Option<PredictionBand>,
-    /// Contact force limit, kN (170).
+    /// Contact force limit, kN, the one the fit's ABA limit was found at (usually the study's
+    /// [`FORCE_LIMIT_KN`](weldcheck_assess::study::FORCE_LIMIT_KN)).
     pub force_limit_kn: f64,
-    /// The ABA at which the master line reaches the force limit, m/s², drawn vertically.
-    pub aba_limit_ms2: Option<f64>,
     /// Optional comparison against max downward ABA, drawn with hollow markers and a dashed fit.
     pub downward: Option<ComparisonFit>,
     /// The record being judged: (max upward ABA m/s², estimated force kN).
     pub this_record: Option<(f64, f64)>,
 }
 
-/// The critical-speed law `v = v0 · A · (δ/δ0)^(−B)`: the speed (km/h) at which a weld of height
-/// δ (mm) drives the contact force to the limit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PowerLaw {
-    /// Dimensionless factor A.
-    pub a: f64,
-    /// Exponent B (the law falls as δ^−B).
-    pub b: f64,
-    /// Reference height δ0, mm.
-    pub delta0_mm: f64,
-    /// Reference speed v0, km/h.
-    pub v0_kmh: f64,
+impl MasterLinePanel {
+    /// The ABA limit to draw, m/s²: the fit's, when it is above zero.
+    fn aba_limit_ms2(&self) -> Option<f64> {
+        let l = self.fit.aba_limit_ms2;
+        (l.is_finite() && l > 0.0).then_some(l)
+    }
 }
 
-impl PowerLaw {
-    /// The reference study's law: A = 2.06, B = 2.07, δ0 = 0.2 mm, v0 = 200 km/h.
-    pub const REFERENCE: PowerLaw = PowerLaw {
-        a: 2.06,
-        b: 2.07,
-        delta0_mm: 0.2,
-        v0_kmh: 200.0,
-    };
-
-    /// Critical speed for a weld `delta_mm` high, km/h.
-    pub fn speed_kmh(&self, delta_mm: f64) -> f64 {
-        self.v0_kmh * self.a * (delta_mm / self.delta0_mm).powf(-self.b)
-    }
-
-    /// The height whose critical speed is `speed_kmh`, mm.
-    pub fn delta_mm(&self, speed_kmh: f64) -> f64 {
-        self.delta0_mm * (speed_kmh / (self.v0_kmh * self.a)).powf(-1.0 / self.b)
-    }
-
-    /// "v = 200·2.06·(δ/0.2 mm)^−2.07"
-    fn formula(&self) -> String {
-        format!(
-            "v = {}·{}·(δ/{} mm)^−{}",
-            tick(self.v0_kmh),
-            tick(round_sig(self.a)),
-            tick(self.delta0_mm),
-            tick(round_sig(self.b))
-        )
-    }
+/// "v = 200·2.06·(δ/0.2 mm)^−2.07"
+fn formula(law: &Law) -> String {
+    format!(
+        "v = {}·{}·(δ/{} mm)^−{}",
+        tick(law.v0_kmh),
+        tick(round_sig(law.a)),
+        tick(law.delta0_mm),
+        tick(round_sig(law.b))
+    )
 }
 
 /// The critical-speed panel.
@@ -166,9 +120,10 @@ pub struct CriticalSpeedCurve {
     /// Solver results: (weld height δ mm, critical speed km/h), both above zero. May be empty.
     pub points_mm_kmh: Vec<(f64, f64)>,
     /// The law fitted to the points.
-    pub fit: PowerLaw,
-    /// The reference study's law, drawn dashed for comparison (usually [`PowerLaw::REFERENCE`]).
-    pub reference: PowerLaw,
+    pub fit: Law,
+    /// The reference study's law, drawn dashed for comparison (usually
+    /// [`REFERENCE_LAW`](weldcheck_assess::study::REFERENCE_LAW)).
+    pub reference: Law,
     /// The record being judged: (estimated δ mm, allowable speed km/h).
     pub this_record: Option<(f64, f64)>,
 }
@@ -181,7 +136,7 @@ pub struct CalibrationReport {
     /// Free caption lines (fit quality, sweep description), word-wrapped.
     pub lines: Vec<String>,
     /// Left panel.
-    pub master_line: MasterLine,
+    pub master_line: MasterLinePanel,
     /// Right panel.
     pub critical_speed: CriticalSpeedCurve,
 }
@@ -234,9 +189,7 @@ impl CalibrationReport {
             }
         }
         positive(path, "master_line.force_limit_kn", m.force_limit_kn, "kN")?;
-        if let Some(l) = m.aba_limit_ms2 {
-            positive(path, "master_line.aba_limit_ms2", l, "m/s²")?;
-        }
+        check_limit(path, m)?;
         if let Some(d) = &m.downward {
             check_points(path, "master_line.downward.points", &d.points)?;
             check_fit(path, "master_line.downward.fit", &d.fit)?;
@@ -294,13 +247,33 @@ fn check_points(path: &Path, name: &str, p: &PointSet) -> Result<(), ReportError
     finite(path, &format!("{name}.speed_kmh"), &p.speed_kmh)
 }
 
-fn check_fit(path: &Path, name: &str, f: &LineFit) -> Result<(), ReportError> {
+fn check_fit(path: &Path, name: &str, f: &MasterLine) -> Result<(), ReportError> {
     finite_value(path, &format!("{name}.intercept_kn"), f.intercept_kn)?;
     finite_value(
         path,
         &format!("{name}.slope_kn_per_ms2"),
         f.slope_kn_per_ms2,
     )
+}
+
+/// Relative mismatch allowed between the force limit and the fit's force at its own ABA limit:
+/// both come from one fit, so they differ by rounding only.
+const LIMIT_ROUNDING: f64 = 1e-9;
+
+/// The drawn ABA limit must be where the drawn line meets the drawn force limit.
+fn check_limit(path: &Path, m: &MasterLinePanel) -> Result<(), ReportError> {
+    let Some(l) = m.aba_limit_ms2() else { return Ok(()) };
+    let at_limit = m.fit.line().predict(l);
+    if (at_limit - m.force_limit_kn).abs() > LIMIT_ROUNDING * m.force_limit_kn {
+        return Err(invalid(
+            path,
+            format!(
+                "master_line.fit.aba_limit_ms2 {l} m/s² is where the line reaches {at_limit} kN, expected the force limit {} kN",
+                m.force_limit_kn
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Draws `data` as a PNG at `path`, written whole or not at all. NaN or infinite inputs are
@@ -432,7 +405,9 @@ fn span(values: impl Iterator<Item = f64>, frac: f64, fallback: (f64, f64)) -> (
     crate::style::padded(lo, hi, frac)
 }
 
-fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
+fn draw_master_line(area: &Area, m: &MasterLinePanel) -> DrawResult {
+    let line = m.fit.line();
+    let aba_limit_ms2 = m.aba_limit_ms2();
     let downward = m.downward.as_ref();
     let all_sets: Vec<&PointSet> = once(&m.upward).chain(downward.map(|d| &d.points)).collect();
     let colours = SpeedColours::new(&all_sets);
@@ -441,7 +416,7 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
     let xs = all_sets
         .iter()
         .flat_map(|s| s.aba_ms2.iter().copied())
-        .chain(m.aba_limit_ms2)
+        .chain(aba_limit_ms2)
         .chain(m.this_record.map(|r| r.0))
         .chain(m.band.iter().flat_map(|b| b.aba_ms2.iter().copied()))
         .chain(once(0.0));
@@ -457,7 +432,7 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
                 .iter()
                 .flat_map(|b| b.lower_kn.iter().chain(&b.upper_kn).copied()),
         )
-        .chain([m.fit.force_kn(0.0), m.fit.force_kn(x_hi)])
+        .chain([line.predict(0.0), line.predict(x_hi)])
         .chain(once(0.0));
     let ys: Vec<f64> = ys.collect();
     let (y_lo, y_hi) = span(ys.iter().copied(), 0.06, (0.0, 1.0));
@@ -521,8 +496,8 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
     chart
         .draw_series(LineSeries::new(
             [
-                (x_range.0, m.fit.force_kn(x_range.0)),
-                (x_range.1, m.fit.force_kn(x_range.1)),
+                (x_range.0, line.predict(x_range.0)),
+                (x_range.1, line.predict(x_range.1)),
             ],
             FIT.stroke_width(2),
         ))?
@@ -537,8 +512,8 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
         chart
             .draw_series(DashedLineSeries::new(
                 [
-                    (x_range.0, d.fit.force_kn(x_range.0)),
-                    (x_range.1, d.fit.force_kn(x_range.1)),
+                    (x_range.0, d.fit.line().predict(x_range.0)),
+                    (x_range.1, d.fit.line().predict(x_range.1)),
                 ],
                 10,
                 6,
@@ -593,7 +568,7 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
         (x_range.1 - 0.01 * (x_range.1 - x_range.0), m.force_limit_kn),
         anchored(text(TICK_PX).color(&LIMIT), HPos::Right, VPos::Bottom),
     )))?;
-    if let Some(l) = m.aba_limit_ms2 {
+    if let Some(l) = aba_limit_ms2 {
         chart.draw_series(dash((l, y_range.0), (l, y_range.1)))?;
         // At the top of the line, where the force is above every run's and the legend is not.
         let label = format!("ABA limit {} m/s²", tick(round_sig(l)));
@@ -634,7 +609,7 @@ fn draw_master_line(area: &Area, m: &MasterLine) -> DrawResult {
 
 /// Points of `law` on log-spaced δ between `d0` and `d1`, kept inside `[v_lo, v_hi]` exactly
 /// (the curve is cut where it leaves the axes, analytically, since it falls monotonically).
-fn law_curve(law: &PowerLaw, (d0, d1): (f64, f64), (v_lo, v_hi): (f64, f64)) -> Vec<(f64, f64)> {
+fn law_curve(law: &Law, (d0, d1): (f64, f64), (v_lo, v_hi): (f64, f64)) -> Vec<(f64, f64)> {
     let start = d0.max(law.delta_mm(v_hi));
     let end = d1.min(law.delta_mm(v_lo));
     if start.is_nan() || end.is_nan() || start >= end {
@@ -721,7 +696,7 @@ fn draw_critical_speed(area: &Area, c: &CriticalSpeedCurve) -> DrawResult {
             7,
             MUTED.stroke_width(2),
         ))?
-        .label(format!("reference study: {}", c.reference.formula()))
+        .label(format!("reference study: {}", formula(&c.reference)))
         .legend(|(x, y)| {
             EmptyElement::at((x, y))
                 + PathElement::new([(-11, 0), (-3, 0)], MUTED.stroke_width(2))
@@ -732,7 +707,7 @@ fn draw_critical_speed(area: &Area, c: &CriticalSpeedCurve) -> DrawResult {
             law_curve(&c.fit, (d_lo, d_hi), (v_lo, v_hi)),
             FIT.stroke_width(2),
         ))?
-        .label(format!("fitted law: {}", c.fit.formula()))
+        .label(format!("fitted law: {}", formula(&c.fit)))
         .legend(|(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], FIT.stroke_width(2)));
     if !c.points_mm_kmh.is_empty() {
         chart
@@ -771,10 +746,12 @@ fn draw_critical_speed(area: &Area, c: &CriticalSpeedCurve) -> DrawResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use weldcheck_assess::fit::LineFit;
+    use weldcheck_assess::study::REFERENCE_LAW;
 
     #[test]
     fn reference_law_at_its_reference_height() {
-        let law = PowerLaw::REFERENCE;
+        let law = REFERENCE_LAW;
         assert!((law.speed_kmh(0.2) - 412.0).abs() < 1e-9);
         // Doubling δ divides the speed by 2^2.07.
         assert!((law.speed_kmh(0.4) - 412.0 / 2f64.powf(2.07)).abs() < 1e-9);
@@ -783,7 +760,7 @@ mod tests {
 
     #[test]
     fn law_curve_stays_inside_the_axes() {
-        let law = PowerLaw::REFERENCE;
+        let law = REFERENCE_LAW;
         let pts = law_curve(&law, (0.05, 0.6), (100.0, 1000.0));
         assert!(!pts.is_empty());
         for (d, v) in &pts {
@@ -795,22 +772,33 @@ mod tests {
         assert!((pts.last().unwrap().0 - law.delta_mm(100.0)).abs() < 1e-9);
     }
 
+    /// A master line through (0, 60 kN) and (220 m/s², 170 kN), its limit at 170 kN.
+    fn line_60_plus_half_aba() -> MasterLinePanel {
+        let aba = [0.0, 100.0, 220.0, 300.0];
+        let force: Vec<f64> = aba.iter().map(|a| 60.0 + 0.5 * a).collect();
+        let fit = MasterLine::from_fit(&LineFit::fit(&aba, &force).unwrap(), 170.0, 0.95);
+        let upward = PointSet { aba_ms2: aba.to_vec(), force_kn: force, speed_kmh: vec![300.0; 4] };
+        MasterLinePanel { upward, fit, band: None, force_limit_kn: 170.0, downward: None, this_record: None }
+    }
+
     #[test]
-    fn line_fit_inverts() {
-        let f = LineFit {
-            intercept_kn: 60.0,
-            slope_kn_per_ms2: 0.5,
-        };
-        assert_eq!(f.force_kn(220.0), 170.0);
-        assert_eq!(f.aba_for_force(170.0), 220.0);
-        assert!(
-            LineFit {
-                intercept_kn: 1.0,
-                slope_kn_per_ms2: 0.0
-            }
-            .aba_for_force(2.0)
-            .is_nan()
-        );
+    fn aba_limit_is_drawn_only_above_zero_aba() {
+        let mut m = line_60_plus_half_aba();
+        assert!((m.aba_limit_ms2().unwrap() - 220.0).abs() < 1e-9);
+        m.fit.aba_limit_ms2 = f64::NAN;
+        assert_eq!(m.aba_limit_ms2(), None);
+        m.fit.aba_limit_ms2 = -10.0;
+        assert_eq!(m.aba_limit_ms2(), None);
+    }
+
+    #[test]
+    fn aba_limit_of_another_force_limit_is_refused() {
+        let path = Path::new("cal.png");
+        let mut m = line_60_plus_half_aba();
+        assert!(check_limit(path, &m).is_ok());
+        m.force_limit_kn = 200.0;
+        let e = check_limit(path, &m).unwrap_err().to_string();
+        assert!(e.contains("master_line.fit.aba_limit_ms2") && e.contains("200 kN") && !e.contains('\n'), "{e}");
     }
 
     #[test]

@@ -6,6 +6,8 @@
 //! rectangles back from [`RecordReport::layout`](crate::RecordReport::layout) and
 //! [`CalibrationReport::layout`](crate::CalibrationReport::layout).
 
+use weldcheck_record::Side;
+
 /// Width of every report, in pixels.
 pub const PAGE_WIDTH: u32 = 1600;
 /// Blank border around the page content, in pixels.
@@ -56,33 +58,11 @@ impl Rect {
     }
 }
 
-/// Which rail a panel shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
-    /// The left rail (left axle box).
-    Left,
-    /// The right rail (right axle box).
-    Right,
-}
-
-impl Side {
-    /// Both sides, left first (the column order on the page).
-    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-
-    /// `"left"` or `"right"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-
-    /// `"Left rail"` or `"Right rail"`, as panel titles say it.
-    pub fn title(self) -> &'static str {
-        match self {
-            Side::Left => "Left rail",
-            Side::Right => "Right rail",
-        }
+/// `"Left rail"` or `"Right rail"`, as panel titles name a side.
+pub(crate) fn rail_title(side: Side) -> &'static str {
+    match side {
+        Side::Left => "Left rail",
+        Side::Right => "Right rail",
     }
 }
 

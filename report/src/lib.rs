@@ -2,15 +2,16 @@
 //! an engineer can read it at a glance and put it in a maintenance report.
 //!
 //! - [`render_record_report`]: ABA per rail against time or track position (impact windows
-//!   shaded, ABA limit lines), contact force with its 170 kN limit when the record has forces,
-//!   the amplitude spectrum of the impact window and a spectrogram per rail, under a caption with
-//!   the verdict. A simulate report is the same report fed with the simulated forces.
+//!   shaded, ABA limit lines), contact force with its limit (the study's 170 kN) when the record
+//!   has forces, the amplitude spectrum of the impact window and a spectrogram per rail, under a
+//!   caption with the verdict. A simulate report is the same report fed with the simulated forces.
 //! - [`render_calibration_report`]: the master line (max contact force against max upward ABA,
 //!   points coloured by speed, fit, prediction band, limits) beside the critical-speed curve
 //!   (solver points, fitted law, the reference study's law).
 //!
-//! The crate takes plain data (vectors and small structs), not the other weldcheck crates'
-//! types. Text is drawn with an embedded DejaVu Sans (no system fonts needed). A PNG is
+//! The crate takes plain data (vectors and small structs) and the toolkit's own types for what
+//! they model: the rail [`Side`](weldcheck_record::Side), assess's master line and laws, the
+//! study's force limit, detect's Hann window. Text is drawn with an embedded DejaVu Sans (no system fonts needed). A PNG is
 //! rendered in memory and written through a temporary file and a rename, so it appears whole or
 //! not at all. Input with NaN or infinite values is rejected ([`ReportError::NonFinite`]), not
 //! drawn with gaps.
@@ -36,11 +37,11 @@ pub mod stft;
 mod style;
 
 pub use calibration_report::{
-    CalibrationReport, ComparisonFit, CriticalSpeedCurve, LineFit, MasterLine, PointSet, PowerLaw,
+    CalibrationReport, ComparisonFit, CriticalSpeedCurve, MasterLinePanel, PointSet,
     PredictionBand, render_calibration_report,
 };
 pub use error::ReportError;
-pub use layout::{PageLayout, Panel, PanelKind, Rect, Side};
+pub use layout::{PageLayout, Panel, PanelKind, Rect};
 pub use record_report::{
-    Caption, DEFAULT_FORCE_LIMIT_KN, DEFAULT_MAX_FREQUENCY_HZ, RecordReport, render_record_report,
+    Caption, DEFAULT_MAX_FREQUENCY_HZ, RecordReport, render_record_report,
 };

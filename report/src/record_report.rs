@@ -11,11 +11,13 @@ use std::borrow::Cow;
 use std::path::Path;
 
 use plotters::style::text_anchor::VPos;
+use weldcheck_assess::study::FORCE_LIMIT_KN;
+use weldcheck_record::Side;
 
 use crate::canvas::write_report;
 use crate::caption::{caption_lines, draw_caption};
 use crate::check::{finite, finite_value, invalid, monotonic, not_empty, positive, same_len};
-use crate::layout::{PageLayout, PanelKind, Side, record_layout};
+use crate::layout::{PageLayout, PanelKind, rail_title, record_layout};
 use crate::panels::{
     LimitLine, SeriesPanel, SpectrogramPanel, SpectrumPanel, draw_series, draw_spectrogram,
     draw_spectrum,
@@ -27,8 +29,6 @@ use crate::style::{
 };
 use crate::{ReportError, font};
 
-/// The wheel–rail contact force limit, kN.
-pub const DEFAULT_FORCE_LIMIT_KN: f64 = 170.0;
 /// Default top of the frequency axes, Hz: above the 100 Hz, 600 Hz and 1500 Hz bands that weld
 /// impacts excite.
 pub const DEFAULT_MAX_FREQUENCY_HZ: f64 = 3000.0;
@@ -144,7 +144,7 @@ pub struct RecordReport {
     pub windows_s: Vec<(f64, f64)>,
     /// ABA limit, m/s², drawn as ± lines on the ABA panels.
     pub aba_limit_ms2: Option<f64>,
-    /// Contact force limit, kN, drawn on the force panels ([`DEFAULT_FORCE_LIMIT_KN`]).
+    /// Contact force limit, kN, drawn on the force panels (the study's [`FORCE_LIMIT_KN`]).
     pub force_limit_kn: f64,
     /// Top of the spectrum's and spectrogram's frequency axes, Hz
     /// ([`DEFAULT_MAX_FREQUENCY_HZ`]). If the Nyquist frequency is lower, the band above it is
@@ -156,7 +156,7 @@ pub struct RecordReport {
 
 impl RecordReport {
     /// A report of the record sampled at `time_s` with nothing drawn yet: no channels, no
-    /// windows, no ABA limit, the 170 kN force limit, frequency axes to 3 kHz, a caption with
+    /// windows, no ABA limit, the study's force limit (170 kN), frequency axes to 3 kHz, a caption with
     /// only `title`.
     pub fn new(sample_rate_hz: f64, time_s: Vec<f64>, title: impl Into<String>) -> RecordReport {
         RecordReport {
@@ -169,7 +169,7 @@ impl RecordReport {
             force_right_kn: None,
             windows_s: Vec::new(),
             aba_limit_ms2: None,
-            force_limit_kn: DEFAULT_FORCE_LIMIT_KN,
+            force_limit_kn: FORCE_LIMIT_KN,
             max_frequency_hz: DEFAULT_MAX_FREQUENCY_HZ,
             caption: Caption::new(title),
         }
@@ -508,7 +508,7 @@ fn draw_record(root: &Area, data: &RecordReport, layout: &PageLayout) -> DrawRes
                     draw_series(
                         &area,
                         &SeriesPanel {
-                            title: format!("{} — axle box acceleration{shaded}", side.title()),
+                            title: format!("{} — axle box acceleration{shaded}", rail_title(side)),
                             x_desc,
                             y_desc: "ABA (m/s², upward +)",
                             x: &x,
@@ -525,7 +525,7 @@ fn draw_record(root: &Area, data: &RecordReport, layout: &PageLayout) -> DrawRes
                 }
                 None => draw_note(
                     &area,
-                    &format!("{} — axle box acceleration", side.title()),
+                    &format!("{} — axle box acceleration", rail_title(side)),
                     "no ABA channel for this rail",
                 )?,
             },
@@ -533,7 +533,7 @@ fn draw_record(root: &Area, data: &RecordReport, layout: &PageLayout) -> DrawRes
                 Some(force) => draw_series(
                     &area,
                     &SeriesPanel {
-                        title: format!("{} — wheel–rail contact force", side.title()),
+                        title: format!("{} — wheel–rail contact force", rail_title(side)),
                         x_desc,
                         y_desc: "Contact force (kN)",
                         x: &x,
@@ -553,14 +553,14 @@ fn draw_record(root: &Area, data: &RecordReport, layout: &PageLayout) -> DrawRes
                 )?,
                 None => draw_note(
                     &area,
-                    &format!("{} — wheel–rail contact force", side.title()),
+                    &format!("{} — wheel–rail contact force", rail_title(side)),
                     "no force channel for this rail",
                 )?,
             },
             PanelKind::Spectrum => {
                 let title = format!(
                     "{} — amplitude spectrum, {segment_desc} (Hann)",
-                    side.title()
+                    rail_title(side)
                 );
                 match &analyses[column].spectrum {
                     Some(spectrum) => draw_spectrum(
@@ -581,7 +581,7 @@ fn draw_record(root: &Area, data: &RecordReport, layout: &PageLayout) -> DrawRes
                 }
             }
             PanelKind::Spectrogram => {
-                let title = format!("{} — ABA spectrogram", side.title());
+                let title = format!("{} — ABA spectrogram", rail_title(side));
                 match &analyses[column].spectrogram {
                     Some(s) => {
                         let p = s.params;

@@ -1,4 +1,4 @@
-//! Single-sided amplitude spectrum with a Hann window.
+//! Single-sided amplitude spectrum with a (periodic) Hann window, detect's [`hann`].
 //!
 //! Scaling: amplitude-corrected, so that a sinusoid `A·sin(2πft)` shows a peak of height `A` (in
 //! the signal's unit, m/s² for ABA) at `f`. The window's coherent gain (Σw) is divided out and
@@ -12,6 +12,7 @@
 //! loses under 1 % of its height to the Hann window's scalloping.
 
 use rustfft::{FftPlanner, num_complex::Complex};
+use weldcheck_detect::signal::hann;
 
 /// Smallest transform length, so that very short segments still give a smooth curve.
 const MIN_FFT_LEN: usize = 1024;
@@ -39,13 +40,6 @@ impl AmplitudeSpectrum {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(f, a)| (*f, *a))
     }
-}
-
-/// Periodic Hann window of length `n`: `w[i] = ½(1 − cos(2πi/n))`, whose sum is `n/2`.
-pub fn hann(n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
-        .collect()
 }
 
 /// Amplitude spectrum of `signal` sampled at `sample_rate_hz` (see the module notes for the
@@ -119,14 +113,6 @@ mod tests {
             im += (x - mean) * wi * arg.sin();
         }
         2.0 * (re * re + im * im).sqrt() / w.iter().sum::<f64>()
-    }
-
-    #[test]
-    fn hann_sums_to_half_its_length() {
-        let w = hann(512);
-        assert!((w.iter().sum::<f64>() - 256.0).abs() < 1e-9);
-        assert_eq!(w[0], 0.0);
-        assert!((w[256] - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -15,8 +15,7 @@
 //! the record is cut, so the edge frames do not smear a false broadband click).
 
 use rustfft::{FftPlanner, num_complex::Complex};
-
-use crate::spectrum::hann;
+use weldcheck_detect::signal::hann;
 
 /// Amplitudes below this (in the signal's unit) are shown as this, so that silence is a finite
 /// number of dB (−240 dB) rather than −∞.

@@ -3,9 +3,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use weldcheck_record::Side;
 
 use crate::font::FAMILY;
-use crate::layout::Side;
 
 /// The drawing surface every renderer draws on.
 pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;

@@ -6,10 +6,15 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use image::RgbImage;
+use weldcheck_assess::calibration::MasterLine;
+use weldcheck_assess::fit::LineFit;
+use weldcheck_assess::powerlaw::Law;
+use weldcheck_assess::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
+use weldcheck_record::Side;
 use weldcheck_report::{
-    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, LineFit, MasterLine, PanelKind,
-    PointSet, PowerLaw, PredictionBand, RecordReport, Rect, ReportError, Side,
-    render_calibration_report, render_record_report,
+    CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, MasterLinePanel, PanelKind,
+    PointSet, PredictionBand, RecordReport, Rect, ReportError, render_calibration_report,
+    render_record_report,
 };
 
 /// A fresh, empty folder for one test.
@@ -102,57 +107,58 @@ fn record(fs_hz: f64, seconds: f64, with_force: bool) -> RecordReport {
     }
 }
 
+/// The master line fitted to `p` at the study's force limit.
+fn master_line(p: &PointSet) -> MasterLine {
+    MasterLine::from_fit(&LineFit::fit(&p.aba_ms2, &p.force_kn).unwrap(), FORCE_LIMIT_KN, 0.95)
+}
+
 fn calibration() -> CalibrationReport {
-    let fit = LineFit {
-        intercept_kn: 60.0,
-        slope_kn_per_ms2: 0.5,
-    };
+    // Points ±5 kN about F = 60 kN + 0.5 kN/(m/s²)·ABA: the ABA limit near 220 m/s².
     let aba: Vec<f64> = (0..20).map(|i| 50.0 + 25.0 * i as f64).collect();
     let up = PointSet {
         force_kn: aba
             .iter()
             .enumerate()
-            .map(|(i, a)| fit.force_kn(*a) + if i % 2 == 0 { 5.0 } else { -5.0 })
+            .map(|(i, a)| 60.0 + 0.5 * a + if i % 2 == 0 { 5.0 } else { -5.0 })
             .collect(),
         speed_kmh: (0..20).map(|i| 200.0 + 50.0 * (i % 4) as f64).collect(),
         aba_ms2: aba.clone(),
     };
+    let down = PointSet {
+        aba_ms2: aba.iter().map(|a| a * 0.8).collect(),
+        ..up.clone()
+    };
+    let fit = master_line(&up);
+    let line = fit.line();
     let band_x: Vec<f64> = (0..=10).map(|i| 60.0 * i as f64).collect();
     CalibrationReport {
         title: "Calibration".into(),
         lines: vec!["fit quality R² = 0.98".into()],
-        master_line: MasterLine {
+        master_line: MasterLinePanel {
             downward: Some(ComparisonFit {
-                points: PointSet {
-                    aba_ms2: aba.iter().map(|a| a * 0.8).collect(),
-                    ..up.clone()
-                },
-                fit: LineFit {
-                    intercept_kn: 58.0,
-                    slope_kn_per_ms2: 0.62,
-                },
+                fit: master_line(&down),
+                points: down,
             }),
             upward: up,
             fit,
             band: Some(PredictionBand {
-                lower_kn: band_x.iter().map(|x| fit.force_kn(*x) - 10.0).collect(),
-                upper_kn: band_x.iter().map(|x| fit.force_kn(*x) + 10.0).collect(),
+                lower_kn: band_x.iter().map(|x| line.predict(*x) - 10.0).collect(),
+                upper_kn: band_x.iter().map(|x| line.predict(*x) + 10.0).collect(),
                 aba_ms2: band_x,
             }),
-            force_limit_kn: 170.0,
-            aba_limit_ms2: Some(220.0),
+            force_limit_kn: FORCE_LIMIT_KN,
             this_record: Some((240.0, 180.0)),
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: [0.1, 0.2, 0.3, 0.5]
                 .iter()
-                .map(|d| (*d, PowerLaw::REFERENCE.speed_kmh(*d) * 1.05))
+                .map(|d| (*d, REFERENCE_LAW.speed_kmh(*d) * 1.05))
                 .collect(),
-            fit: PowerLaw {
+            fit: Law {
                 a: 2.2,
-                ..PowerLaw::REFERENCE
+                ..REFERENCE_LAW
             },
-            reference: PowerLaw::REFERENCE,
+            reference: REFERENCE_LAW,
             this_record: Some((0.25, 280.0)),
         },
     }
@@ -354,7 +360,8 @@ fn calibration_without_optional_parts_still_draws() {
     let mut data = calibration();
     data.master_line.band = None;
     data.master_line.downward = None;
-    data.master_line.aba_limit_ms2 = None;
+    // A line that never reaches the force limit has no ABA limit.
+    data.master_line.fit.aba_limit_ms2 = f64::NAN;
     data.master_line.this_record = None;
     data.critical_speed.points_mm_kmh.clear();
     data.critical_speed.this_record = None;
