@@ -213,6 +213,15 @@ pub enum RecordError {
         first: usize,
     },
 
+    /// A metadata key a record could not be written back with (a control character in it, or
+    /// a key that reads as the version line).
+    #[error("{at}: metadata key {} {problem}, expected a plain key", quoted(key))]
+    BadMetaKey {
+        at: Location,
+        key: String,
+        problem: &'static str,
+    },
+
     /// Fields split by something other than a comma.
     #[error("{at}: expected ',' delimiter, found {found} ({detail})")]
     Delimiter {

@@ -95,6 +95,9 @@ fn read_comment(pre: &mut Preamble, comment: &str, at: Location) -> Result<(), R
     if key.is_empty() {
         return Ok(());
     }
+    if let Some(problem) = meta_key_problem(key) {
+        return Err(RecordError::BadMetaKey { at, key: key.to_string(), problem });
+    }
     let line = at.line.unwrap_or(0);
     match pre.index.entry(key.to_ascii_lowercase()) {
         Entry::Occupied(first) => Err(RecordError::DuplicateMeta {
@@ -107,6 +110,18 @@ fn read_comment(pre: &mut Preamble, comment: &str, at: Location) -> Result<(), R
             pre.metadata.push((key.to_string(), value.to_string()));
             Ok(())
         }
+    }
+}
+
+/// Why a metadata key could not be written back as it is read, if it could not: the writer's
+/// rule ([`Record::check`](crate::Record::check)), so what is read can be written.
+fn meta_key_problem(key: &str) -> Option<&'static str> {
+    if key.contains(char::is_control) {
+        Some("has a control character")
+    } else if key.to_ascii_lowercase().starts_with("weldcheck-record") {
+        Some("would read as the version line")
+    } else {
+        None
     }
 }
 
