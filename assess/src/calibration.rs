@@ -410,11 +410,12 @@ impl Calibration {
         // A and B are the line's, which gives the speed interval: they must agree.
         c.agrees("critical_speed_law.A", law.a, lf.intercept.exp(), "exp(log_fit.intercept)")?;
         c.agrees("critical_speed_law.B", law.b, -lf.slope, "−log_fit.slope")?;
+        // The study's published law, reported beside weldcheck's: any other value misquotes it.
         let r = &self.reference_law;
-        c.positive("reference_law.A", r.a)?;
-        c.positive("reference_law.B", r.b)?;
-        c.positive("reference_law.delta0_mm", r.delta0_mm)?;
-        c.positive("reference_law.v0_kmh", r.v0_kmh)?;
+        c.agrees("reference_law.A", r.a, REFERENCE_LAW.a, "value in the study")?;
+        c.agrees("reference_law.B", r.b, REFERENCE_LAW.b, "value in the study")?;
+        c.agrees("reference_law.delta0_mm", r.delta0_mm, REFERENCE_LAW.delta0_mm, "value in the study")?;
+        c.agrees("reference_law.v0_kmh", r.v0_kmh, REFERENCE_LAW.v0_kmh, "value in the study")?;
         let sd = &self.sweep_definition;
         c.positive("sweep_definition.wavelength_m", sd.wavelength_m)?;
         c.increasing("sweep_definition.deltas_mm", &sd.deltas_mm)?;
@@ -651,7 +652,7 @@ mod tests {
         refused(|v| v["critical_speed_law"]["delta0_mm"] = json!(0.0), "critical_speed_law.delta0_mm = 0: expected > 0");
         refused(|v| v["critical_speed_law"]["v0_kmh"] = json!(-200.0), "critical_speed_law.v0_kmh = -200: expected > 0");
         refused(|v| v["critical_speed_law"]["B_ci"] = json!([1.3, 1.0]), "critical_speed_law.B_ci = [1.3, 1]: expected an ordered interval");
-        refused(|v| v["reference_law"]["delta0_mm"] = json!(0.0), "reference_law.delta0_mm = 0: expected > 0");
+        refused(|v| v["reference_law"]["delta0_mm"] = json!(0.0), "reference_law.delta0_mm = 0: expected 0.2, its value in the study");
         refused(|v| v["force_surface"]["coefficients"][1] = json!(1e308), "force_surface misses its point 0 by -5.0000000000000006e306: expected at most 27.36");
         refused(|v| v["force_surface"]["coefficients"][2] = json!(1e308), "force_surface at 500 km/h gives inf kN");
         refused(|v| v["sweep"][5]["max_force_kn"] = json!(500.0), "force_surface misses its point 5 by 428.4");

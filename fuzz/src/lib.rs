@@ -357,6 +357,10 @@ fn positive(name: &str, v: f64) -> Result<(), TestCaseError> {
     ensure(v.is_finite() && v > 0.0, || format!("{name} = {v}"))
 }
 
+fn at_least_zero(name: &str, v: f64) -> Result<(), TestCaseError> {
+    ensure(v.is_finite() && v >= 0.0, || format!("{name} = {v}"))
+}
+
 /// Assesses the example record with an accepted calibration: every number finite and of the
 /// right sign, or a one-line error.
 fn check_calibration(cal: &Calibration, record: &Record) -> Result<(), TestCaseError> {
@@ -367,7 +371,8 @@ fn check_calibration(cal: &Calibration, record: &Record) -> Result<(), TestCaseE
             return ensure(!m.contains('\n') && m.chars().count() <= MAX_MESSAGE_CHARS, || format!("assessment error {:?}", excerpt(&m)));
         }
     };
-    positive("allowable_speed_kmh", a.allowable_speed_kmh)?;
+    // An allowable speed of 0 is the verdict "grind" (the limit is passed at any speed).
+    at_least_zero("allowable_speed_kmh", a.allowable_speed_kmh)?;
     positive("force_limit_kn", a.force_limit_kn)?;
     for (side, s) in a.sides() {
         let at = |f: &str| format!("{} {f}", side.as_str());
@@ -377,7 +382,7 @@ fn check_calibration(cal: &Calibration, record: &Record) -> Result<(), TestCaseE
         ensure(s.max_force_interval_kn.0.is_finite() && s.max_force_interval_kn.1.is_finite(), || at("force interval"))?;
         ensure(s.master_line_force_kn.is_finite(), || at("master_line_force_kn"))?;
         ensure(s.weld_height_mm.is_finite() && s.weld_height_mm >= 0.0, || format!("{} = {}", at("weld_height_mm"), s.weld_height_mm))?;
-        positive(&at("allowable_speed_kmh"), s.allowable_speed_kmh)?;
+        at_least_zero(&at("allowable_speed_kmh"), s.allowable_speed_kmh)?;
         positive(&at("reference_allowable_speed_kmh"), s.reference_allowable_speed_kmh)?;
     }
     Ok(())

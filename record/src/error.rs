@@ -222,6 +222,14 @@ pub enum RecordError {
         problem: &'static str,
     },
 
+    /// A metadata value holding a carriage return (a CR that does not end the line).
+    #[error("{at}: metadata value {} of {} has a line break in it, expected one line", quoted(value), quoted(key))]
+    BadMetaValue {
+        at: Location,
+        key: String,
+        value: String,
+    },
+
     /// Fields split by something other than a comma.
     #[error("{at}: expected ',' delimiter, found {found} ({detail})")]
     Delimiter {

@@ -98,6 +98,9 @@ fn read_comment(pre: &mut Preamble, comment: &str, at: Location) -> Result<(), R
     if let Some(problem) = meta_key_problem(key) {
         return Err(RecordError::BadMetaKey { at, key: key.to_string(), problem });
     }
+    if value.contains(['\r', '\n']) {
+        return Err(RecordError::BadMetaValue { at, key: key.to_string(), value: value.to_string() });
+    }
     let line = at.line.unwrap_or(0);
     match pre.index.entry(key.to_ascii_lowercase()) {
         Entry::Occupied(first) => Err(RecordError::DuplicateMeta {

@@ -359,9 +359,9 @@ fn a_device_is_refused() {
 fn metadata_keys_the_writer_refuses_are_refused_on_reading() {
     // Found by the fuzzer: a key with a tab was read, and the record then failed its own check.
     let body = "time_s,aba_left\n".to_string() + &(0..100).map(|i| format!("{:.8},1\n", i as f64 / 2000.0)).collect::<String>();
-    for (line, problem) in [("# bore\t_m = 1\n", "has a control character"), ("# weldcheck-recordx = 1\n", "would read as the version line")] {
+    for (line, problem) in [("# bore\t_m = 1\n", "has a control character"), ("# weldcheck-recordx = 1\n", "would read as the version line"), ("# units = m/s^2\r x\n", "has a line break in it")] {
         let e = weldcheck_record::parse_record(&format!("{line}{body}"), "k.csv", &weldcheck_record::ReadOptions::default()).unwrap_err();
         let m = e.to_string();
-        assert!(m.starts_with("k.csv:1: metadata key") && m.contains(problem), "{m}");
+        assert!(m.starts_with("k.csv:1: metadata") && m.contains(problem), "{m}");
     }
 }
