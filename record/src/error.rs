@@ -258,12 +258,14 @@ pub enum RecordError {
         second: usize,
     },
 
-    /// A column name holding a control character (a quoted line break, say).
-    #[error("{at}: column {index} name {} has a control character, expected a plain name", quoted(found))]
+    /// A column name a record could not be written back with: a control character (a quoted
+    /// line break, say), a comma or a double quote.
+    #[error("{at}: column {index} name {} {problem}, expected a plain name", quoted(found))]
     BadColumnName {
         at: Location,
         index: usize,
         found: String,
+        problem: &'static str,
     },
 
     /// A header field with no name.

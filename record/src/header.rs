@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::io::BufRead;
 
+use crate::record::{COLUMN_RESERVED, META_KEY_RESERVED, name_problem};
 use crate::error::{Location, RecordError};
 use crate::record::{ABA_LEFT, ABA_RIGHT, FORCE_LEFT, FORCE_RIGHT, SPEED, TIME};
 use crate::side::Side;
@@ -119,8 +120,8 @@ fn read_comment(pre: &mut Preamble, comment: &str, at: Location) -> Result<(), R
 /// Why a metadata key could not be written back as it is read, if it could not: the writer's
 /// rule ([`Record::check`](crate::Record::check)), so what is read can be written.
 fn meta_key_problem(key: &str) -> Option<&'static str> {
-    if key.contains(char::is_control) {
-        Some("has a control character")
+    if let Some(problem) = name_problem(key, META_KEY_RESERVED) {
+        Some(problem)
     } else if key.to_ascii_lowercase().starts_with("weldcheck-record") {
         Some("would read as the version line")
     } else {
@@ -202,11 +203,12 @@ pub(crate) fn map_columns(
                 index: index + 1,
             });
         }
-        if name.contains(char::is_control) {
+        if let Some(problem) = name_problem(name, COLUMN_RESERVED) {
             return Err(RecordError::BadColumnName {
                 at: at.clone(),
                 index: index + 1,
                 found: name.to_string(),
+                problem,
             });
         }
         let lower = name.to_ascii_lowercase();

@@ -179,7 +179,7 @@ impl Record {
         // Names seen so far, ASCII lower case (a set: a record may have 10⁵ columns).
         let mut seen: HashSet<String> = RESERVED_COLUMNS.iter().map(|c| c.to_string()).collect();
         for (name, _) in &self.extra {
-            if let Some(problem) = name_problem(name, &[',', '"']) {
+            if let Some(problem) = name_problem(name, COLUMN_RESERVED) {
                 return Err(invalid(format!("extra column name {} {problem}", quoted(name))));
             }
             if !seen.insert(name.to_ascii_lowercase()) {
@@ -201,7 +201,7 @@ impl Record {
         let mut keys: HashSet<String> = HashSet::with_capacity(self.metadata.len());
         for (key, value) in &self.metadata {
             let lower = key.to_ascii_lowercase();
-            if let Some(problem) = name_problem(key, &['=']) {
+            if let Some(problem) = name_problem(key, META_KEY_RESERVED) {
                 return Err(invalid(format!("metadata key {} {problem}", quoted(key))));
             }
             if lower.starts_with("weldcheck-record") {
@@ -225,8 +225,14 @@ impl Record {
     }
 }
 
-/// Why a column name or metadata key cannot be written, if it cannot.
-fn name_problem(name: &str, forbidden: &[char]) -> Option<&'static str> {
+/// Characters a column name cannot hold: the CSV delimiter and quote.
+pub(crate) const COLUMN_RESERVED: &[char] = &[',', '"'];
+/// Characters a metadata key cannot hold: the `key = value` separator.
+pub(crate) const META_KEY_RESERVED: &[char] = &['='];
+
+/// Why a column name or metadata key cannot be written, if it cannot. The reader refuses the
+/// same names, so every record read can be written back.
+pub(crate) fn name_problem(name: &str, forbidden: &[char]) -> Option<&'static str> {
     if name.is_empty() {
         Some("is empty")
     } else if name.trim() != name {

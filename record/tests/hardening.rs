@@ -365,3 +365,12 @@ fn metadata_keys_the_writer_refuses_are_refused_on_reading() {
         assert!(m.starts_with("k.csv:1: metadata") && m.contains(problem), "{m}");
     }
 }
+
+#[test]
+fn column_names_the_writer_refuses_are_refused_on_reading() {
+    // Found by the fuzzer: a quote inside a column name was read, and the record then failed
+    // its own check.
+    let body: String = (0..100).map(|i| format!("{:.8},1,2\n", i as f64 / 2000.0)).collect();
+    let e = weldcheck_record::parse_record(&format!("time_s,aba_left,\"x\"\"y\"\n{body}"), "q.csv", &weldcheck_record::ReadOptions::default()).unwrap_err();
+    assert!(e.to_string().starts_with("q.csv:1: column 3 name") && e.to_string().contains("reserves"), "{e}");
+}
