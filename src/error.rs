@@ -10,6 +10,10 @@ pub enum CliError {
     Refused(#[from] weldcheck_record::Refused),
     #[error(transparent)]
     Set(#[from] crate::commands::generate::SetError),
+    #[error(transparent)]
+    SetFile(#[from] weldcheck_set::SetFileError),
+    #[error(transparent)]
+    Incomplete(#[from] weldcheck_set::Incomplete),
     #[error("{0}")]
     Usage(String),
     #[error("{path}: {message}")]

@@ -15,6 +15,12 @@ pub enum DetectError {
     /// A model file that cannot be read, parsed or used.
     #[error("{path}: {message}")]
     Model { path: PathBuf, message: String },
+    /// A set file (set.json, a Parquet shard) that cannot be read.
+    #[error(transparent)]
+    SetFile(#[from] weldcheck_set::SetFileError),
+    /// A set folder whose shards are not one whole set.
+    #[error(transparent)]
+    Incomplete(#[from] weldcheck_set::Incomplete),
     /// A training set that cannot be used.
     #[error("{0}")]
     Training(String),

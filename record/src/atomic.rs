@@ -17,33 +17,98 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// [`RecordError::Io`] naming `path` when the folder is missing or not writable, the disk is
 /// full, or `path` is a folder.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RecordError> {
-    let fail = |source: io::Error| RecordError::Io {
+    let mut file = AtomicFile::create(path)?;
+    file.write_all(bytes).map_err(|e| file.error(e))?;
+    file.commit()
+}
+
+/// A file written in pieces that appears whole or not at all: a temporary file beside `path`
+/// (named as [`write_atomic`]'s), renamed over `path` by [`AtomicFile::commit`]; dropped
+/// uncommitted (an error on the way), the temporary file is removed.
+#[derive(Debug)]
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: Option<fs::File>,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file for `path`.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`] naming `path` when the folder is missing or not writable.
+    pub fn create(path: &Path) -> Result<AtomicFile, RecordError> {
+        let fail = |source| io_error(path, source);
+        let file_name = path.file_name().ok_or_else(|| {
+            fail(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "expected a file name",
+            ))
+        })?;
+        let (tmp, file) = create_temp(parent(path), &file_name.to_string_lossy()).map_err(fail)?;
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(file),
+        })
+    }
+
+    /// The error of writing this file, naming its final path.
+    pub fn error(&self, source: io::Error) -> RecordError {
+        io_error(&self.path, source)
+    }
+
+    /// Flushes the file to disk and renames it over its path.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`] naming the path (the disk is full, the path is a folder); the
+    /// temporary file is then removed and the path left as it was.
+    pub fn commit(mut self) -> Result<(), RecordError> {
+        let file = self.file.take().expect("an AtomicFile is committed once");
+        let synced = file.sync_all();
+        drop(file);
+        synced
+            .and_then(|()| fs::rename(&self.tmp, &self.path))
+            .map_err(|e| io_error(&self.path, e))?;
+        // Make the rename itself durable where the platform allows; failure here loses nothing.
+        if let Ok(d) = fs::File::open(parent(&self.path)) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.as_mut().map_or(Ok(0), |f| f.write(buf))
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.as_mut().map_or(Ok(()), |f| f.flush())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+fn io_error(path: &Path, source: io::Error) -> RecordError {
+    RecordError::Io {
         path: path.to_path_buf(),
         action: "write",
         source,
-    };
-    let file_name = path.file_name().ok_or_else(|| {
-        fail(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "expected a file name",
-        ))
-    })?;
-    let dir = match path.parent() {
+    }
+}
+
+fn parent(path: &Path) -> &Path {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
-    };
-    let (tmp, mut file) = create_temp(dir, &file_name.to_string_lossy()).map_err(fail)?;
-    let written = file.write_all(bytes).and_then(|()| file.sync_all());
-    drop(file);
-    if let Err(e) = written.and_then(|()| fs::rename(&tmp, path)) {
-        let _ = fs::remove_file(&tmp);
-        return Err(fail(e));
     }
-    // Make the rename itself durable where the platform allows; failure here loses nothing.
-    if let Ok(d) = fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }
 
 fn create_temp(dir: &Path, file_name: &str) -> io::Result<(PathBuf, fs::File)> {

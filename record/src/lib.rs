@@ -35,6 +35,7 @@
 //! - Files above [`ReadOptions::max_bytes`] (default 512 MiB) are refused before reading.
 
 mod atomic;
+mod columns;
 mod error;
 mod header;
 mod limits;
@@ -48,7 +49,8 @@ mod timebase;
 mod units;
 mod write;
 
-pub use atomic::{temp_target, write_atomic};
+pub use atomic::{AtomicFile, temp_target, write_atomic};
+pub use columns::record_from_columns;
 pub use error::{Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ, MAX_STEP_RATIO,

@@ -12,15 +12,19 @@ use crate::error::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Set folder made by `weldcheck generate` (manifest.csv or manifest_K_of_N.csv).
+    /// Set folder made by `weldcheck generate` (CSV records with manifest.csv or
+    /// manifest_K_of_N.csv, or Parquet shards), holding one whole set unless --allow-incomplete.
     dir: PathBuf,
     /// Model file (default: the built-in one, data/synthetic/classifier.json).
     #[arg(long)]
     model: Option<PathBuf>,
+    /// Use a set folder with a shard missing or twice, or shards of several seeds, as it is.
+    #[arg(long)]
+    allow_incomplete: bool,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let model = load_model(args.model.as_deref())?;
-    print_scores(&model, &args.dir, "set")?;
+    print_scores(&model, &args.dir, "set", args.allow_incomplete)?;
     Ok(ExitCode::SUCCESS)
 }

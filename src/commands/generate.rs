@@ -10,6 +10,10 @@
 //! `(head -n1 manifest_0_of_N.csv; tail -q -n+2 manifest_*_of_N.csv | sort) > manifest.csv`
 //! (rows start with `rec_<index>.csv`, so a text sort is index order).
 //!
+//! With `--format parquet` a shard is one file instead, `DIR/set.parquet` or
+//! `DIR/set_K_of_N.parquet` (records and labels, see `weldcheck_set::parquet`), written a row
+//! group at a time in index order, renamed into place at the end; no manifest.
+//!
 //! A folder holds one set, described by `set.json` (see [`folder`]): a run of another set is
 //! refused unless `--replace`; a run of the same set (a killed run resumed, or repeated)
 //! remakes its records as before, byte for byte.
@@ -25,7 +29,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use weldcheck_detect::synth::{self, Case, SystemFactors};
-use weldcheck_record::{write_atomic, write_record};
+use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string, write_atomic, write_record};
+use weldcheck_set::parquet::{ROW_GROUP_RECORDS, ShardWriter};
+use weldcheck_set::{Labels, SetInfo, ShardInfo};
 use weldcheck_solver::params::{ContactModel, Profile};
 use weldcheck_solver::{RunParams, simulate};
 
@@ -75,6 +81,26 @@ pub struct Args {
     /// else) when it is another set than this run's. Without it such a folder is refused.
     #[arg(long)]
     replace: bool,
+    /// csv: a file per record (`rec_NNNNNN.csv`) and a manifest; parquet: one file per shard
+    /// (`set.parquet`, or `set_K_of_N.parquet` with --shard) holding records and labels.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
+}
+
+/// How a set is stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    Csv,
+    Parquet,
+}
+
+impl Format {
+    fn name(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Parquet => "parquet",
+        }
+    }
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
@@ -133,8 +159,9 @@ fn apply_system(f: &SystemFactors, p: &mut RunParams) {
     p.track.mortar_youngs_modulus_pa *= f.mortar_modulus;
 }
 
-/// Makes record `index` of set `seed` and writes it to `dir`; returns its manifest row.
-pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, vary_system: bool, base: &RunParams) -> Result<String, CliError> {
+/// Makes record `index` of set `seed`: the record with its labels (also as `label.*`
+/// metadata).
+pub fn make_record(seed: u64, index: u64, fast: bool, vary_system: bool, base: &RunParams) -> Result<(Record, Labels), CliError> {
     let case = synth::draw(seed, index, vary_system);
     let params = run_params(&case, fast, base)
         .validate()
@@ -145,11 +172,23 @@ pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, vary_s
     for aba in [rec.aba_left.as_mut(), rec.aba_right.as_mut()].into_iter().flatten() {
         synth::add_noise(aba, case.noise_rms, &mut rng);
     }
-    let file = format!("rec_{index:06}.csv");
+    let labels = Labels {
+        name: Labels::name_of(index),
+        index,
+        class: case.class.to_string(),
+        side: case.side.to_string(),
+        delta_mm: case.delta_mm,
+        lambda_m: case.lambda_m,
+        speed_kmh: case.speed_kmh,
+        max_force_kn: [sim.summary.left.max_force_kn, sim.summary.right.max_force_kn],
+        noise_rms_mps2: case.noise_rms,
+        load_factor: case.load_factor,
+        sample_rate_hz: case.sample_rate_hz,
+    };
     rec.set_meta("label.set_seed", seed);
     rec.set_meta("label.index", index);
-    rec.set_meta("label.class", case.class);
-    rec.set_meta("label.side", case.side);
+    rec.set_meta("label.class", &labels.class);
+    rec.set_meta("label.side", &labels.side);
     rec.set_meta("label.left_delta_mm", case.delta_mm[0]);
     rec.set_meta("label.right_delta_mm", case.delta_mm[1]);
     rec.set_meta("label.left_lambda_m", case.lambda_m[0]);
@@ -158,19 +197,36 @@ pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, vary_s
     rec.set_meta("label.load_factor", case.load_factor);
     rec.set_meta("label.max_force_left_kn", sim.summary.left.max_force_kn);
     rec.set_meta("label.max_force_right_kn", sim.summary.right.max_force_kn);
+    Ok((rec, labels))
+}
+
+/// The manifest row of a record.
+fn manifest_row(file: &str, l: &Labels) -> String {
+    let [fl, fr] = l.max_force_kn;
+    format!(
+        "{file},{},{},{},{},{},{},{},{fl},{fr}",
+        l.class, l.side, l.delta_mm[0], l.delta_mm[1], l.lambda_m[0], l.lambda_m[1], l.speed_kmh
+    )
+}
+
+/// Makes record `index` of set `seed` and writes it to `dir`; returns its manifest row.
+pub fn make_one(seed: u64, index: u64, dir: &std::path::Path, fast: bool, vary_system: bool, base: &RunParams) -> Result<String, CliError> {
+    let (rec, labels) = make_record(seed, index, fast, vary_system, base)?;
+    let file = format!("{}.csv", labels.name);
     write_record(&dir.join(&file), &rec)?;
-    Ok(format!(
-        "{file},{},{},{},{},{},{},{},{},{}",
-        case.class,
-        case.side,
-        case.delta_mm[0],
-        case.delta_mm[1],
-        case.lambda_m[0],
-        case.lambda_m[1],
-        case.speed_kmh,
-        sim.summary.left.max_force_kn,
-        sim.summary.right.max_force_kn
-    ))
+    Ok(manifest_row(&file, &labels))
+}
+
+/// Makes record `index` as its CSV file would read back (values at the file's decimals), so
+/// both forms of a set hold the same records; checked as [`write_record`] checks.
+fn make_read_back(seed: u64, index: u64, fast: bool, vary_system: bool, base: &RunParams) -> Result<(Record, Labels), CliError> {
+    let (rec, labels) = make_record(seed, index, fast, vary_system, base)?;
+    let name = format!("{}.csv", labels.name);
+    rec.check()?;
+    let all = ReadOptions { max_bytes: Some(u64::MAX), ..ReadOptions::default() };
+    let mut back = parse_record(&record_to_string(&rec), &name, &all)?;
+    back.source = None;
+    Ok((back, labels))
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -191,23 +247,53 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         None => RunParams::default(),
     };
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::file(&args.out, format!("cannot create folder: {e}")))?;
-    let info = folder::SetInfo {
+    let info = SetInfo {
         generator: format!("weldcheck {}", env!("CARGO_PKG_VERSION")),
         seed: args.seed,
         count: args.count,
         shards: n,
         fast: args.fast,
         fixed_system: args.fixed_system,
+        format: args.format.name().into(),
         base: serde_json::to_value(&base).map_err(SetError::Describe)?,
     };
-    // Held until the manifest is written.
+    // Held until the shard's last file is written.
     let _claimed = folder::claim(&args.out, &info, k, args.replace)?;
+    let shard = ShardInfo { generator: info.generator.clone(), seed: args.seed, shard: k, shards: n, count: args.count };
     let indices: Vec<u64> = (k..args.count).step_by(n as usize).collect();
     // A bar on a terminal, a plain line every few seconds in a log (a job array's task).
     let progress = Progress::new("generate", "records");
     progress.phase("", indices.len() as u64);
-    let stop = AtomicBool::new(false);
     let started = std::time::Instant::now();
+    let sharded = args.shard.is_some();
+    let written = match args.format {
+        Format::Csv => write_csv(&args, &base, &indices, &shard, sharded, &progress),
+        Format::Parquet => {
+            let set_json = serde_json::to_string(&info).map_err(SetError::Describe)?;
+            write_parquet(&args, &base, &indices, &shard, sharded, &set_json, &progress)
+        }
+    };
+    match &written {
+        Ok(_) => progress.finish(),
+        Err(_) => progress.abandon(),
+    }
+    let written = written?;
+    let secs = started.elapsed().as_secs_f64();
+    println!(
+        "wrote {} records and {} in {:.1} s ({:.1} records/s on {} threads)",
+        indices.len(),
+        written.display(),
+        secs,
+        indices.len() as f64 / secs.max(1e-9),
+        rayon::current_num_threads()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes a record file per index, then the shard's manifest (its identity as `# key = value`
+/// lines, then the rows); returns the manifest's path.
+fn write_csv(args: &Args, base: &RunParams, indices: &[u64], shard: &ShardInfo, sharded: bool, progress: &Progress) -> Result<PathBuf, CliError> {
+    let stop = AtomicBool::new(false);
     // After a failure the remaining records are skipped (None); the failure itself is reported.
     let rows: Vec<Option<Result<String, CliError>>> = indices
         .par_iter()
@@ -215,7 +301,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = make_one(args.seed, i, &args.out, args.fast, !args.fixed_system, &base);
+            let r = make_one(args.seed, i, &args.out, args.fast, !args.fixed_system, base);
             if r.is_err() {
                 stop.store(true, Ordering::Relaxed);
             }
@@ -223,28 +309,49 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             Some(r)
         })
         .collect();
-    if stop.load(Ordering::Relaxed) {
-        progress.abandon();
-    } else {
-        progress.finish();
+    let mut text = String::new();
+    for (key, value) in shard.pairs() {
+        let _ = writeln!(text, "# {key} = {value}");
     }
-    let mut text = String::from(MANIFEST_HEADER);
+    text.push_str(MANIFEST_HEADER);
     text.push('\n');
     for row in rows.into_iter().flatten() {
         let row = row?;
         let _ = writeln!(text, "{row}");
     }
-    let name = if args.shard.is_some() { format!("manifest_{k}_of_{n}.csv") } else { "manifest.csv".to_string() };
+    let (k, n) = (shard.shard, shard.shards);
+    let name = if sharded { format!("manifest_{k}_of_{n}.csv") } else { "manifest.csv".to_string() };
     let manifest = args.out.join(&name);
     write_atomic(&manifest, text.as_bytes())?;
-    let secs = started.elapsed().as_secs_f64();
-    println!(
-        "wrote {} records and {} in {:.1} s ({:.1} records/s on {} threads)",
-        indices.len(),
-        manifest.display(),
-        secs,
-        indices.len() as f64 / secs.max(1e-9),
-        rayon::current_num_threads()
-    );
-    Ok(ExitCode::SUCCESS)
+    Ok(manifest)
+}
+
+/// Writes the shard as one Parquet file, [`ROW_GROUP_RECORDS`] records (made in parallel) a
+/// row group, in index order; returns its path.
+fn write_parquet(
+    args: &Args,
+    base: &RunParams,
+    indices: &[u64],
+    shard: &ShardInfo,
+    sharded: bool,
+    set_json: &str,
+    progress: &Progress,
+) -> Result<PathBuf, CliError> {
+    let (k, n) = (shard.shard, shard.shards);
+    let name = if sharded { format!("set_{k}_of_{n}.parquet") } else { "set.parquet".to_string() };
+    let path = args.out.join(name);
+    let mut writer = ShardWriter::create(&path, shard, set_json)?;
+    for chunk in indices.chunks(ROW_GROUP_RECORDS) {
+        let rows: Vec<(Record, Labels)> = chunk
+            .par_iter()
+            .map(|&i| {
+                let r = make_read_back(args.seed, i, args.fast, !args.fixed_system, base);
+                progress.inc();
+                r
+            })
+            .collect::<Result<_, CliError>>()?;
+        writer.write_group(&rows)?;
+    }
+    writer.finish()?;
+    Ok(path)
 }

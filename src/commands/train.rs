@@ -17,8 +17,10 @@ use crate::error::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Training set folder(s) made by `weldcheck generate` (manifest.csv or manifest_K_of_N.csv);
-    /// several folders (other seeds, other machines) are joined into one set.
+    /// Training set folder(s) made by `weldcheck generate` (CSV records with manifest.csv or
+    /// manifest_K_of_N.csv, or Parquet shards); several folders (other seeds, other machines)
+    /// are joined into one set. Each folder must hold one whole set (every shard once, one
+    /// seed) unless --allow-incomplete.
     #[arg(required = true, num_args = 1..)]
     dirs: Vec<PathBuf>,
     /// Model file to write.
@@ -58,13 +60,16 @@ pub struct Args {
     /// A held-out set (another seed) to score the final model on.
     #[arg(long)]
     holdout: Option<PathBuf>,
+    /// Use a set folder with a shard missing or twice, or shards of several seeds, as it is.
+    #[arg(long)]
+    allow_incomplete: bool,
 }
 
 /// Scores `model` on the labelled set in `dir` and prints the report: the goal metrics over
 /// every record and over the detectable welds, then where the errors are.
-pub fn print_scores(model: &Model, dir: &Path, what: &str) -> Result<(), CliError> {
+pub fn print_scores(model: &Model, dir: &Path, what: &str, allow_incomplete: bool) -> Result<(), CliError> {
     let other = |e: weldcheck_detect::DetectError| CliError::Other(e.to_string());
-    let mut loaded = load_set_full(dir, &ImpactOptions::default()).map_err(other)?;
+    let mut loaded = load_set_full(dir, &ImpactOptions::default(), allow_incomplete).map_err(other)?;
     if let Some(f) = &model.matched_filters {
         apply_filters(&mut loaded, f);
     }
@@ -112,7 +117,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let impact = ImpactOptions::default();
     let mut loaded = Vec::new();
     for dir in &args.dirs {
-        let set = load_set_full(dir, &impact).map_err(other)?;
+        let set = load_set_full(dir, &impact, args.allow_incomplete).map_err(other)?;
         println!("{}: {} records", dir.display(), set.len());
         loaded.extend(set);
     }
@@ -184,7 +189,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     write_atomic(&args.out, model.to_json().as_bytes())?;
     println!("wrote {}", args.out.display());
     if let Some(h) = &args.holdout {
-        print_scores(&model, h, "held-out set")?;
+        print_scores(&model, h, "held-out set", args.allow_incomplete)?;
     }
     Ok(ExitCode::SUCCESS)
 }

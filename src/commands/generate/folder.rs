@@ -8,8 +8,8 @@
 //!
 //! Shards of one set may run at once into one folder (a job array); a second run of the same
 //! shard, or of another set, is refused at once. A set's files — `set.json`, `rec_<i>.csv`,
-//! `manifest.csv`, `manifest_K_of_N.csv` and the hidden temporary files of a killed run — are
-//! the only ones `--replace` removes.
+//! `manifest.csv`, `manifest_K_of_N.csv`, `set.parquet`, `set_K_of_N.parquet` and the hidden
+//! temporary files of a killed run — are the only ones `--replace` removes.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io;
@@ -17,52 +17,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use weldcheck_record::{temp_target, write_atomic};
+use weldcheck_set::{SET_FILE, SetFileError, SetInfo};
 
-/// The set's description beside its records.
-pub const SET_FILE: &str = "set.json";
 const CLAIM_LOCK: &str = ".weldcheck-generate.lock";
 /// How long a run waits for another's claim (a check of the folder, milliseconds unless a
 /// `--replace` is removing a large set) before it says the folder is busy.
 const CLAIM_WAIT: Duration = Duration::from_secs(1);
-
-/// What makes a set: record i of it depends on these and i alone.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SetInfo {
-    /// `weldcheck <version>`: another version may draw other records.
-    pub generator: String,
-    pub seed: u64,
-    pub count: u64,
-    /// N of `--shard K/N` (1 unsharded): shards of another N would give overlapping manifests.
-    pub shards: u64,
-    pub fast: bool,
-    pub fixed_system: bool,
-    /// The base parameters (`--config`, or the reference system) as the solver reads them.
-    pub base: serde_json::Value,
-}
-
-impl SetInfo {
-    /// The first thing `other` (this run) differs in, as "seed 8, not 7".
-    fn difference(&self, other: &SetInfo) -> Option<String> {
-        let flag = |on: bool, name: &str| if on { format!("with {name}") } else { format!("without {name}") };
-        if other.seed != self.seed {
-            Some(format!("seed {}, not {}", other.seed, self.seed))
-        } else if other.count != self.count {
-            Some(format!("count {}, not {}", other.count, self.count))
-        } else if other.shards != self.shards {
-            Some(format!("{} shards, not {}", other.shards, self.shards))
-        } else if other.fast != self.fast {
-            Some(format!("{}, not {}", flag(other.fast, "--fast"), flag(self.fast, "--fast")))
-        } else if other.fixed_system != self.fixed_system {
-            Some(format!("{}, not {}", flag(other.fixed_system, "--fixed-system"), flag(self.fixed_system, "--fixed-system")))
-        } else if other.generator != self.generator {
-            Some(format!("made by {}, not {}", other.generator, self.generator))
-        } else if other.base != self.base {
-            Some("other base parameters (--config)".into())
-        } else {
-            None
-        }
-    }
-}
 
 #[derive(Debug, thiserror::Error)]
 pub enum SetError {
@@ -82,6 +42,8 @@ pub enum SetError {
     Describe(#[source] serde_json::Error),
     #[error(transparent)]
     Write(#[from] weldcheck_record::RecordError),
+    #[error(transparent)]
+    File(#[from] SetFileError),
 }
 
 fn held_by(held: &Option<SetInfo>) -> String {
@@ -194,12 +156,10 @@ fn no_other_run(dir: &Path, own: &Path) -> Result<bool, SetError> {
 }
 
 fn read_info(dir: &Path) -> Result<Option<SetInfo>, SetError> {
-    let path = dir.join(SET_FILE);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => serde_json::from_str(&text).map(Some).map_err(|source| SetError::BadInfo { path, source }),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(io_error(&path, "read")(e)),
-    }
+    weldcheck_set::read_set_info(dir).map_err(|e| match e {
+        SetFileError::BadInfo { path, source } => SetError::BadInfo { path, source },
+        other => SetError::File(other),
+    })
 }
 
 fn entries(dir: &Path) -> Result<Vec<PathBuf>, SetError> {
@@ -212,17 +172,21 @@ fn entries(dir: &Path) -> Result<Vec<PathBuf>, SetError> {
 }
 
 /// A file of a generated set: `set.json`, `rec_<digits>.csv`, `manifest.csv`,
-/// `manifest_<K>_of_<N>.csv`.
+/// `manifest_<K>_of_<N>.csv`, `set.parquet`, `set_<K>_of_<N>.parquet`.
 fn is_set_file(name: &str) -> bool {
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    name == SET_FILE
-        || name == "manifest.csv"
-        || name.strip_prefix("rec_").and_then(|r| r.strip_suffix(".csv")).is_some_and(digits)
-        || name
-            .strip_prefix("manifest_")
-            .and_then(|r| r.strip_suffix(".csv"))
+    let shard_of = |prefix: &str, ext: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(ext))
             .and_then(|r| r.split_once("_of_"))
             .is_some_and(|(k, n)| digits(k) && digits(n))
+    };
+    name == SET_FILE
+        || name == "manifest.csv"
+        || name == "set.parquet"
+        || name.strip_prefix("rec_").and_then(|r| r.strip_suffix(".csv")).is_some_and(digits)
+        || shard_of("manifest_", ".csv")
+        || shard_of("set_", ".parquet")
 }
 
 fn names(dir: &Path) -> Result<Vec<(PathBuf, String)>, SetError> {
