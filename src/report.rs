@@ -56,17 +56,17 @@ impl PngTarget {
     /// one line at once, not after minutes of computing: the folder is made (folder mode) or
     /// must exist (file mode), and must take a new file.
     pub fn new(input: &Path, png: &Path, suffix: &'static str, flag: &str) -> Result<PngTarget, CliError> {
-        let folder = input.is_dir() || png.is_dir();
-        if input.is_dir() {
+        let folder = holds_many(input) || png.is_dir();
+        if holds_many(input) {
             if png.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
                 return Err(CliError::Usage(format!(
-                    "{flag} {}: {} is a folder of records, so {flag} must name a folder (one PNG per record), not a .png file",
+                    "{flag} {}: {} holds many records, so {flag} must name a folder (one PNG per record), not a .png file",
                     png.display(),
                     input.display()
                 )));
             }
             if png.exists() && !png.is_dir() {
-                return Err(CliError::file(png, format!("{flag}: {} is a folder of records, so {flag} must name a folder (one PNG per record), not a file", input.display())));
+                return Err(CliError::file(png, format!("{flag}: {} holds many records, so {flag} must name a folder (one PNG per record), not a file", input.display())));
             }
             std::fs::create_dir_all(png).map_err(|e| CliError::file(png, format!("{flag}: cannot make the folder: {e}")))?;
             check_writable(png, png, flag)?;
@@ -86,6 +86,11 @@ impl PngTarget {
         let stem = record.file_stem().map_or_else(|| "record".into(), |s| s.to_string_lossy().into_owned());
         self.dest.join(format!("{stem}{}.png", self.suffix))
     }
+}
+
+/// A folder of records or a Parquet shard: one picture per record.
+fn holds_many(input: &Path) -> bool {
+    input.is_dir() || crate::commands::is_parquet(input)
 }
 
 /// Checks that a PNG can be written at `png` (a file path, not a folder): its folder exists and

@@ -17,8 +17,9 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
         let b = std::fs::read(shards.join(&name)).unwrap();
         assert!(a == b, "{name}: same (seed, i) gave different bytes");
     }
+    // The manifests' `#` lines say which shard each is; the header and rows follow.
     let rows = |p: &std::path::Path| -> Vec<String> {
-        std::fs::read_to_string(p).unwrap().lines().map(str::to_string).collect()
+        std::fs::read_to_string(p).unwrap().lines().filter(|l| !l.starts_with('#')).map(str::to_string).collect()
     };
     let whole = rows(&full.join("manifest.csv"));
     let mut joined = rows(&shards.join("manifest_0_of_2.csv"));

@@ -54,7 +54,7 @@ fn assert_whole_set(dir: &Path, seed: u64, count: usize) {
     let expected: Vec<String> = (0..count).map(|i| format!("rec_{i:06}.csv")).collect();
     assert_eq!(records, expected);
     let manifest = std::fs::read_to_string(dir.join("manifest.csv")).unwrap();
-    let rows: Vec<&str> = manifest.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    let rows: Vec<&str> = manifest.lines().filter(|l| !l.starts_with('#')).skip(1).map(|l| l.split(',').next().unwrap()).collect();
     assert_eq!(rows, expected.iter().map(String::as_str).collect::<Vec<_>>());
     for name in &records {
         let text = std::fs::read_to_string(dir.join(name)).unwrap();
@@ -98,7 +98,7 @@ fn shards_of_one_set_run_at_once_into_one_folder() {
         let o = c.wait_with_output().unwrap();
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let rows = |k: u64| std::fs::read_to_string(out.join(format!("manifest_{k}_of_2.csv"))).unwrap().lines().count() - 1;
+    let rows = |k: u64| std::fs::read_to_string(out.join(format!("manifest_{k}_of_2.csv"))).unwrap().lines().filter(|l| l.starts_with("rec_")).count();
     assert_eq!((rows(0), rows(1)), (2, 2));
     assert_eq!(names(&out).iter().filter(|n| n.starts_with("rec_")).count(), 4);
 }

@@ -79,8 +79,8 @@ pub enum RecordError {
     #[error("{}: is a folder, expected a record file", shown_path(path))]
     NotAFile { path: PathBuf },
 
-    /// A folder holds no `*.csv` files.
-    #[error("{}: no *.csv record files in this folder", shown_path(path))]
+    /// A folder holds no `*.csv` or `*.parquet` files.
+    #[error("{}: no *.csv record files or *.parquet shards in this folder", shown_path(path))]
     NoRecords { path: PathBuf },
 
     /// The input is larger than `ReadOptions::max_bytes` (checked before reading).

@@ -44,15 +44,16 @@ pub enum NotRegular {
     Unreadable(io::Error),
 }
 
-/// A file → itself (whatever its extension); a folder → its `*.csv` entries (extension ASCII
-/// case-insensitive, not recursive, sorted by path) except a training set's manifest
+/// A file → itself (whatever its extension); a folder → its `*.csv` entries and its `*.parquet`
+/// entries (training-set shards, each holding many records; extension ASCII case-insensitive,
+/// not recursive, sorted by path) except a training set's manifest
 /// (`manifest.csv`, `manifest_K_of_N.csv`: the labels `weldcheck generate` writes beside its
 /// records, not a record), so a generated set's folder can be judged as it is. A named file or
 /// `*.csv` entry that is not a regular file (a folder, a FIFO, a device, a dangling or looping
 /// symbolic link) goes to [`Listing::refused`] without being opened.
 ///
 /// # Errors
-/// A missing path, an unreadable folder, or a folder without `*.csv` entries.
+/// A missing path, an unreadable folder, or a folder without `*.csv` or `*.parquet` entries.
 pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
     let fail = |action, source: io::Error| match source.kind() {
         io::ErrorKind::NotFound => RecordError::NotFound {
@@ -71,10 +72,10 @@ pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
     let mut named = Vec::new();
     for entry in std::fs::read_dir(path).map_err(|e| fail("list folder", e))? {
         let entry_path = entry.map_err(|e| fail("list folder", e))?.path();
-        let is_csv = entry_path
+        let is_listed = entry_path
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        if is_csv && !is_manifest(&entry_path) {
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("parquet"));
+        if is_listed && !is_manifest(&entry_path) {
             named.push(entry_path);
         }
     }

@@ -9,7 +9,7 @@ use crate::shard::ShardInfo;
 /// with the way out.
 #[derive(Debug, thiserror::Error)]
 pub enum Incomplete {
-    #[error("{}: seeds {a} and {b} mixed in one folder ({file}): give each set its own folder{ALLOW}", .dir.display())]
+    #[error("{}: seeds {a} and {b} mixed in one folder ({file}){ALLOW}", .dir.display())]
     MixedSeeds { dir: PathBuf, a: u64, b: u64, file: String },
     #[error("{}: shards of {a} and of {b} mixed in one folder ({file}){ALLOW}", .dir.display())]
     MixedShardCounts { dir: PathBuf, a: u64, b: u64, file: String },

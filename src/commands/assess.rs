@@ -3,11 +3,10 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use rayon::prelude::*;
 use weldcheck_assess::assessment::Status;
 use weldcheck_assess::window::impact_window;
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, shipped_calibration};
-use weldcheck_record::{ReadOptions, Units, read_record};
+use weldcheck_record::{ReadOptions, Record, Units};
 
 use crate::commands::Records;
 use crate::error::CliError;
@@ -16,7 +15,8 @@ use crate::report::PngTarget;
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record (CSV) or a folder of records. Exit status: 0 when every weld is within limits,
+    /// A record (CSV), a Parquet shard of a training set (each row a record, named
+    /// `FILE.parquet#rec_000123`) or a folder of records and shards. Exit status: 0 when every weld is within limits,
     /// 1 when any exceeds, 2 for a usage or input error. For a folder, a record that cannot be
     /// read (or a `*.csv` entry that is not a regular file) makes it 2 even when another
     /// exceeds: the run is incomplete. Every exceedance is still printed and counted.
@@ -88,13 +88,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .map(|p| PngTarget::new(&args.path, p, ".calibration", "--calibration-png"))
             .transpose()?,
     };
-    if let (Some(a), Some(b), Some(first)) = (&pictures.record, &pictures.calibration, records.files.first()) {
-        if a.path_for(first) == b.path_for(first) {
+    if let (Some(a), Some(b), Some(first)) = (&pictures.record, &pictures.calibration, records.first_picture_key()) {
+        if a.path_for(&first) == b.path_for(&first) {
             return Err(CliError::Usage("--png and --calibration-png name the same file: give each its own".into()));
         }
     }
-    let results: Vec<Result<RecordAssessment, CliError>> =
-        records.files.par_iter().map(|f| assess_file(f, &read, &cal, &opts, &pictures)).collect();
+    let results = records.judge_each(&read, |rec, key| assess_one(&rec, key, &cal, &opts, &pictures));
     let mut tally = Tally { failed: records.print_refused(), ..Tally::default() };
     for r in results {
         match r {
@@ -160,18 +159,12 @@ impl Tally {
     }
 }
 
-fn assess_file(
-    path: &Path,
-    read: &ReadOptions,
-    cal: &Calibration,
-    opts: &AssessOptions,
-    pictures: &Pictures,
-) -> Result<RecordAssessment, CliError> {
-    let rec = read_record(path, read)?;
-    let a = assess_record(&rec, cal, opts).map_err(|e| CliError::Other(e.to_string()))?;
+/// Assesses one record and draws its pictures, named after `path`.
+fn assess_one(rec: &Record, path: &Path, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<RecordAssessment, CliError> {
+    let a = assess_record(rec, cal, opts).map_err(|e| CliError::Other(e.to_string()))?;
     if let Some(target) = &pictures.record {
-        let w = impact_window(&rec).map_err(|e| CliError::Other(e.to_string()))?;
-        let report = crate::report::assessment_report(&rec, &a, cal, (w.start_s, w.end_s));
+        let w = impact_window(rec).map_err(|e| CliError::Other(e.to_string()))?;
+        let report = crate::report::assessment_report(rec, &a, cal, (w.start_s, w.end_s));
         crate::report::write_record_png(&target.path_for(path), &report)?;
     }
     if let Some(target) = &pictures.calibration {

@@ -8,10 +8,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use rayon::prelude::*;
 use weldcheck_detect::{ImpactOptions, Model, extract_with};
 use weldcheck_assess::shipped_calibration;
-use weldcheck_record::{ReadOptions, Record, Units, read_record};
+use weldcheck_record::{ReadOptions, Record, Units};
 use weldcheck_report::Caption;
 
 use crate::commands::Records;
@@ -29,9 +28,11 @@ const FULL_BAND_RATE_HZ: f64 = 10_000.0;
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record file or a folder of *.csv records. Exit status 0, or 2 when any record (or a
-    /// folder's `*.csv` entry that is not a regular file) cannot be read: each is one error
-    /// line on stderr, and the other records are still judged.
+    /// A record file, a Parquet shard of a training set (each row a record, named
+    /// `FILE.parquet#rec_000123`) or a folder of *.csv records and *.parquet shards. Exit
+    /// status 0, or 2 when any record (or a folder's entry that is not a regular file or not a
+    /// readable shard) cannot be read: each is one error line on stderr, and the other records
+    /// are still judged.
     path: PathBuf,
     /// Model file (default: the built-in data/synthetic/classifier.json).
     #[arg(long)]
@@ -71,13 +72,13 @@ pub struct Verdict {
 }
 
 /// Judges one record with a model.
-pub fn judge(path: &Path, model: &Model, opts: &ReadOptions) -> Result<Verdict, CliError> {
-    judge_record(path, model, opts).map(|(v, _, _)| v)
+pub fn judge(rec: Record, model: &Model) -> Result<Verdict, CliError> {
+    judge_record(rec, model).map(|(v, _, _)| v)
 }
 
 /// Judges one record and draws its report to `png`.
-fn judge_and_draw(path: &Path, model: &Model, opts: &ReadOptions, png: &Path, aba_limit_ms2: Option<f64>) -> Result<Verdict, CliError> {
-    let (v, rec, window) = judge_record(path, model, opts)?;
+fn judge_and_draw(rec: Record, model: &Model, png: &Path, aba_limit_ms2: Option<f64>) -> Result<Verdict, CliError> {
+    let (v, rec, window) = judge_record(rec, model)?;
     let mut caption = Caption::new(format!("weldcheck detect: {}", crate::report::file_name(&v.file)));
     caption.class = Some(v.class.clone());
     caption.side = Some(v.side.clone());
@@ -105,9 +106,8 @@ fn judge_and_draw(path: &Path, model: &Model, opts: &ReadOptions, png: &Path, ab
 }
 
 /// Judges one record: the verdict, the record and the impact window `(start_s, end_s)`.
-fn judge_record(path: &Path, model: &Model, opts: &ReadOptions) -> Result<(Verdict, Record, (f64, f64)), CliError> {
-    let rec = read_record(path, opts)?;
-    let f = extract_with(&rec, &ImpactOptions::default(), model.matched_filters.as_ref()).map_err(|e| CliError::file(path, e))?;
+fn judge_record(rec: Record, model: &Model) -> Result<(Verdict, Record, (f64, f64)), CliError> {
+    let f = extract_with(&rec, &ImpactOptions::default(), model.matched_filters.as_ref()).map_err(|e| CliError::file(rec.name(), e))?;
     let p = model.predict(&f.values);
     let idx = p.label.index().unwrap_or(0);
     let mut confidence = p.probabilities[idx];
@@ -138,7 +138,7 @@ fn judge_record(path: &Path, model: &Model, opts: &ReadOptions) -> Result<(Verdi
     let delta = |k: usize| (signs[k] != 0.0).then_some(p.delta_mm[k]).or(Some(0.0)).filter(|v| v.is_finite());
     let window = (f.impact.start_s, f.impact.end_s);
     let verdict = Verdict {
-        file: path.display().to_string(),
+        file: rec.name(),
         class: p.label.class.to_string(),
         side: p.label.side.to_string(),
         confidence: (confidence * 1000.0).round() / 1000.0,
@@ -184,14 +184,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .map(|c| Some(c.master_line.aba_limit_ms2).filter(|l| l.is_finite() && *l > 0.0))?,
         None => None,
     };
-    let results: Vec<Result<Verdict, CliError>> = records
-        .files
-        .par_iter()
-        .map(|f| match &png {
-            Some(target) => judge_and_draw(f, &model, &opts, &target.path_for(f), aba_limit),
-            None => judge(f, &model, &opts),
-        })
-        .collect();
+    let results = records.judge_each(&opts, |rec, key| match &png {
+        Some(target) => judge_and_draw(rec, &model, &target.path_for(key), aba_limit),
+        None => judge(rec, &model),
+    });
     let mut failed = records.print_refused();
     for r in results {
         match r {

@@ -2,9 +2,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
-use weldcheck_record::{Refused, list_records};
+use rayon::prelude::*;
+use weldcheck_record::{ReadOptions, Record, list_records, read_record};
+use weldcheck_set::parquet::ShardReader;
 
 use crate::error::CliError;
 
@@ -53,26 +56,87 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     }
 }
 
+/// Where records come from: a record file, or one row group of a Parquet shard.
+pub enum Source {
+    File(PathBuf),
+    Group { shard: Arc<ShardReader>, group: usize },
+}
+
 /// The records a `detect` or `assess` PATH names.
 pub struct Records {
-    /// The record files to read, sorted.
-    pub files: Vec<PathBuf>,
-    /// A folder's `*.csv` entries that are not regular files (never opened).
-    pub refused: Vec<Refused>,
-    /// PATH is a folder: errors are counted per record instead of ending the run.
+    /// The record files and shard row groups to read, sorted by path.
+    pub sources: Vec<Source>,
+    /// A folder's record entries that are not regular files (never opened), and its Parquet
+    /// files that cannot be opened as shards.
+    pub refused: Vec<CliError>,
+    /// PATH is a folder or a Parquet shard: errors are counted per record instead of ending
+    /// the run.
     pub folder: bool,
 }
 
 impl Records {
-    /// Lists PATH. A file that is not a regular file (a FIFO, say) is the error itself.
+    /// Lists PATH. A file that is not a regular file (a FIFO, say) or a Parquet file that is
+    /// not a readable shard is the error itself.
     pub fn list(path: &Path) -> Result<Records, CliError> {
         let listing = list_records(path)?;
         let folder = path.is_dir();
-        let mut refused = listing.refused;
+        let mut refused: Vec<CliError> = listing.refused.into_iter().map(CliError::from).collect();
         if !folder && !refused.is_empty() {
-            return Err(refused.swap_remove(0).into());
+            return Err(refused.swap_remove(0));
         }
-        Ok(Records { files: listing.records, refused, folder })
+        let mut sources = Vec::new();
+        for file in listing.records {
+            if !is_parquet(&file) {
+                sources.push(Source::File(file));
+                continue;
+            }
+            match ShardReader::open(&file) {
+                Ok(shard) => {
+                    let shard = Arc::new(shard);
+                    sources.extend((0..shard.groups()).map(|group| Source::Group { shard: shard.clone(), group }));
+                }
+                Err(e) if folder => refused.push(e.into()),
+                Err(e) => return Err(e.into()),
+            }
+        }
+        let many = folder || sources.iter().any(|s| matches!(s, Source::Group { .. }));
+        Ok(Records { sources, refused, folder: many })
+    }
+
+    /// Reads every record, in parallel, and gives each to `judge` with the path its pictures
+    /// are named after (the file; `rec_000123` for a shard's row); the results in order, a
+    /// record that cannot be read as its error.
+    pub fn judge_each<T: Send>(
+        &self,
+        opts: &ReadOptions,
+        judge: impl Fn(Record, &Path) -> Result<T, CliError> + Sync,
+    ) -> Vec<Result<T, CliError>> {
+        let per_source: Vec<Vec<Result<T, CliError>>> = self
+            .sources
+            .par_iter()
+            .map(|source| match source {
+                Source::File(path) => vec![read_record(path, opts).map_err(CliError::from).and_then(|r| judge(r, path))],
+                Source::Group { shard, group } => match shard.read_group(*group, opts) {
+                    Err(e) => vec![Err(e.into())],
+                    Ok(rows) => rows
+                        .into_par_iter()
+                        .map(|row| {
+                            let (record, labels) = row?;
+                            judge(record, Path::new(&format!("{}.parquet", labels.name)))
+                        })
+                        .collect(),
+                },
+            })
+            .collect();
+        per_source.into_iter().flatten().collect()
+    }
+
+    /// The path the first record's pictures are named after.
+    pub fn first_picture_key(&self) -> Option<PathBuf> {
+        match self.sources.first()? {
+            Source::File(path) => Some(path.clone()),
+            Source::Group { .. } => Some(PathBuf::from("rec_000000.parquet")),
+        }
     }
 
     /// Prints each refused entry as one error line; returns how many there were.
@@ -82,4 +146,9 @@ impl Records {
         }
         self.refused.len()
     }
+}
+
+/// A Parquet file (by its extension, ASCII case-insensitive): a training-set shard.
+pub fn is_parquet(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
 }
