@@ -8,3 +8,4 @@ mod detect;
 mod report;
 mod folders;
 mod generate;
+mod parquet;

@@ -439,6 +439,75 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use weldcheck_record::{Units, parse_record};
+
+    /// A record as its CSV text reads: 600 samples (30 ms) at 20 kHz, both ABA channels, a force.
+    fn csv_text() -> String {
+        let mut text = "# weldcheck-record v1\n# speed_kmh = 300\n# units = m/s^2\n# label.class = smooth\ntime_s,aba_left,aba_right,force_left_kn\n".to_string();
+        for i in 0..600 {
+            let t = i as f64 / 20_000.0;
+            text.push_str(&format!("{t:.8},{:.4},{:.4},{:.4}\n", (i as f64 * 0.3).sin() * 50.0, -1.25 * i as f64, 80.0 + 0.01 * i as f64));
+        }
+        text
+    }
+
+    fn labels(index: u64) -> Labels {
+        Labels {
+            name: Labels::name_of(index),
+            index,
+            class: "smooth".into(),
+            side: "none".into(),
+            delta_mm: [0.0, -0.1],
+            lambda_m: [0.5, 0.6],
+            speed_kmh: 300.0,
+            max_force_kn: [90.0, 91.0],
+            noise_rms_mps2: 2.0,
+            load_factor: 1.1,
+            sample_rate_hz: 20_000.0,
+        }
+    }
+
+    #[test]
+    fn a_record_reads_back_as_its_csv_file_reads() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("set.parquet");
+        let info = ShardInfo { generator: "weldcheck test".into(), seed: 3, shard: 0, shards: 1, count: 3 };
+        let text = csv_text();
+        let rec = parse_record(&text, "", &ReadOptions::default()).unwrap();
+        let mut writer = ShardWriter::create(&path, &info, "{}").unwrap();
+        writer.write_group(&[(rec.clone(), labels(0)), (rec.clone(), labels(1))]).unwrap();
+        writer.write_group(&[(rec.clone(), labels(2))]).unwrap();
+        assert_eq!(writer.finish().unwrap(), 3);
+        let reader = ShardReader::open(&path).unwrap();
+        assert_eq!((reader.info(), reader.set_json(), reader.groups(), reader.rows()), (&info, Some("{}"), 2, 3));
+        // With and without options, the same record as the CSV text gives.
+        let flipped = ReadOptions { flip_sign: true, units: Some(Units::G), speed_kmh: Some(250.0), ..ReadOptions::default() };
+        for opts in [ReadOptions::default(), flipped] {
+            let expected = parse_record(&text, "", &opts).unwrap();
+            let rows: Vec<_> = (0..2).flat_map(|g| reader.read_group(g, &opts).unwrap()).map(Result::unwrap).collect();
+            for (i, (mut back, l)) in rows.into_iter().enumerate() {
+                assert_eq!(l, labels(i as u64));
+                assert_eq!(back.name(), format!("{}#rec_00000{i}", path.display()));
+                back.source = None;
+                assert_eq!(back, expected);
+            }
+        }
+    }
+
+    #[test]
+    fn a_truncated_file_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("set.parquet");
+        let info = ShardInfo { generator: "weldcheck test".into(), seed: 3, shard: 0, shards: 1, count: 1 };
+        let rec = parse_record(&csv_text(), "", &ReadOptions::default()).unwrap();
+        let mut writer = ShardWriter::create(&path, &info, "{}").unwrap();
+        writer.write_group(&[(rec, labels(0))]).unwrap();
+        writer.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 100]).unwrap();
+        let e = ShardReader::open(&path).err().unwrap().to_string();
+        assert!(e.starts_with(&format!("{}: not a readable Parquet file", path.display())) && !e.contains('\n'), "{e}");
+    }
 
     #[test]
     fn list_levels_mark_rows_empty_and_null() {
