@@ -55,7 +55,7 @@ fn a_parquet_set_gives_what_its_csv_form_gives() {
     let (m_csv, m_pq) = (d.path().join("csv.json"), d.path().join("pq.json"));
     for (set, model) in [(&csv, &m_csv), (&pq, &m_pq)] {
         let r = weldcheck(&["train", path_str(set), "--out", path_str(model), "--folds", "0", "--smooth-folds", "0"]).expect_code(0);
-        assert!(r.stdout.contains("set: 24 records"), "{}", r.stdout);
+        assert!(r.stdout.contains("set: 24 records (read in "), "{}", r.stdout);
     }
     assert!(std::fs::read(&m_csv).unwrap() == std::fs::read(&m_pq).unwrap(), "the models differ");
     let a = weldcheck(&["evaluate", path_str(&csv)]).expect_code(0).stdout;
@@ -107,7 +107,7 @@ fn incomplete_sets_are_refused_unless_allowed() {
     generate(&b, "12", "12", &["--format", "parquet"]);
     let model = d.path().join("m.json");
     let r = weldcheck(&["train", path_str(&a), path_str(&b), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0"]).expect_code(0);
-    assert!(r.stdout.contains("a: 12 records") && r.stdout.contains("b: 12 records"), "{}", r.stdout);
+    assert!(r.stdout.contains("a: 12 records (read") && r.stdout.contains("b: 12 records (read"), "{}", r.stdout);
 }
 
 #[test]

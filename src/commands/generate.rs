@@ -7,7 +7,7 @@
 //! `DIR/manifest.csv`; shard K of N writes `DIR/manifest_K_of_N.csv`. To join shards made in one
 //! folder nothing is needed: `weldcheck train DIR` reads `manifest.csv` or, when absent, every
 //! `manifest_*_of_*.csv` there. For one file:
-//! `(head -n1 manifest_0_of_N.csv; tail -q -n+2 manifest_*_of_N.csv | sort) > manifest.csv`
+//! `(grep -m1 '^file,' manifest_0_of_N.csv; grep -h '^rec_' manifest_*_of_N.csv | sort) > manifest.csv`
 //! (rows start with `rec_<index>.csv`, so a text sort is index order).
 //!
 //! With `--format parquet` a shard is one file instead, `DIR/set.parquet` or

@@ -117,8 +117,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let impact = ImpactOptions::default();
     let mut loaded = Vec::new();
     for dir in &args.dirs {
+        let started = std::time::Instant::now();
         let set = load_set_full(dir, &impact, args.allow_incomplete).map_err(other)?;
-        println!("{}: {} records", dir.display(), set.len());
+        println!("{}: {} records (read in {:.1} s)", dir.display(), set.len(), started.elapsed().as_secs_f64());
         loaded.extend(set);
     }
     // The matched filters first (their features are inputs of the classifier). The
