@@ -219,10 +219,62 @@ fn list_levels<T: Clone>(lists: &[Option<&[T]>], optional: bool) -> (Vec<T>, Vec
     (values, def, rep)
 }
 
-/// Reads a shard file a row group at a time.
+/// A file read at explicit offsets (`pread`), so that row groups can be read from several
+/// threads at once: parquet's own reader for `File` seeks a shared file position, and two
+/// threads reading one shard would read each other's bytes.
+struct Positional(Arc<File>);
+
+/// A reader of a [`Positional`] file from an offset on.
+struct PositionalRead {
+    file: Arc<File>,
+    offset: u64,
+}
+
+#[cfg(unix)]
+fn read_at(file: &File, buf: &mut [u8], offset: u64) -> std::io::Result<usize> {
+    std::os::unix::fs::FileExt::read_at(file, buf, offset)
+}
+
+#[cfg(windows)]
+fn read_at(file: &File, buf: &mut [u8], offset: u64) -> std::io::Result<usize> {
+    std::os::windows::fs::FileExt::seek_read(file, buf, offset)
+}
+
+impl std::io::Read for PositionalRead {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = read_at(&self.file, buf, self.offset)?;
+        self.offset += n as u64;
+        Ok(n)
+    }
+}
+
+impl parquet::file::reader::Length for Positional {
+    fn len(&self) -> u64 {
+        self.0.metadata().map_or(0, |m| m.len())
+    }
+}
+
+impl parquet::file::reader::ChunkReader for Positional {
+    type T = PositionalRead;
+
+    fn get_read(&self, start: u64) -> Result<PositionalRead, ParquetError> {
+        Ok(PositionalRead { file: self.0.clone(), offset: start })
+    }
+
+    fn get_bytes(&self, start: u64, length: usize) -> Result<bytes::Bytes, ParquetError> {
+        let mut buffer = Vec::with_capacity(length);
+        let read = std::io::Read::read_to_end(&mut std::io::Read::take(self.get_read(start)?, length as u64), &mut buffer)?;
+        if read != length {
+            return Err(ParquetError::EOF(format!("expected to read {length} bytes at {start}, read only {read}")));
+        }
+        Ok(buffer.into())
+    }
+}
+
+/// Reads a shard file a row group at a time (row groups from several threads at once).
 pub struct ShardReader {
     path: PathBuf,
-    reader: SerializedFileReader<File>,
+    reader: SerializedFileReader<Positional>,
     info: ShardInfo,
     set_json: Option<String>,
 }
@@ -236,7 +288,7 @@ impl ShardReader {
     /// Parquet file of another layout; each names the file.
     pub fn open(path: &Path) -> Result<ShardReader, SetFileError> {
         let file = File::open(path).map_err(|source| SetFileError::Io { path: path.to_path_buf(), action: "open", source })?;
-        let reader = SerializedFileReader::new(file).map_err(|source| SetFileError::Parquet { path: path.to_path_buf(), source })?;
+        let reader = SerializedFileReader::new(Positional(Arc::new(file))).map_err(|source| SetFileError::Parquet { path: path.to_path_buf(), source })?;
         let not_shard = |what: String| SetFileError::NotAShard { path: path.to_path_buf(), what };
         let meta = reader.metadata().file_metadata();
         let kv = meta.key_value_metadata().map(Vec::as_slice).unwrap_or(&[]);
@@ -492,6 +544,37 @@ mod tests {
                 assert_eq!(back, expected);
             }
         }
+    }
+
+    /// Row groups read from several threads at once each read their own bytes.
+    #[test]
+    fn row_groups_read_at_once_from_threads() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("set.parquet");
+        let info = ShardInfo { generator: "weldcheck test".into(), seed: 3, shard: 0, shards: 1, count: 64 };
+        let rec = parse_record(&csv_text(), "", &ReadOptions::default()).unwrap();
+        let mut writer = ShardWriter::create(&path, &info, "{}").unwrap();
+        for g in 0..8 {
+            let rows: Vec<_> = (0..8).map(|i| (rec.clone(), labels(8 * g + i))).collect();
+            writer.write_group(&rows).unwrap();
+        }
+        writer.finish().unwrap();
+        let reader = ShardReader::open(&path).unwrap();
+        std::thread::scope(|s| {
+            for t in 0..8 {
+                let (reader, rec) = (&reader, &rec);
+                s.spawn(move || {
+                    for round in 0..10 {
+                        let g = (t + round) % 8;
+                        for (i, row) in reader.read_group(g, &ReadOptions::default()).unwrap().into_iter().enumerate() {
+                            let (back, l) = row.unwrap();
+                            assert_eq!(l.index, (8 * g + i) as u64);
+                            assert_eq!(back.time_s, rec.time_s);
+                        }
+                    }
+                });
+            }
+        });
     }
 
     #[test]
