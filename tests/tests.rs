@@ -9,3 +9,4 @@ mod report;
 mod folders;
 mod generate;
 mod records;
+mod parquet;

@@ -21,6 +21,12 @@ pub enum DetectError {
     /// A trained model with a value out of its range (not written).
     #[error("the trained model is unusable, not written: {0}")]
     TrainedModel(#[source] crate::model::ModelError),
+    /// A set file (set.json, a Parquet shard) that cannot be read.
+    #[error(transparent)]
+    SetFile(#[from] weldcheck_set::SetFileError),
+    /// A set folder whose shards are not one whole set.
+    #[error(transparent)]
+    Incomplete(#[from] weldcheck_set::Incomplete),
     /// A training set that cannot be used.
     #[error("{0}")]
     Training(String),

@@ -46,6 +46,7 @@
 //! and its length) and show numbers short (`1.000e308`), so a message stays one short line.
 
 mod atomic;
+mod columns;
 mod error;
 mod header;
 mod limits;
@@ -60,7 +61,8 @@ mod timebase;
 mod units;
 mod write;
 
-pub use atomic::{temp_target, write_atomic};
+pub use atomic::{AtomicFile, temp_target, write_atomic};
+pub use columns::record_from_columns;
 pub use error::{passed_message, Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
