@@ -11,6 +11,7 @@ use crate::estimator::AbaTable;
 use crate::root::BRACKET_KMH;
 use crate::window::impact_window;
 use weldcheck_detect::error::Num;
+use weldcheck_detect::{Note, NoteCode};
 
 /// Settings of an assessment.
 #[derive(Clone, Debug, Default)]
@@ -59,11 +60,12 @@ impl Status {
 pub struct SideAssessment {
     /// Max upward ABA in the impact window, m/s².
     pub max_up_aba: f64,
-    /// Estimated max contact force, kN.
+    /// Estimated max contact force, kN: the estimate the verdict (`status`) is judged on.
     pub max_force_kn: f64,
     /// Its prediction interval, kN.
     pub max_force_interval_kn: (f64, f64),
-    /// The study's route for comparison: the master line's force at this ABA, kN.
+    /// The study's route, for comparison only (not the verdict's): the master line's force at
+    /// this ABA, kN.
     pub master_line_force_kn: f64,
     /// Estimated convex weld height, mm.
     pub weld_height_mm: f64,
@@ -76,7 +78,7 @@ pub struct SideAssessment {
     pub reference_allowable_speed_kmh: f64,
     pub status: Status,
     pub recommendation: String,
-    pub notes: Vec<String>,
+    pub notes: Vec<Note>,
 }
 
 /// One record's answer.
@@ -92,7 +94,7 @@ pub struct RecordAssessment {
     pub impact_time_s: f64,
     pub left: Option<SideAssessment>,
     pub right: Option<SideAssessment>,
-    pub notes: Vec<String>,
+    pub notes: Vec<Note>,
 }
 
 impl RecordAssessment {
@@ -124,16 +126,19 @@ pub fn assess_record(record: &Record, cal: &Calibration, opts: &AssessOptions) -
     let win = impact_window(record)?;
     let mut notes = vec![];
     if !win.found {
-        notes.push("no impact stood out of the noise: the loudest moment was assessed".into());
+        notes.push(Note::new(NoteCode::NoImpact, "no impact stood out of the noise: the loudest moment was assessed"));
     }
     let (s_lo, s_hi) = (cal.sweep_definition.speeds_kmh[0], *cal.sweep_definition.speeds_kmh.last().unwrap_or(&0.0));
     if speed < s_lo || speed > s_hi {
-        notes.push(format!("speed {speed} km/h is outside the calibrated {s_lo:.0}–{s_hi:.0} km/h"));
+        notes.push(Note::new(NoteCode::SpeedOutsideCalibrated, format!("speed {speed} km/h is outside the calibrated {s_lo:.0}–{s_hi:.0} km/h")));
     }
     if limit != cal.force_limit_kn {
-        notes.push(format!(
-            "force limit {limit} kN differs from the calibration's {} kN: the allowable speed is scaled from the calibrated law",
-            cal.force_limit_kn
+        notes.push(Note::new(
+            NoteCode::ForceLimitDiffers,
+            format!(
+                "force limit {limit} kN differs from the calibration's {} kN: the allowable speed is scaled from the calibrated law",
+                cal.force_limit_kn
+            ),
         ));
     }
     let domain = |source: OutOfDomain| AssessError::OutOfDomain { file: file.clone(), source };
@@ -203,7 +208,7 @@ fn assess_side(
     let d_hi = surf.delta_for_force(interval.1, speed).max(0.0);
     let status = if force > limit { Status::Exceeds } else { Status::Ok };
     if status == Status::Ok && interval.1 > limit {
-        notes.push(format!("the force interval reaches the {limit} kN limit: re-measure or watch this weld"));
+        notes.push(Note::new(NoteCode::ForceIntervalReachesLimit, format!("the force interval reaches the {limit} kN limit: re-measure or watch this weld")));
     }
 
     // Allowable speed: the fitted law at the estimated height; a limit other than the
@@ -240,12 +245,13 @@ fn assess_side(
     let mut allowable = scaled(law_at(delta));
     let mut a_int = (scaled(pi_at(d_hi).0), scaled(pi_at(d_lo).1));
     if delta > 0.0 && (delta < law_lo || delta > law_hi) {
-        notes.push(format!(
-            "weld height {delta:.3} mm is outside the {law_lo}–{law_hi} mm the critical-speed law was fitted on"
+        notes.push(Note::new(
+            NoteCode::HeightOutsideLaw,
+            format!("weld height {delta:.3} mm is outside the {law_lo}–{law_hi} mm the critical-speed law was fitted on"),
         ));
     }
     if allowable > top {
-        notes.push(format!("allowable speed above {top} km/h (the solver's validated range): reported as {top}"));
+        notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above {top} km/h (the solver's validated range): reported as {top}")));
         allowable = top;
     }
     a_int = (a_int.0.min(top), a_int.1.min(top));

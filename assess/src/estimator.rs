@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::calibration::SweepPoint;
 use crate::error::AssessError;
 use crate::fit::LinearModel;
+use weldcheck_detect::{Note, NoteCode};
 
 /// The force surface F(δ, v) = c0 + c1·δ + c2·v + c3·δ·v, kN with δ in mm and v in km/h.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,7 +76,7 @@ pub struct AbaTable {
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightReading {
     pub delta_mm: f64,
-    pub notes: Vec<String>,
+    pub notes: Vec<Note>,
 }
 
 impl AbaTable {
@@ -122,20 +123,20 @@ impl AbaTable {
     }
 
     /// ABA against δ at speed v: (δ, ABA) nodes from (0, 0) upward.
-    fn curve_at(&self, speed_kmh: f64, notes: &mut Vec<String>) -> Vec<(f64, f64)> {
+    fn curve_at(&self, speed_kmh: f64, notes: &mut Vec<Note>) -> Vec<(f64, f64)> {
         let s = &self.speeds;
         let (j, w) = if s.len() == 1 {
             (0, 0.0)
         } else if speed_kmh <= s[0] {
             if speed_kmh < s[0] {
-                notes.push(format!("speed {speed_kmh} km/h is below the calibrated {} km/h: table held at its edge", s[0]));
+                notes.push(Note::new(NoteCode::HeightTableHeld, format!("speed {speed_kmh} km/h is below the calibrated {} km/h: table held at its edge", s[0])));
             }
             (0, 0.0)
         } else if speed_kmh >= s[s.len() - 1] {
             if speed_kmh > s[s.len() - 1] {
-                notes.push(format!(
-                    "speed {speed_kmh} km/h is above the calibrated {} km/h: table held at its edge",
-                    s[s.len() - 1]
+                notes.push(Note::new(
+                    NoteCode::HeightTableHeld,
+                    format!("speed {speed_kmh} km/h is above the calibrated {} km/h: table held at its edge", s[s.len() - 1]),
                 ));
             }
             (s.len() - 2, 1.0)
@@ -170,8 +171,9 @@ impl AbaTable {
         // Above the table: extrapolate the last segment.
         let ((d0, a0), (d1, a1)) = (nodes[nodes.len() - 2], nodes[nodes.len() - 1]);
         let slope = if a1 > a0 { (d1 - d0) / (a1 - a0) } else { d1 / a1.max(f64::MIN_POSITIVE) };
-        notes.push(format!(
-            "ABA {aba:.0} m/s² is above the calibrated {a1:.0} m/s² at this speed: height extrapolated beyond {d1} mm"
+        notes.push(Note::new(
+            NoteCode::HeightExtrapolated,
+            format!("ABA {aba:.0} m/s² is above the calibrated {a1:.0} m/s² at this speed: height extrapolated beyond {d1} mm"),
         ));
         HeightReading { delta_mm: d1 + (aba - a1) * slope, notes }
     }

@@ -12,6 +12,8 @@ pub mod features;
 
 pub use features::{Features, SCHEMA_VERSION, extract, extract_with, feature_names};
 pub mod label;
+pub mod note;
+pub use note::{Note, NoteCode};
 pub mod synth;
 
 pub use label::{Class, DefectSide, Label};

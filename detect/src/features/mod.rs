@@ -29,6 +29,7 @@ pub mod wheel_path;
 use weldcheck_record::{Record, Side};
 
 use crate::error::DetectError;
+use crate::note::{Note, NoteCode};
 use crate::impact::{Impact, ImpactOptions, strongest_or_loudest_envelope, window_range};
 pub use vector::{ANTISYMMETRIC, FeatureVector};
 use vector::{CrossFeatures, ExcursionFeatures, GlobalFeatures, MotionFeatures, PathFeatures, PeakFeatures, SideFeatures, SpectralFeatures};
@@ -79,7 +80,7 @@ pub struct Features {
     /// False when no impact passed the threshold and the loudest moment was used.
     pub impact_found: bool,
     /// Plain-language notes on what could not be measured.
-    pub notes: Vec<String>,
+    pub notes: Vec<Note>,
 }
 
 impl Features {
@@ -104,7 +105,7 @@ pub fn extract_with(record: &Record, opts: &ImpactOptions, bank: Option<&matched
     if let Some(bank) = bank {
         match matched_input(record, &f) {
             Some((tr, speed, impact_m)) => set_matched(&mut f.values, &bank.features(&tr, speed, impact_m)),
-            None => f.notes.push("matched filters: need both channels, a speed and 1.2 m of track; missing".to_string()),
+            None => f.notes.push(Note::new(NoteCode::MatchedFiltersMissing, "matched filters: need both channels, a speed and 1.2 m of track; missing")),
         }
     }
     Ok(f)
@@ -126,7 +127,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     let scale = match speed {
         Some(v) => REFERENCE_SPEED_KMH / v,
         None => {
-            notes.push("speed unknown: amplitude features not scaled, treated as missing".to_string());
+            notes.push(Note::new(NoteCode::AmplitudeUnscaled, "speed unknown: amplitude features not scaled, treated as missing"));
             f64::NAN
         }
     };
@@ -136,7 +137,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
             .filter(|b| b.1 > 0.5 * fs)
             .map(|b| format!("{}–{} Hz", b.0, b.1))
             .collect();
-        notes.push(format!("sample rate {:.0} Hz: band(s) {} above Nyquist, missing", fs, lost.join(", ")));
+        notes.push(Note::new(NoteCode::BandsAboveNyquist, format!("sample rate {:.0} Hz: band(s) {} above Nyquist, missing", fs, lost.join(", "))));
     }
     // The boxes' paths and the stretch of track where they move most: near the impact when
     // one was found, anywhere in the record when not (a low weld slope hides below the ABA
@@ -173,7 +174,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     let metres_per_ms = speed.map_or(f64::NAN, |v| v / 3.6 * 1e-3);
     for (k, name) in Side::BOTH.into_iter().enumerate() {
         let Some(h) = &en.hp[k] else {
-            notes.push(format!("no {name} channel: {name} and cross-side features missing"));
+            notes.push(Note::new(NoteCode::ChannelMissing, format!("no {name} channel: {name} and cross-side features missing")));
             continue;
         };
         let w = &h.window(lo, hi)[..];

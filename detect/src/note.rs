@@ -1,0 +1,74 @@
+//! Notes: what a command could not measure or had to assume, as a stable code (for programs)
+//! and a plain-language message (for people). The codes are part of the output contract
+//! (docs/output.md): they are serialized kebab-case and never renamed within a schema.
+
+use serde::Serialize;
+
+/// What a note is about. Serialized kebab-case, e.g. `speed-unknown`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoteCode {
+    /// The train speed is unknown: amplitude features are not scaled and count as missing.
+    AmplitudeUnscaled,
+    /// The sample rate puts some frequency bands above Nyquist: their features are missing.
+    BandsAboveNyquist,
+    /// A rail's ABA channel is absent: its features and the cross-side ones are missing.
+    ChannelMissing,
+    /// The matched filters could not run (need both channels, a speed and 1.2 m of track).
+    MatchedFiltersMissing,
+    /// No impact stood out of the noise: the loudest moment was used instead.
+    NoImpact,
+    /// The speed is unknown to the detector: its confidence is lowered.
+    SpeedUnknown,
+    /// The speed is outside the speeds the detector was trained on: confidence lowered.
+    SpeedOutsideTrained,
+    /// The sample rate is below what the high bands need: confidence lowered.
+    SampleRateLow,
+    /// The speed is outside the calibration's sweep.
+    SpeedOutsideCalibrated,
+    /// The speed is outside the ABA table's speeds: the table was held at its edge.
+    HeightTableHeld,
+    /// The ABA is above the table: the weld height was extrapolated.
+    HeightExtrapolated,
+    /// The force limit differs from the calibration's: the allowable speed is scaled.
+    ForceLimitDiffers,
+    /// The force is within the limit but its interval reaches it.
+    ForceIntervalReachesLimit,
+    /// The weld height is outside the range the critical-speed law was fitted on.
+    HeightOutsideLaw,
+    /// The allowable speed is above the solver's validated range and reported capped.
+    AllowableSpeedCapped,
+}
+
+/// One note: a code and its message.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Note {
+    pub code: NoteCode,
+    pub message: String,
+}
+
+impl Note {
+    pub fn new(code: NoteCode, message: impl Into<String>) -> Note {
+        Note { code, message: message.into() }
+    }
+}
+
+/// The message alone, as text output prints it.
+impl std::fmt::Display for Note {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_note_serializes_as_code_and_message() {
+        let n = Note::new(NoteCode::SpeedOutsideTrained, "speed 90 km/h outside the trained range");
+        let v = serde_json::to_value(&n).unwrap();
+        assert_eq!(v, serde_json::json!({"code": "speed-outside-trained", "message": "speed 90 km/h outside the trained range"}));
+        assert_eq!(n.to_string(), "speed 90 km/h outside the trained range");
+    }
+}
