@@ -10,7 +10,9 @@ fn example_record_exceeds_with_the_contract_keys() {
     let lines: Vec<&str> = run.stdout.lines().collect();
     assert_eq!(lines.len(), 1, "{}", run.stdout);
     let v: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    assert_eq!((&v["schema"], &v["kind"], &v["command"]), (&serde_json::json!(1), &serde_json::json!("event"), &serde_json::json!("assess")), "{v}");
     assert_eq!(v["file"], EXAMPLE);
+    assert!(v["sample_rate_hz"].as_f64().is_some_and(|f| f > 0.0), "{v}");
     assert_eq!(v["speed_kmh"], 300.0);
     assert_eq!(v["status"], "exceeds");
     assert!(v["allowable_speed_kmh"].as_f64().is_some_and(|x| x > 100.0 && x < 300.0), "{v}");
@@ -22,6 +24,7 @@ fn example_record_exceeds_with_the_contract_keys() {
         let iv = s["max_force_interval_kn"].as_array().unwrap();
         assert!(iv[0].as_f64().unwrap() < s["max_force_kn"].as_f64().unwrap());
         assert_eq!(s["status"], "exceeds");
+        assert!(s["master_line_force_kn"].as_f64().is_some_and(|x| x > 0.0), "the comparison force, named: {v}");
     }
 }
 
@@ -33,7 +36,8 @@ fn text_mode_and_speed_override() {
     let run = weldcheck(&["assess", EXAMPLE, "--speed", "480", "--json"]);
     let v: serde_json::Value = serde_json::from_str(run.stdout.lines().next().unwrap()).unwrap();
     assert_eq!(v["speed_kmh"], 480.0);
-    assert!(v["notes"].to_string().contains("outside the calibrated"), "{v}");
+    let note = v["notes"].as_array().unwrap().iter().find(|n| n["code"] == "speed-outside-calibrated").expect("the speed's note");
+    assert!(note["message"].as_str().unwrap().contains("outside the calibrated"), "{v}");
 }
 
 #[test]
@@ -47,7 +51,7 @@ fn folder_gives_one_line_per_record_and_a_summary() {
     assert_eq!(lines.len(), 3, "{}", run.stdout);
     assert!(lines[0].contains("a.csv") && lines[1].contains("b.csv"));
     let s: serde_json::Value = serde_json::from_str(lines[2]).unwrap();
-    assert_eq!(s["summary"]["exceeds"], 2);
+    assert_eq!((&s["kind"], &s["exceeds"]), (&serde_json::json!("summary"), &serde_json::json!(2)), "{s}");
 }
 
 #[test]

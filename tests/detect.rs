@@ -34,15 +34,14 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
     // The set's folder is judged as generate wrote it: one verdict a record, manifests skipped.
     for dir in [&full, &shards] {
         let r = weldcheck(&["detect", path_str(dir), "--json"]).expect_code(0);
-        assert_eq!(r.stdout.lines().count(), 6, "{}{}", r.stdout, r.stderr);
+        assert_eq!(crate::util::events(&r.stdout).len(), 6, "{}{}", r.stdout, r.stderr);
     }
     // `evaluate` scores the same verdicts against the manifest: its accuracy is the share of
     // detect's lines whose class and side are the manifest's.
     let verdicts = weldcheck(&["detect", path_str(&full), "--json"]).expect_code(0).stdout;
-    let right = verdicts
-        .lines()
-        .filter(|l| {
-            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+    let right = crate::util::events(&verdicts)
+        .into_iter()
+        .filter(|v| {
             let file = std::path::Path::new(v["file"].as_str().unwrap()).file_name().unwrap().to_str().unwrap().to_string();
             let row = whole.iter().find(|r| r.starts_with(&format!("{file},"))).unwrap();
             let cols: Vec<&str> = row.split(',').collect();
@@ -132,9 +131,14 @@ fn json_has_the_documented_keys() {
     let lines: Vec<&str> = r.stdout.lines().collect();
     assert_eq!(lines.len(), 1, "{}", r.stdout);
     let v: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
-    for k in ["file", "class", "side", "confidence", "left_delta_mm", "right_delta_mm", "impact_time_s", "features_used", "notes"] {
+    for k in ["schema", "kind", "command", "file", "speed_kmh", "sample_rate_hz", "class", "side", "confidence", "left_delta_mm", "right_delta_mm", "impact_time_s", "notes"] {
         assert!(v.get(k).is_some(), "key {k} missing in {v}");
     }
+    assert_eq!((&v["schema"], &v["kind"], &v["speed_kmh"]), (&serde_json::json!(1), &serde_json::json!("event"), &serde_json::json!(300.0)), "{v}");
+    assert!(v.get("features_used").is_none(), "features_used only with --features: {v}");
+    let r = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--json", "--features"]).expect_code(0);
+    let with: serde_json::Value = serde_json::from_str(r.stdout.trim()).unwrap();
+    assert!(with["features_used"].as_array().is_some_and(|a| !a.is_empty() && a.iter().all(|n| n.is_string())), "{with}");
     // The example is a 0.3 mm convex weld on both rails at 300 km/h.
     assert_eq!(v["class"], "convex", "{v}");
     assert_eq!(v["side"], "both", "{v}");
@@ -154,11 +158,7 @@ fn folder_gives_one_line_per_record() {
         std::fs::copy(&src, d.path().join(n)).unwrap();
     }
     let r = weldcheck(&["detect", path_str(d.path()), "--json"]).expect_code(0);
-    let files: Vec<String> = r
-        .stdout
-        .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["file"].as_str().unwrap().to_string())
-        .collect();
+    let files: Vec<String> = crate::util::events(&r.stdout).iter().map(|v| v["file"].as_str().unwrap().to_string()).collect();
     assert_eq!(files.len(), 2, "{}", r.stdout);
     assert!(files[0].ends_with("a.csv") && files[1].ends_with("b.csv"), "{files:?}");
 }
@@ -181,8 +181,7 @@ fn field_recordings_are_not_confident_defects() {
     };
     let r = weldcheck(&["detect", path_str(&dir), "--json"]);
     let mut n = 0;
-    for l in r.stdout.lines() {
-        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+    for v in crate::util::events(&r.stdout) {
         n += 1;
         let conf = v["confidence"].as_f64().unwrap();
         assert!(v["class"] == "smooth" || conf < 0.5, "field recording judged a confident defect: {v}");
@@ -247,4 +246,16 @@ fn a_model_trained_on_a_small_set_without_folds_is_one_detect_reads() {
     let run = weldcheck(&["detect", "--model", path_str(&model), "data/synthetic/example_weld.csv", "--json"]);
     assert_ne!(run.code, 2, "{}", run.stderr);
     assert!(run.stderr.is_empty(), "{}", run.stderr);
+}
+
+/// Notes are `{code, message}` objects (docs/output.md); text output prints the message.
+#[test]
+fn notes_are_codes_and_messages() {
+    let r = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--json", "--speed", "100"]).expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(r.stdout.trim()).unwrap();
+    let notes = v["notes"].as_array().unwrap();
+    assert!(notes.iter().all(|n| n["code"].is_string() && n["message"].is_string()), "{v}");
+    let n = notes.iter().find(|n| n["code"] == "speed-outside-trained").expect("the speed's note");
+    let text = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--speed", "100"]).expect_code(0).stdout;
+    assert!(text.contains(&format!("note: {}", n["message"].as_str().unwrap())), "{text}");
 }

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use crate::util::{path_str, repo_root, scratch, weldcheck, weldcheck_within};
+use crate::util::{json_lines, path_str, repo_root, scratch, weldcheck, weldcheck_within};
 
 const EXAMPLE: &str = "data/synthetic/example_weld.csv";
 
@@ -30,11 +30,13 @@ fn assess_folder_unreadable_record_wins_over_an_exceedance() {
     good_and_bad(d.path());
     let r = weldcheck(&["assess", path_str(d.path()), "--json"]).expect_code(2);
     assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
-    let lines: Vec<serde_json::Value> = r.stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(lines.len(), 2, "{}", r.stdout);
+    let lines = json_lines(&r.stdout);
+    assert_eq!(lines.len(), 3, "{}", r.stdout);
     assert_eq!(lines[0]["status"], "exceeds", "the exceedance is still printed");
-    assert_eq!(lines[1]["summary"]["exceeds"], 1);
-    assert_eq!(lines[1]["summary"]["errors"], 1);
+    assert_eq!(lines[1]["kind"], "error");
+    assert_eq!(lines[2]["kind"], "summary");
+    assert_eq!(lines[2]["exceeds"], 1);
+    assert_eq!(lines[2]["errors"], 1);
     // Said where a user looks.
     let help = weldcheck(&["assess", "--help"]).expect_code(0).stdout;
     assert!(help.contains("makes it 2 even when another") && help.contains("exceeds: the run is incomplete"), "{help}");
@@ -46,7 +48,40 @@ fn detect_folder_prints_each_error_once_with_exit_2() {
     good_and_bad(d.path());
     let r = weldcheck(&["detect", path_str(d.path()), "--json"]).expect_code(2);
     assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
-    assert_eq!(r.stdout.lines().count(), 1, "{}", r.stdout);
+    let kinds: Vec<_> = json_lines(&r.stdout).iter().map(|v| v["kind"].clone()).collect();
+    assert_eq!(kinds, ["event", "error", "summary"], "{}", r.stdout);
+}
+
+/// The output contract (docs/output.md): every line of a folder run's --json stdout is one
+/// JSON object in the same envelope; an unreadable record is an `error` line with its file and
+/// the stderr message; the last line is the `summary`, the same keys for both commands.
+#[test]
+fn folder_json_lines_share_one_envelope() {
+    let d = scratch();
+    good_and_bad(d.path());
+    for cmd in ["assess", "detect"] {
+        let r = weldcheck(&[cmd, path_str(d.path()), "--json"]).expect_code(2);
+        let lines = json_lines(&r.stdout);
+        for v in &lines {
+            assert_eq!(v["schema"], 1, "{cmd}: {v}");
+            assert_eq!(v["command"], cmd, "{v}");
+            assert!(["event", "summary", "error"].contains(&v["kind"].as_str().unwrap()), "{v}");
+        }
+        let error = lines.iter().find(|v| v["kind"] == "error").expect("an error line");
+        assert!(error["file"].as_str().unwrap().ends_with("b.csv"), "{error}");
+        assert!(r.stderr.contains(error["message"].as_str().unwrap()), "{error}
+{}", r.stderr);
+        let event = lines.iter().find(|v| v["kind"] == "event").expect("an event line");
+        assert_eq!(event["speed_kmh"], 300.0, "{event}");
+        assert!(event["sample_rate_hz"].as_f64().is_some_and(|f| f > 0.0), "{event}");
+        let last = lines.last().unwrap();
+        assert_eq!(last["kind"], "summary", "{}", r.stdout);
+        let keys: Vec<&String> = last.as_object().unwrap().keys().collect();
+        for k in ["records", "judged", "errors", "ok", "exceeds"] {
+            assert!(keys.iter().any(|x| *x == k), "{cmd}: {k} missing in {last}");
+        }
+        assert_eq!((last["records"].as_u64(), last["judged"].as_u64(), last["errors"].as_u64()), (Some(2), Some(1), Some(1)), "{last}");
+    }
 }
 
 /// `*.csv` entries that are not regular files: each refused on one line naming it and why,
@@ -76,7 +111,10 @@ fn special_entries_are_refused_one_line_each() {
         for (line, (name, why)) in lines.iter().zip(expected) {
             assert!(line.contains(name) && line.contains(why), "{cmd}: {line}");
         }
-        assert!(r.stdout.lines().next().unwrap().contains("a.csv"), "{cmd}: {}", r.stdout);
+        let out = json_lines(&r.stdout);
+        assert!(out.iter().any(|v| v["kind"] == "event" && v["file"].as_str().unwrap().ends_with("a.csv")), "{cmd}: {}", r.stdout);
+        let errors: Vec<_> = out.iter().filter(|v| v["kind"] == "error").collect();
+        assert_eq!(errors.len(), expected.len(), "{cmd}: {}", r.stdout);
         eprintln!("{cmd} on the folder: {took:?}");
     }
     let r = weldcheck(&["assess", path_str(dir)]).expect_code(2);

@@ -91,3 +91,13 @@ pub fn weldcheck_within(args: &[&str], limit: std::time::Duration) -> (Run, std:
     let out = child.wait_with_output().expect("weldcheck's output");
     (Run::from(out), started.elapsed())
 }
+
+/// Every line of a `--json` run's stdout, parsed; panics on a line that is not JSON.
+pub fn json_lines(stdout: &str) -> Vec<serde_json::Value> {
+    stdout.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}"))).collect()
+}
+
+/// The `event` lines of a `--json` run's stdout.
+pub fn events(stdout: &str) -> Vec<serde_json::Value> {
+    json_lines(stdout).into_iter().filter(|v| v["kind"] == "event").collect()
+}

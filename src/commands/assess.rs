@@ -11,6 +11,7 @@ use weldcheck_record::{ReadOptions, Units, check_speed_kmh, read_record};
 
 use crate::commands::Records;
 use crate::error::CliError;
+use crate::output::{self, Kind, Summary};
 use crate::report::PngTarget;
 
 #[derive(Debug, clap::Args)]
@@ -30,7 +31,7 @@ pub struct Args {
     /// Vertical force limit, kN (default: the calibration's, 170).
     #[arg(long, value_name = "KN")]
     pub force_limit: Option<f64>,
-    /// One JSON line per record.
+    /// One JSON line per record, and a summary line for a folder (docs/output.md, schema 1).
     #[arg(long)]
     pub json: bool,
     /// Units of the ABA columns: m/s^2 or g (overrides the header).
@@ -92,22 +93,22 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             return Err(CliError::Usage("--png and --calibration-png name the same file: give each its own".into()));
         }
     }
-    let results: Vec<Result<RecordAssessment, CliError>> =
+    let results: Vec<Result<Assessed, CliError>> =
         records.files.par_iter().map(|f| assess_file(f, &read, &cal, &opts, &pictures)).collect();
-    let mut tally = Tally { failed: records.print_refused(), ..Tally::default() };
-    for r in results {
+    let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
+    for (file, r) in records.files.iter().zip(results) {
         match r {
             Ok(a) => {
-                tally.count(&a);
+                tally.count(&a.assessment);
                 if args.json {
-                    println!("{}", json_line(&a));
+                    println!("{}", output::line(COMMAND, Kind::Event, &a));
                 } else {
-                    print_text(&a);
+                    print_text(&a.assessment);
                 }
             }
             Err(e) if !records.folder => return Err(e),
             Err(e) => {
-                eprintln!("weldcheck: error: {e}");
+                output::print_error(COMMAND, args.json && records.folder, file.to_str(), &e);
                 tally.failed += 1;
             }
         }
@@ -140,7 +141,8 @@ impl Tally {
         let (ok, exceeds, failed) = (self.ok, self.exceeds, self.failed);
         let records = ok + exceeds + failed;
         if json {
-            println!("{}", serde_json::json!({"summary": {"records": records, "ok": ok, "exceeds": exceeds, "errors": failed}}));
+            let summary = Summary { records, judged: ok + exceeds, errors: failed, ok: Some(ok), exceeds: Some(exceeds) };
+            println!("{}", output::line(COMMAND, Kind::Summary, summary));
         } else {
             println!("{records} records: {ok} within limits, {exceeds} exceed, {failed} unreadable");
         }
@@ -165,7 +167,7 @@ fn assess_file(
     cal: &Calibration,
     opts: &AssessOptions,
     pictures: &Pictures,
-) -> Result<RecordAssessment, CliError> {
+) -> Result<Assessed, CliError> {
     let rec = read_record(path, read)?;
     let a = assess_record(&rec, cal, opts).map_err(|e| CliError::Other(e.to_string()))?;
     if let Some(target) = &pictures.record {
@@ -178,43 +180,20 @@ fn assess_file(
         let report = crate::report::calibration_report(cal, title, Some(&a));
         crate::report::write_calibration_png(&target.path_for(path), &report)?;
     }
-    Ok(a)
+    Ok(Assessed { sample_rate_hz: rec.sample_rate_hz(), assessment: a })
 }
 
-fn round(v: f64, digits: i32) -> serde_json::Value {
-    let s = 10f64.powi(digits);
-    serde_json::json!((v * s).round() / s)
-}
+/// The command's name in its JSON lines.
+const COMMAND: &str = "assess";
 
-fn json_line(a: &RecordAssessment) -> serde_json::Value {
-    let side = |s: &Option<weldcheck_assess::SideAssessment>| match s {
-        None => serde_json::Value::Null,
-        Some(s) => serde_json::json!({
-            "max_up_aba": round(s.max_up_aba, 2),
-            "max_force_kn": round(s.max_force_kn, 2),
-            "max_force_interval_kn": [round(s.max_force_interval_kn.0, 2), round(s.max_force_interval_kn.1, 2)],
-            "weld_height_mm": round(s.weld_height_mm, 4),
-            "weld_height_interval_mm": [round(s.weld_height_interval_mm.0, 4), round(s.weld_height_interval_mm.1, 4)],
-            "allowable_speed_kmh": round(s.allowable_speed_kmh, 1),
-            "allowable_speed_interval_kmh": [round(s.allowable_speed_interval_kmh.0, 1), round(s.allowable_speed_interval_kmh.1, 1)],
-            "reference_allowable_speed_kmh": round(s.reference_allowable_speed_kmh, 1),
-            "master_line_force_kn": round(s.master_line_force_kn, 2),
-            "status": s.status.as_str(),
-            "recommendation": s.recommendation,
-            "notes": s.notes,
-        }),
-    };
-    serde_json::json!({
-        "file": a.file,
-        "speed_kmh": a.speed_kmh,
-        "status": a.status.as_str(),
-        "allowable_speed_kmh": round(a.allowable_speed_kmh, 1),
-        "recommendation": a.recommendation,
-        "force_limit_kn": a.force_limit_kn,
-        "left": side(&a.left),
-        "right": side(&a.right),
-        "notes": a.notes,
-    })
+/// An `event` line's body: the assessment as its type serializes it, with the record's sample
+/// rate beside the speed it already carries.
+#[derive(serde::Serialize)]
+struct Assessed {
+    #[serde(flatten)]
+    assessment: RecordAssessment,
+    /// The record's sample rate, Hz.
+    sample_rate_hz: f64,
 }
 
 fn print_text(a: &RecordAssessment) {

@@ -9,13 +9,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use rayon::prelude::*;
-use weldcheck_detect::{ImpactOptions, Model, extract_with};
+use weldcheck_detect::{ImpactOptions, Model, Note, NoteCode, extract_with};
 use weldcheck_assess::shipped_calibration;
 use weldcheck_record::{ReadOptions, Record, Units, check_speed_kmh, read_record};
 use weldcheck_report::Caption;
 
 use crate::commands::Records;
 use crate::error::CliError;
+use crate::output::{self, Kind, Summary};
 use crate::report::PngTarget;
 
 /// The shipped model (`data/synthetic/classifier.json`), built in so the binary works anywhere.
@@ -36,9 +37,13 @@ pub struct Args {
     /// Model file (default: the built-in data/synthetic/classifier.json).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// One JSON object per record and line.
+    /// One JSON object per record and line, and a summary line for a folder (docs/output.md,
+    /// schema 1).
     #[arg(long)]
     json: bool,
+    /// Add `features_used` (the names of the features the record had) to each JSON event.
+    #[arg(long)]
+    features: bool,
     /// Train speed, km/h (overrides the record).
     #[arg(long)]
     speed: Option<f64>,
@@ -56,18 +61,27 @@ pub struct Args {
     png: Option<PathBuf>,
 }
 
+/// The command's name in its JSON lines.
+const COMMAND: &str = "detect";
+
 /// The verdict on one record.
 #[derive(Debug, serde::Serialize)]
 pub struct Verdict {
     pub file: String,
+    /// The record's train speed, km/h; `None` when unknown.
+    pub speed_kmh: Option<f64>,
+    /// The record's sample rate, Hz.
+    pub sample_rate_hz: f64,
     pub class: String,
     pub side: String,
     pub confidence: f64,
     pub left_delta_mm: Option<f64>,
     pub right_delta_mm: Option<f64>,
     pub impact_time_s: f64,
-    pub features_used: Vec<String>,
-    pub notes: Vec<String>,
+    /// The features the record had; only kept with `--features`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub features_used: Option<Vec<String>>,
+    pub notes: Vec<Note>,
 }
 
 /// Judges one record with a model.
@@ -114,13 +128,13 @@ fn judge_record(path: &Path, model: &Model, opts: &ReadOptions) -> Result<(Verdi
     let mut notes = f.notes.clone();
     match rec.speed_kmh {
         None => {
-            notes.push("speed unknown (give --speed): outside what the model can judge".into());
+            notes.push(Note::new(NoteCode::SpeedUnknown, "speed unknown (give --speed): outside what the model can judge"));
             confidence *= 0.25;
         }
         Some(v) if v < SPEED_RANGE_KMH.0 || v > SPEED_RANGE_KMH.1 => {
-            notes.push(format!(
-                "speed {v:.0} km/h outside the trained {:.0}–{:.0} km/h: not judged reliably",
-                SPEED_RANGE_KMH.0, SPEED_RANGE_KMH.1
+            notes.push(Note::new(
+                NoteCode::SpeedOutsideTrained,
+                format!("speed {v:.0} km/h outside the trained {:.0}–{:.0} km/h: not judged reliably", SPEED_RANGE_KMH.0, SPEED_RANGE_KMH.1),
             ));
             confidence *= 0.25;
         }
@@ -128,24 +142,26 @@ fn judge_record(path: &Path, model: &Model, opts: &ReadOptions) -> Result<(Verdi
     }
     let fs = rec.sample_rate_hz();
     if fs < FULL_BAND_RATE_HZ {
-        notes.push(format!("sample rate {fs:.0} Hz is below the {FULL_BAND_RATE_HZ:.0} Hz the bands need: confidence lowered"));
+        notes.push(Note::new(NoteCode::SampleRateLow, format!("sample rate {fs:.0} Hz is below the {FULL_BAND_RATE_HZ:.0} Hz the bands need: confidence lowered")));
         confidence *= 0.5;
     }
     if !f.impact_found {
-        notes.push(format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor): features cut at the loudest moment", f.impact.score));
+        notes.push(Note::new(NoteCode::NoImpact, format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor): features cut at the loudest moment", f.impact.score)));
     }
     let signs = p.label.signs();
     let delta = |k: usize| (signs[k] != 0.0).then_some(p.delta_mm[k]).or(Some(0.0)).filter(|v| v.is_finite());
     let window = (f.impact.start_s, f.impact.end_s);
     let verdict = Verdict {
         file: path.display().to_string(),
+        speed_kmh: rec.speed_kmh,
+        sample_rate_hz: fs,
         class: p.label.class.to_string(),
         side: p.label.side.to_string(),
         confidence: (confidence * 1000.0).round() / 1000.0,
         left_delta_mm: delta(0).map(|v| (v * 1000.0).round() / 1000.0),
         right_delta_mm: delta(1).map(|v| (v * 1000.0).round() / 1000.0),
         impact_time_s: f.impact.time_s,
-        features_used: f.used(),
+        features_used: Some(f.used()),
         notes,
     };
     Ok((verdict, rec, window))
@@ -191,10 +207,16 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             None => judge(f, &model, &opts),
         })
         .collect();
-    let mut failed = records.print_refused();
-    for r in results {
+    let mut failed = records.print_refused(COMMAND, args.json);
+    let judged = results.iter().filter(|r| r.is_ok()).count();
+    for (file, r) in records.files.iter().zip(results) {
         match r {
-            Ok(v) if args.json => println!("{}", serde_json::to_string(&v).map_err(|e| CliError::Other(e.to_string()))?),
+            Ok(mut v) if args.json => {
+                if !args.features {
+                    v.features_used = None;
+                }
+                println!("{}", output::line(COMMAND, Kind::Event, &v));
+            }
             Ok(v) => {
                 let d = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:+.3}"));
                 println!(
@@ -206,10 +228,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 }
             }
             Err(e) => {
-                eprintln!("weldcheck: error: {e}");
+                output::print_error(COMMAND, args.json && records.folder, file.to_str(), &e);
                 failed += 1;
             }
         }
+    }
+    if records.folder && args.json {
+        let summary = Summary { records: judged + failed, judged, errors: failed, ok: None, exceeds: None };
+        println!("{}", output::line(COMMAND, Kind::Summary, summary));
     }
     Ok(if failed > 0 { ExitCode::from(2) } else { ExitCode::SUCCESS })
 }

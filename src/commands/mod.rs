@@ -76,10 +76,11 @@ impl Records {
         Ok(Records { files: listing.records, refused, folder })
     }
 
-    /// Prints each refused entry as one error line; returns how many there were.
-    pub fn print_refused(&self) -> usize {
+    /// Prints each refused entry as one error line (and, with `json`, an `error` line on
+    /// stdout); returns how many there were.
+    pub fn print_refused(&self, command: &str, json: bool) -> usize {
         for r in &self.refused {
-            eprintln!("weldcheck: error: {r}");
+            crate::output::print_error(command, json, r.path.to_str(), r);
         }
         self.refused.len()
     }

@@ -1,0 +1,69 @@
+//! The JSON output contract of `assess --json` and `detect --json` (docs/output.md): one JSON
+//! object per line, each in the same envelope — `schema`, `kind`, `command` — followed by the
+//! kind's own fields. A folder run ends with one `summary` line.
+
+use serde::Serialize;
+
+/// The version of the JSON lines' shapes; raised when a field is renamed, removed or changes
+/// meaning (a new field does not raise it).
+pub const SCHEMA: u32 = 1;
+
+/// What a line is.
+#[derive(Clone, Copy, Debug, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// One record's answer.
+    Event,
+    /// The counts of a folder run.
+    Summary,
+    /// A record (or folder entry) that could not be read or judged.
+    Error,
+}
+
+/// One line: the envelope and its body's fields, flattened.
+#[derive(Serialize)]
+struct Line<'a, T: Serialize> {
+    schema: u32,
+    kind: Kind,
+    command: &'a str,
+    #[serde(flatten)]
+    body: T,
+}
+
+/// Serializes one line of `command`'s output.
+pub fn line<T: Serialize>(command: &str, kind: Kind, body: T) -> String {
+    // The bodies are plain structs of numbers, strings and options: serializing cannot fail.
+    serde_json::to_string(&Line { schema: SCHEMA, kind, command, body }).expect("a JSON line serializes")
+}
+
+/// The body of an `error` line.
+#[derive(Serialize)]
+pub struct ErrorLine<'a> {
+    /// The record or entry, as given; absent when the error is not about one file.
+    pub file: Option<&'a str>,
+    /// The same one-line message as on stderr.
+    pub message: String,
+}
+
+/// The body of a `summary` line: the counts of a folder run, the same keys for both commands.
+#[derive(Default, Serialize)]
+pub struct Summary {
+    /// Every record and refused entry.
+    pub records: usize,
+    /// Records answered with an event.
+    pub judged: usize,
+    /// Records and entries that could not be read or judged (an `error` line each).
+    pub errors: usize,
+    /// `assess`: records within the limit; `null` for `detect`, which judges no limit.
+    pub ok: Option<usize>,
+    /// `assess`: records over the limit; `null` for `detect`.
+    pub exceeds: Option<usize>,
+}
+
+/// Prints a folder run's error: one line on stderr, and an `error` line on stdout with --json.
+pub fn print_error(command: &str, json: bool, file: Option<&str>, message: &dyn std::fmt::Display) {
+    eprintln!("weldcheck: error: {message}");
+    if json {
+        println!("{}", line(command, Kind::Error, ErrorLine { file, message: message.to_string() }));
+    }
+}
