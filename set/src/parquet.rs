@@ -317,6 +317,11 @@ impl ShardReader {
     }
 
     /// Row groups in the file.
+    /// The shard's file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     pub fn groups(&self) -> usize {
         self.reader.num_row_groups()
     }

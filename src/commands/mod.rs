@@ -68,8 +68,8 @@ pub struct Records {
     /// The record files and shard row groups to read, sorted by path.
     pub sources: Vec<Source>,
     /// A folder's record entries that are not regular files (never opened), and its Parquet
-    /// files that cannot be opened as shards.
-    pub refused: Vec<CliError>,
+    /// files that cannot be opened as shards, each with its path as shown.
+    pub refused: Vec<(String, CliError)>,
     /// PATH is a folder or a Parquet shard: errors are counted per record instead of ending
     /// the run.
     pub folder: bool,
@@ -81,9 +81,10 @@ impl Records {
     pub fn list(path: &Path) -> Result<Records, CliError> {
         let listing = list_records(path)?;
         let folder = path.is_dir();
-        let mut refused: Vec<CliError> = listing.refused.into_iter().map(CliError::from).collect();
+        let mut refused: Vec<(String, CliError)> =
+            listing.refused.into_iter().map(|r| (r.path.display().to_string(), CliError::from(r))).collect();
         if !folder && !refused.is_empty() {
-            return Err(refused.swap_remove(0));
+            return Err(refused.swap_remove(0).1);
         }
         let mut sources = Vec::new();
         for file in listing.records {
@@ -96,7 +97,7 @@ impl Records {
                     let shard = Arc::new(shard);
                     sources.extend((0..shard.groups()).map(|group| Source::Group { shard: shard.clone(), group }));
                 }
-                Err(e) if folder => refused.push(e.into()),
+                Err(e) if folder => refused.push((file.display().to_string(), e.into())),
                 Err(e) => return Err(e.into()),
             }
         }
@@ -105,25 +106,31 @@ impl Records {
     }
 
     /// Reads every record, in parallel, and gives each to `judge` with the path its pictures
-    /// are named after (the file; `rec_000123` for a shard's row); the results in order, a
-    /// record that cannot be read as its error.
+    /// are named after (the file; `rec_000123` for a shard's row); the results in order, each
+    /// with the record's name (`FILE.parquet#rec_000123` for a shard's row), a record that
+    /// cannot be read as its error.
     pub fn judge_each<T: Send>(
         &self,
         opts: &ReadOptions,
         judge: impl Fn(Record, &Path) -> Result<T, CliError> + Sync,
-    ) -> Vec<Result<T, CliError>> {
-        let per_source: Vec<Vec<Result<T, CliError>>> = self
+    ) -> Vec<(String, Result<T, CliError>)> {
+        let per_source: Vec<Vec<(String, Result<T, CliError>)>> = self
             .sources
             .par_iter()
             .map(|source| match source {
-                Source::File(path) => vec![read_record(path, opts).map_err(CliError::from).and_then(|r| judge(r, path))],
+                Source::File(path) => {
+                    vec![(path.display().to_string(), read_record(path, opts).map_err(CliError::from).and_then(|r| judge(r, path)))]
+                }
                 Source::Group { shard, group } => match shard.read_group(*group, opts) {
-                    Err(e) => vec![Err(e.into())],
+                    Err(e) => vec![(shard.path().display().to_string(), Err(e.into()))],
                     Ok(rows) => rows
                         .into_par_iter()
-                        .map(|row| {
-                            let (record, labels) = row?;
-                            judge(record, Path::new(&format!("{}.parquet", labels.name)))
+                        .map(|row| match row {
+                            Err(e) => (shard.path().display().to_string(), Err(e.into())),
+                            Ok((record, labels)) => {
+                                let r = judge(record, Path::new(&format!("{}.parquet", labels.name)));
+                                (shard.row_name(&labels), r)
+                            }
                         })
                         .collect(),
                 },
@@ -140,10 +147,11 @@ impl Records {
         }
     }
 
-    /// Prints each refused entry as one error line; returns how many there were.
-    pub fn print_refused(&self) -> usize {
+    /// Prints each refused entry as one error line (and, with `json`, an `error` line on
+    /// stdout); returns how many there were.
+    pub fn print_refused(&self, command: &str, json: bool) -> usize {
         for r in &self.refused {
-            eprintln!("weldcheck: error: {r}");
+            crate::output::print_error(command, json, Some(&r.0), &r.1);
         }
         self.refused.len()
     }
