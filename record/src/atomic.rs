@@ -67,9 +67,10 @@ impl AtomicFile {
         let file = self.file.take().expect("an AtomicFile is committed once");
         let synced = file.sync_all();
         drop(file);
-        synced
-            .and_then(|()| fs::rename(&self.tmp, &self.path))
-            .map_err(|e| io_error(&self.path, e))?;
+        if let Err(e) = synced.and_then(|()| fs::rename(&self.tmp, &self.path)) {
+            let _ = fs::remove_file(&self.tmp);
+            return Err(io_error(&self.path, e));
+        }
         // Make the rename itself durable where the platform allows; failure here loses nothing.
         if let Ok(d) = fs::File::open(parent(&self.path)) {
             let _ = d.sync_all();
