@@ -135,6 +135,10 @@ fn a_damaged_shard_is_one_line_naming_the_file() {
     // In a folder with good records a damaged shard is one error line; the rest are judged.
     std::fs::copy(set.join("set.parquet"), bad.join("good.parquet")).unwrap();
     let r = weldcheck(&["detect", path_str(&bad), "--json"]).expect_code(2);
-    assert_eq!(r.stdout.lines().count(), 6, "{}", r.stdout);
+    // Six events, the damaged shard's error line, the summary (docs/output.md).
+    let kinds: Vec<String> = r.stdout.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["kind"].as_str().unwrap_or("").to_string()).collect();
+    assert_eq!(kinds.iter().filter(|k| *k == "event").count(), 6, "{}", r.stdout);
+    assert_eq!(kinds.iter().filter(|k| *k == "error").count(), 1, "{}", r.stdout);
+    assert_eq!(kinds.last().map(String::as_str), Some("summary"), "{}", r.stdout);
     assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
 }
