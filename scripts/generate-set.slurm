@@ -6,6 +6,7 @@
 #   sbatch --array=0-15 scripts/generate-set.slurm 192000 1 /scratch/$USER/sets/s1
 #
 # Arguments: COUNT (records in the whole set), SEED, OUT (a folder on a shared file system).
+# FORMAT=parquet in the environment makes one Parquet file per shard instead of a CSV per record.
 # The array's size is the shard count: --array=0-(N-1). Every shard is reproducible on its own:
 # a failed task can be resubmitted alone (sbatch --array=7 …) and makes the same bytes.
 #SBATCH --job-name=weldcheck-generate
@@ -26,4 +27,4 @@ weldcheck=${WELDCHECK:-target/release/weldcheck}
 
 # rayon uses the cores Slurm gave this task.
 export RAYON_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
-exec "$weldcheck" generate --count "$count" --seed "$seed" --out "$out" --shard "$shard/$shards"
+exec "$weldcheck" generate --count "$count" --seed "$seed" --out "$out" --shard "$shard/$shards" --format "${FORMAT:-csv}"
