@@ -186,18 +186,20 @@ pub fn make_record(seed: u64, index: u64, fast: bool, vary_system: bool, base: &
         load_factor: case.load_factor,
         sample_rate_hz: case.sample_rate_hz,
     };
+    // The header's labels are the Labels' own values: one source for the CSV and Parquet forms.
+    let l = &labels;
     rec.set_meta("label.set_seed", seed);
-    rec.set_meta("label.index", index);
-    rec.set_meta("label.class", &labels.class);
-    rec.set_meta("label.side", &labels.side);
-    rec.set_meta("label.left_delta_mm", case.delta_mm[0]);
-    rec.set_meta("label.right_delta_mm", case.delta_mm[1]);
-    rec.set_meta("label.left_lambda_m", case.lambda_m[0]);
-    rec.set_meta("label.right_lambda_m", case.lambda_m[1]);
-    rec.set_meta("label.noise_rms_mps2", case.noise_rms);
-    rec.set_meta("label.load_factor", case.load_factor);
-    rec.set_meta("label.max_force_left_kn", sim.summary.left.max_force_kn);
-    rec.set_meta("label.max_force_right_kn", sim.summary.right.max_force_kn);
+    rec.set_meta("label.index", l.index);
+    rec.set_meta("label.class", &l.class);
+    rec.set_meta("label.side", &l.side);
+    rec.set_meta("label.left_delta_mm", l.delta_mm[0]);
+    rec.set_meta("label.right_delta_mm", l.delta_mm[1]);
+    rec.set_meta("label.left_lambda_m", l.lambda_m[0]);
+    rec.set_meta("label.right_lambda_m", l.lambda_m[1]);
+    rec.set_meta("label.noise_rms_mps2", l.noise_rms_mps2);
+    rec.set_meta("label.load_factor", l.load_factor);
+    rec.set_meta("label.max_force_left_kn", l.max_force_kn[0]);
+    rec.set_meta("label.max_force_right_kn", l.max_force_kn[1]);
     Ok((rec, labels))
 }
 
