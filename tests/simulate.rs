@@ -126,7 +126,7 @@ fn runs_too_long_or_too_large_are_refused_in_one_line_within_2_s() {
     let prof = dir.path().join("wide.csv");
     std::fs::write(&prof, "-1e6,0\n0,0.3\n1e6,0\n").unwrap();
     let line = quick_refusal(&["simulate", "--profile", path_str(&prof)]);
-    assert!(line.contains("wide.csv") && line.contains("off the rail") && line.contains("-4.8 to 3.5 m"), "{line}");
+    assert!(line.contains("wide.csv") && line.contains("off the rail") && line.contains("-4.8 to 4 m"), "{line}");
 
     let line = quick_refusal(&["simulate", "--speed", "10", "--dt", "1e-8"]);
     assert!(line.contains("run refused") && line.contains("dof-steps") && line.contains("numerics.dt_s"), "{line}");

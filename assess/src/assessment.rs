@@ -11,7 +11,7 @@ use crate::estimator::AbaTable;
 use crate::calibration::WAVELENGTH_RATIO;
 use crate::root::BRACKET_KMH;
 use weldcheck_detect::error::Num;
-use weldcheck_detect::impact::window_peaks;
+use weldcheck_detect::impact::passage_peaks;
 use weldcheck_detect::verdict::RATE_TOLERANCE;
 use weldcheck_detect::{Class, DefectSide, Judgement, Model, Note, NoteCode, Verdict};
 use crate::relation::{ClassRelations, Relation, class_signs, run_rail};
@@ -229,8 +229,9 @@ fn list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ")
 }
 
-/// The force and allowable speed of a record the detector has judged: peaks read in the
-/// detector's impact window, the domain checked (`reasons`), then per side ABA → height →
+/// The force and allowable speed of a record the detector has judged: peaks read over the
+/// weld's passage as the calibration's runs read them (the impact window, extended to the
+/// runs' `end_after_weld_m` past the impact), the domain checked (`reasons`), then per side ABA → height →
 /// force → status → allowable speed.
 pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts: &AssessOptions) -> Result<RecordAssessment, AssessError> {
     let file = record.name();
@@ -240,7 +241,7 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         return Err(AssessError::Param { name: "force limit".into(), why: format!("{limit} kN: expected a positive number") });
     }
     let table = cal.table()?;
-    let peaks = window_peaks(record, &verdict.impact);
+    let peaks = passage_peaks(record, &verdict.impact, cal.solver.base.end_after_weld_m, speed);
     let mut notes = outside_coverage(record, &verdict, cal, speed);
     if limit != cal.force_limit_kn {
         notes.push(Note::new(
@@ -423,10 +424,14 @@ fn assess_side_by_class(
     let delta = readings.iter().map(|(w, r)| w * r.delta_mm).sum::<f64>().max(0.0);
     let force = readings.iter().map(|(w, r)| w * r.force_kn).sum::<f64>();
     let mut notes = vec![];
-    if readings.iter().any(|(_, r)| r.above) {
+    // The reading's weight carried by relations (the swept weld lengths and rates around this
+    // one) whose largest weld stays below this ABA.
+    let extrapolated: f64 = readings.iter().filter(|(_, r)| r.above).map(|(w, _)| w).sum();
+    if extrapolated > 0.0 {
+        let how = if extrapolated < 1.0 { format!("in {:.0} % of the reading (the swept weld lengths and sample rates it is read between)", 100.0 * extrapolated) } else { String::new() };
         notes.push(Note::new(
             NoteCode::HeightExtrapolated,
-            format!("{side} rail: ABA {aba:.0} m/s² is above the largest swept {} weld's at this speed: height and force extrapolated", class),
+            format!("{side} rail: ABA {aba:.0} m/s² is above the largest swept {class} weld's at this speed{}{how}: height and force extrapolated", if how.is_empty() { "" } else { " " }),
         ));
     }
     if !(delta <= MAX_WELD_MM) {

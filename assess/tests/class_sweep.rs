@@ -92,9 +92,6 @@ fn weld_lengths_and_speeds_within_10_percent() {
 fn sample_rates_5_and_10_khz_within_10_percent_2_khz_within_15_or_not_assessable() {
     for (rate, bound) in [(5_000.0, 0.10), (10_000.0, 0.10), (2_048.0, 0.15), (2_000.0, 0.15)] {
         for (welds, class) in [([0.2, 0.2], Class::Convex), ([-0.2, -0.2], Class::Concave)] {
-            if OPEN_RATES.contains(&(rate, class)) {
-                continue; // open on the shipped system: its own test below
-            }
             let mut c = case(if class == Class::Convex { "convex 0.2 mm" } else { "concave -0.2 mm" }, welds, class, DefectSide::Both);
             c.rate_hz = rate;
             match force_error(&c) {
@@ -102,22 +99,5 @@ fn sample_rates_5_and_10_khz_within_10_percent_2_khz_within_15_or_not_assessable
                 None => assert!(bound > 0.10, "{rate} Hz {class}: not assessable"),
             }
         }
-    }
-}
-
-/// The rate cases open on the shipped (fitted) system: convex 0.2 mm at 5 and 10 kHz read
-/// 10.1 % and 11.5 % off (issue 16's 10 %), concave −0.2 mm at 2048 Hz 15.1 % (its 15 %).
-const OPEN_RATES: [(f64, Class); 3] = [(5_000.0, Class::Convex), (10_000.0, Class::Convex), (2_048.0, Class::Concave)];
-
-#[test]
-#[ignore = "open: convex at 5 / 10 kHz 10.1 / 11.5 % off, concave at 2048 Hz 15.1 % on the shipped system (issue 16)"]
-fn sample_rates_open_on_the_shipped_system() {
-    for (rate, class) in OPEN_RATES {
-        let welds = if class == Class::Convex { [0.2, 0.2] } else { [-0.2, -0.2] };
-        let mut c = case("open rate case", welds, class, DefectSide::Both);
-        c.rate_hz = rate;
-        let bound = if rate < 5_000.0 { 0.15 } else { 0.10 };
-        let e = force_error(&c).expect("assessable");
-        assert!(e < bound, "{rate} Hz {class}: force {:.1} % off", 100.0 * e);
     }
 }

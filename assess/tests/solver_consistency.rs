@@ -25,11 +25,10 @@ fn record_of(delta_mm: f64, speed_kmh: f64) -> (weldcheck_record::Record, f64) {
     (rec, truth)
 }
 
-/// Open on the shipped (fitted) system: at 250 km/h the chain reads the force 14–19 % low
-/// (δ 0.15 mm: 93.3 kN against the solver's 115.1; 0.2 mm: 117.2 against 140.7), at 350 km/h
-/// within 2 %. A denser speed grid in the convex table does not change it; not yet found.
+/// At 250 km/h the wheel flies off these welds and lands about 0.45 m on: the chain must read
+/// the ABA over the whole passage, as the calibration's runs do, or it misses the landing's
+/// peak and the force comes out 14–19 % low.
 #[test]
-#[ignore = "open: at 250 km/h the force is read 14–19 % low on the shipped system (issue 16)"]
 fn estimates_match_the_solver() {
     let cal = shipped_calibration().unwrap();
     for delta in [0.15, 0.3] {

@@ -403,7 +403,22 @@ pub fn window_range(record: &Record, start_s: f64, end_s: f64) -> (usize, usize)
 /// Largest up and down ABA of each side inside the impact's window, [left, right]; a side
 /// without a channel is None. Raw ABA (not high-passed), as the assessment's master line uses.
 pub fn window_peaks(record: &Record, impact: &Impact) -> [Option<WindowPeaks>; 2] {
-    let (lo, hi) = window_range(record, impact.start_s, impact.end_s);
+    peaks_between(record, impact.start_s, impact.end_s)
+}
+
+/// Largest up and down ABA of each side over the weld's whole passage: from the impact
+/// window's start to `after_m` of track past the impact (at the record's speed `speed_kmh`),
+/// or the window's end if that is later. A wheel that flies off a weld lands again up to
+/// about half a metre on, and the landing is often the largest upward ABA; the solver's runs
+/// that calibrate the assessment end `after_m` past the weld for that reason.
+pub fn passage_peaks(record: &Record, impact: &Impact, after_m: f64, speed_kmh: f64) -> [Option<WindowPeaks>; 2] {
+    let end_s = impact.end_s.max(impact.time_s + after_m / (speed_kmh / 3.6));
+    peaks_between(record, impact.start_s, end_s)
+}
+
+/// Largest up and down ABA of each side over `start_s..=end_s` (clipped to the record).
+fn peaks_between(record: &Record, start_s: f64, end_s: f64) -> [Option<WindowPeaks>; 2] {
+    let (lo, hi) = window_range(record, start_s, end_s);
     Side::BOTH.map(|side| {
         record.aba(side).map(|x| {
             let w = &x[lo..hi.min(x.len())];

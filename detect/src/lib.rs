@@ -8,7 +8,7 @@ pub mod scan;
 pub mod signal;
 
 pub use error::DetectError;
-pub use impact::{Impact, ImpactOptions, WindowPeaks, find_impacts, window_peaks};
+pub use impact::{Impact, ImpactOptions, WindowPeaks, find_impacts, passage_peaks, window_peaks};
 pub mod features;
 
 pub use features::{Features, SCHEMA_VERSION, extract, extract_with, feature_names};

@@ -17,7 +17,7 @@ use linfa::traits::{Fit, Predict, PredictInplace};
 use ndarray::{Array1, Array2, ArrayBase, ArrayView1, ArrayView2, Data, Ix1, Ix2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use weldcheck_record::passed_message;
+use weldcheck_record::{excerpt, passed_message};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{DetectError, Num};
@@ -77,15 +77,6 @@ pub enum ModelError {
     Leaf { field: String, value: f32 },
     #[error("matched_filters.{0}")]
     Filters(#[from] FilterBankError),
-}
-
-/// At most 40 characters of a string read from a file, for an error message.
-fn excerpt(s: &str) -> String {
-    let mut e: String = s.chars().take(40).collect();
-    if e.len() < s.len() {
-        e.push('…');
-    }
-    e
 }
 
 /// One training example: a feature vector with its labels.

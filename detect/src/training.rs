@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::Deserialize;
-use weldcheck_record::{ReadOptions, Record, read_record};
+use weldcheck_record::{ReadOptions, Record, excerpt, read_record};
 use weldcheck_set::parquet::ShardReader;
 use weldcheck_set::{Found, SetInfo, ShardInfo, check_complete, read_set_info};
 
@@ -79,15 +79,6 @@ struct ManifestRow {
 /// The names of [`ManifestRow`]'s columns: the header must hold each.
 const MANIFEST_COLUMNS: [&str; 8] =
     ["file", "class", "side", "left_delta_mm", "right_delta_mm", "left_lambda_m", "right_lambda_m", "speed_kmh"];
-
-/// At most 40 characters of a field, for an error message.
-fn excerpt(s: &str) -> String {
-    let mut e: String = s.chars().take(40).collect();
-    if e.len() < s.len() {
-        e.push('…');
-    }
-    e
-}
 
 /// Reads one manifest: its shard identity (the `# key = value` lines before the header; None
 /// in an older weldcheck's manifest) and its rows, as CSV with a header naming the columns

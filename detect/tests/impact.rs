@@ -2,7 +2,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use weldcheck_detect::{ImpactOptions, find_impacts, window_peaks};
+use weldcheck_detect::{ImpactOptions, find_impacts, passage_peaks, window_peaks};
 use weldcheck_record::{ReadOptions, Record, Side, read_record};
 
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
@@ -104,6 +104,23 @@ fn window_peaks_read_raw_extremes() {
     assert_eq!(p[0].unwrap().max_up, 250.0);
     assert_eq!(p[0].unwrap().max_down, 180.0);
     assert!(p[1].is_none());
+}
+
+#[test]
+fn passage_peaks_reach_the_landing_past_the_window() {
+    let fs = 25_600.0;
+    let mut r = Record::new((0..2560).map(|i| i as f64 / fs).collect());
+    let mut x = vec![0.0; 2560];
+    x[1000] = 250.0;
+    x[1400] = 400.0; // 400 samples (15.6 ms) on: 0.52 m at 120 km/h, 1.04 m at 240
+    x[2500] = 999.0; // past the passage
+    r.aba_left = Some(x);
+    let imp = weldcheck_detect::Impact { time_s: r.time_s[1000], start_s: r.time_s[990], end_s: r.time_s[1100], position_m: None, side: None, score: 1.0 };
+    assert_eq!(window_peaks(&r, &imp)[0].unwrap().max_up, 250.0);
+    assert_eq!(passage_peaks(&r, &imp, 1.0, 120.0)[0].unwrap().max_up, 400.0);
+    assert_eq!(passage_peaks(&r, &imp, 1.0, 240.0)[0].unwrap().max_up, 250.0);
+    // Never shorter than the impact's own window.
+    assert_eq!(passage_peaks(&r, &imp, 0.0, 120.0)[0].unwrap().max_up, 250.0);
 }
 
 #[test]

@@ -47,7 +47,7 @@ fn cut(text: &str, max_chars: usize) -> (String, bool) {
 /// Input as quoted in a message, without quotes: at most [`EXCERPT_CHARS`] characters (see
 /// [`cut`]), ending in `…` and the full length when cut:
 /// `time_s,aba_left,xxxxxxxxxxxxxxxxxxxxxxxx… (5000016 bytes)`.
-pub(crate) fn excerpt(text: &str) -> String {
+pub fn excerpt(text: &str) -> String {
     excerpt_of(text, EXCERPT_CHARS)
 }
 

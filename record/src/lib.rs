@@ -64,7 +64,7 @@ mod write;
 
 pub use atomic::{AtomicFile, temp_target, write_atomic};
 pub use columns::record_from_columns;
-pub use error::{passed_message, Location, RecordError};
+pub use error::{excerpt, passed_message, Location, RecordError};
 pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
     MAX_SAMPLE_RATE_HZ, MAX_SPEED_KMH, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ,

@@ -30,7 +30,10 @@ pub struct RunParams {
     pub weld_position_m: f64,
     /// The wheel starts this far before the weld centre, m (1.8 m in the reference study).
     pub start_before_weld_m: f64,
-    /// The run ends this far after the weld centre, m.
+    /// The run ends this far after the weld centre, m. 1.0 m by default: a wheel that loses
+    /// contact on the weld lands again up to about 0.5 m after it on the shipped system at
+    /// 250–450 km/h, and that landing is often the pass's largest upward ABA; the pass must
+    /// hold it (a solver test checks that a longer pass changes no peak).
     pub end_after_weld_m: f64,
     pub vehicle: VehicleParams,
     pub track: TrackParams,
@@ -46,7 +49,7 @@ impl Default for RunParams {
             right: RailProfile::default(),
             weld_position_m: 0.0,
             start_before_weld_m: 1.8,
-            end_after_weld_m: 0.5,
+            end_after_weld_m: 1.0,
             vehicle: VehicleParams::default(),
             track: TrackParams::default(),
             contact: ContactParams::default(),
@@ -571,12 +574,12 @@ mod tests {
 
     #[test]
     fn profile_positions_stay_on_the_modelled_rail() {
-        // The default rail runs 1.8 + 3 m before the weld centre and 0.5 + 3 m after it.
+        // The default rail runs 1.8 + 3 m before the weld centre and 1.0 + 3 m after it.
         let mut p = RunParams::default();
         p.left.measured = Some(Profile { position_m: vec![-1e6, 0.0, 1e6], height_mm: vec![0.0, 0.3, 0.0] });
         let msg = p.clone().validate().unwrap_err().to_string();
-        assert!(msg.contains("left.measured") && msg.contains("-4.8 to 3.5 m"), "{msg}");
-        p.left.measured = Some(Profile { position_m: vec![-4.8, 0.0, 3.5], height_mm: vec![0.0, 0.3, 0.0] });
+        assert!(msg.contains("left.measured") && msg.contains("-4.8 to 4 m"), "{msg}");
+        p.left.measured = Some(Profile { position_m: vec![-4.8, 0.0, 4.0], height_mm: vec![0.0, 0.3, 0.0] });
         p.clone().validate().unwrap();
         // Roughness is read along the path only: bounded by the longest rail the ranges allow.
         p.right.roughness = Some(Profile { position_m: vec![-120.0, 120.0], height_mm: vec![0.0, 0.0] });

@@ -249,7 +249,7 @@ pub struct RunSummary {
 
 /// The stretch of wheel positions (m along the track) whose peaks are a weld's: from
 /// [`IMPACT_ZONE_M`] before the weld (the single pass's fine zone, where nothing of the weld is
-/// felt yet) to `end_after_weld_m` past its centre, where the single pass ends (0.5 m by
+/// felt yet) to `end_after_weld_m` past its centre, where the single pass ends (1.0 m by
 /// default: the impact, and the landing of a wheel that flew over the weld, are within it).
 pub fn weld_stretch(w: &Weld, end_after_weld_m: f64) -> (f64, f64) {
     (w.position_m - 0.5 * w.wavelength_m - IMPACT_ZONE_M, w.position_m + end_after_weld_m)

@@ -124,6 +124,30 @@ fn a_longer_track_changes_nothing_end_reflections_are_gone() {
     }
 }
 
+/// The pass holds the whole passage of the weld: a wheel that flies off the weld lands again
+/// later at higher speed, and the landing is often the pass's largest upward ABA. Doubling the
+/// distance run after the weld changes no peak, at the fastest speed users run with the
+/// largest weld, and at the baseline, where a pass ending 0.5 m after the weld cuts the
+/// landing off (its upward ABA falls by more than a fifth).
+#[test]
+fn a_longer_pass_after_the_weld_changes_no_peak() {
+    for (delta, speed) in [(0.5, 450.0), (-0.5, 450.0), (0.2, 300.0)] {
+        let base = run(welds(delta, delta, speed));
+        let mut p = welds(delta, delta, speed);
+        p.end_after_weld_m *= 2.0;
+        let long = run(p);
+        for (a, b) in peaks(&base).into_iter().zip(peaks(&long)) {
+            assert!(rel(a, b) < 0.002, "δ {delta} at {speed}: {a} vs {b}");
+        }
+    }
+    let base = run(welds(0.2, 0.2, 300.0));
+    let mut p = welds(0.2, 0.2, 300.0);
+    p.end_after_weld_m = 0.5;
+    let short = run(p);
+    assert!(base.summary.left.min_force_kn == 0.0, "the wheel loses contact on the baseline weld");
+    assert!(short.summary.left.max_up_aba < 0.8 * base.summary.left.max_up_aba, "{} vs {}", short.summary.left.max_up_aba, base.summary.left.max_up_aba);
+}
+
 #[test]
 fn rigid_wheelset_acceleration_is_the_force_balance() {
     let mut p = welds(0.2, 0.2, 300.0);
@@ -419,7 +443,7 @@ fn stiffening_the_elastic_wheelset_approaches_the_rigid_one() {
 /// within 25 %: an acceptance criterion this model does not meet yet (README, "Where it
 /// differs"). Run it with `cargo test -p weldcheck-solver -- --ignored`.
 #[test]
-#[ignore = "open: the baseline ABA is +37 % (up) / +87 % (down) above the study's"]
+#[ignore = "open: the baseline ABA is +20 % (up) / +64 % (down) above the study's"]
 fn reference_baseline_aba_within_25_percent() {
     let s = run(welds(0.2, 0.2, 300.0)).summary;
     assert!(rel(s.left.max_up_aba, 250.67) < 0.25, "max up ABA {} m/s²", s.left.max_up_aba);

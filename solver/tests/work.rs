@@ -37,11 +37,12 @@ fn work_scales_with_the_pass_and_the_step() {
     let mut p = RunParams::default();
     p.speed_kmh = 150.0;
     let slow = estimate(&p.validate().unwrap()).unwrap();
-    assert!((slow.steps / base.steps - 2.0).abs() < 1e-3, "{} vs {}", slow.steps, base.steps);
+    // Twice the pass time, within the rounding of each pass up to a whole output sample.
+    assert!((slow.steps / base.steps - 2.0).abs() <= 2.0 / base.outputs, "{} vs {}", slow.steps, base.steps);
     let mut p = RunParams::default();
     p.numerics.dt_s = Some(base.step_s / 4.0);
     let fine = estimate(&p.validate().unwrap()).unwrap();
-    assert!(fine.step_from_dt && (fine.steps / base.steps - 4.0).abs() < 1e-3);
+    assert!(fine.step_from_dt && (fine.steps / base.steps - 4.0).abs() < 1e-3, "{} vs {}", fine.steps, base.steps);
     assert!(fine.memory_bytes() > base.memory_bytes());
 }
 

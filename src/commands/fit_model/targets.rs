@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
+use weldcheck_record::excerpt;
 use weldcheck_solver::{RunParams, SideSummary, Summary};
 
 use super::error::FitError;
@@ -159,17 +160,17 @@ impl Targets {
                 let text = field(i);
                 match text.parse::<f64>() {
                     Ok(x) if x.is_finite() => Ok(x),
-                    _ => Err(line_err(line, format!("{}: expected a finite number, found `{}`", header[i], clip(text)))),
+                    _ => Err(line_err(line, format!("{}: expected a finite number, found `{}`", header[i], excerpt(text)))),
                 }
             };
             let case = Case { speed_kmh: number(at[0])?, left_weld_mm: number(at[1])?, right_weld_mm: number(at[2])?, wavelength_m: number(at[3])? };
             let side = match field(at[4]) {
                 "left" => Side::Left,
                 "right" => Side::Right,
-                other => return Err(line_err(line, format!("side: expected left or right, found `{}`", clip(other)))),
+                other => return Err(line_err(line, format!("side: expected left or right, found `{}`", excerpt(other)))),
             };
             let quantity = Quantity::parse(field(at[5])).ok_or_else(|| {
-                line_err(line, format!("quantity: expected max_force_kn, max_up_aba or max_down_aba, found `{}`", clip(field(at[5]))))
+                line_err(line, format!("quantity: expected max_force_kn, max_up_aba or max_down_aba, found `{}`", excerpt(field(at[5]))))
             })?;
             let value = number(at[6])?;
             if value <= 0.0 {
@@ -200,15 +201,6 @@ impl Targets {
         }
         Ok(targets)
     }
-}
-
-/// At most 40 characters of the input, as the record readers quote it.
-fn clip(s: &str) -> String {
-    let mut out: String = s.chars().take(40).collect();
-    if s.chars().count() > 40 {
-        out.push('…');
-    }
-    out
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> FitError {
