@@ -79,10 +79,10 @@ fn long_welds_and_67_kmh_are_inside_the_calibration_within_10_percent() {
     }
 }
 
-/// Open (issue 16) on the shipped system: the 10 kHz record's force is 10.9 % off through the
-/// classifier (the 5 kHz one within 10 %).
+/// Through the classifier, at the rates of common loggers. (The 10 kHz record read 10.9 % off
+/// while the assessment read the ABA in the 10 ms impact window only, before the wheel's
+/// landing 0.45 m past the weld.)
 #[test]
-#[ignore = "open: 10 kHz convex 0.2 mm force 10.9 % off on the shipped system (issue 16)"]
 fn records_at_5_and_10_khz_within_10_percent_and_2_khz_within_15_or_not_assessable() {
     let dir = scratch();
     for rate in ["5000", "10000"] {
@@ -111,11 +111,12 @@ fn records_at_5_and_10_khz_within_10_percent_and_2_khz_within_15_or_not_assessab
 /// (a one-sided weld as concave on both rails, a −0.3 mm dip as convex, the convex rail of a
 /// mixed pair as the other, a λ 0.05 m bump as concave), so the force is read with the wrong
 /// relation. With the true class the calibration is within 10 % (assess/tests/class_sweep.rs);
-/// this passes once the classifier is retrained on clean records (issue 16 item 4). Retrained
-/// (the second draws), it names every class here right, but the one-sided −0.3 mm dip's force
-/// is 16.6 % off through the one-sided-concave relation (R² 0.75–0.92): still open.
+/// this passes since the classifier was retrained on clean records (issue 16 item 4). The
+/// one-sided −0.3 mm dip is read with λ 0.075 m, between the 0.05 and 0.1 m relations; at
+/// 0.05 m its ABA is above the largest swept weld's, where the ABA saturates in depth, and the
+/// force is extrapolated along the relation's master line (it was 16.6 % off along the
+/// saturated last segment).
 #[test]
-#[ignore = "open: one-sided concave −0.3 mm force 16.6 % off through the classifier (issue 16)"]
 fn one_sided_mixed_deep_concave_and_short_welds_through_the_classifier() {
     let dir = scratch();
     for (name, flags, welds) in [

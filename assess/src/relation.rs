@@ -248,6 +248,16 @@ fn bracket(axis: &[f64], x: f64) -> (usize, usize, f64) {
     (j, j + 1, (x - axis[j]) / (axis[j + 1] - axis[j]))
 }
 
+/// The least-squares slope of force against ABA through a relation's (δ, ABA, force) nodes at
+/// one speed, kN per m/s² (0 when the ABA does not vary).
+fn master_slope(nodes: &[(f64, f64, f64)]) -> f64 {
+    let n = nodes.len() as f64;
+    let (ma, mf) = (nodes.iter().map(|x| x.1).sum::<f64>() / n, nodes.iter().map(|x| x.2).sum::<f64>() / n);
+    let sxx: f64 = nodes.iter().map(|x| (x.1 - ma).powi(2)).sum();
+    let sxy: f64 = nodes.iter().map(|x| (x.1 - ma) * (x.2 - mf)).sum();
+    if sxx > 0.0 { sxy / sxx } else { 0.0 }
+}
+
 impl Relation {
     /// Weld height and force at max upward ABA `aba` and speed v (speeds held at the swept
     /// ends): the ABA against δ at v is inverted piecewise linearly, the largest δ taken where
@@ -272,8 +282,17 @@ impl Relation {
             let (d, f) = lerp(first, second, t_of(first, second));
             Reading { delta_mm: d.max(0.0), force_kn: f, below: true, above: false }
         } else {
-            let (d, f) = lerp(below_top, top, t_of(below_top, top));
-            Reading { delta_mm: d, force_kn: f, below: false, above: true }
+            // Above the largest swept weld. Where the ABA saturates in δ (a short sunk weld the
+            // wheel flies over, whatever its depth) the last segment is near vertical and
+            // extrapolating along it runs the force away; the force is extrapolated instead
+            // along the master line of this relation's own nodes at this speed (force linear
+            // in ABA, the study's finding), and the height is the one whose force, continued
+            // along the last segment in δ, is that force.
+            let k = master_slope(&nodes).max(0.0);
+            let force = top.2 + k * (aba - top.1);
+            let df = top.2 - below_top.2;
+            let d = if df > 0.0 { top.0 + (force - top.2) / df * (top.0 - below_top.0) } else { top.0 };
+            Reading { delta_mm: d, force_kn: force, below: false, above: true }
         }
     }
 
@@ -429,6 +448,27 @@ mod tests {
         assert_eq!(rel.speed_reaching(0.3, 130.0, 0.0), Some(0.0));
         assert!((rel.delta_for_force(130.0, 100.0) - 0.25).abs() < 1e-12);
         assert_eq!(rel.speed_reaching(0.1, 500.0, 0.0), None);
+    }
+
+    #[test]
+    fn above_the_largest_weld_the_force_follows_the_master_line_not_a_saturated_segment() {
+        // The ABA saturates over the last two heights (a short sunk weld flown over).
+        let rel = Relation {
+            deltas: vec![0.1, 0.2, 0.3],
+            speeds: vec![300.0],
+            aba: vec![vec![100.0], vec![190.0], vec![200.0]],
+            force: vec![vec![70.0], vec![80.0], vec![85.0]],
+        };
+        let r = rel.read(240.0, 300.0);
+        assert!(r.above);
+        // The slope of the nodes' least-squares line of force on ABA, kN/(m/s²).
+        let k = (((100.0 - 163.333f64) * (70.0 - 78.333)) + ((190.0 - 163.333) * (80.0 - 78.333)) + ((200.0 - 163.333) * (85.0 - 78.333)))
+            / ((100.0 - 163.333f64).powi(2) + (190.0 - 163.333f64).powi(2) + (200.0 - 163.333f64).powi(2));
+        assert!((r.force_kn - (85.0 + k * 40.0)).abs() < 1e-2, "{r:?}");
+        // Along the last segment it would have been 85 + 40·(5/10) = 105 kN.
+        assert!(r.force_kn < 95.0);
+        // The height whose force, continued along the last segment (50 kN/mm), is that force.
+        assert!((r.delta_mm - (0.3 + (r.force_kn - 85.0) / 50.0)).abs() < 1e-9, "{r:?}");
     }
 
     #[test]
