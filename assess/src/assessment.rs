@@ -4,6 +4,7 @@
 
 use serde::Serialize;
 use weldcheck_record::{Record, Side};
+use weldcheck_solver::params::GRAVITY;
 
 use crate::calibration::Calibration;
 use crate::error::AssessError;
@@ -21,6 +22,69 @@ use crate::relation::{ClassRelations, Relation, class_signs, run_rail};
 pub struct AssessOptions {
     /// Force limit, kN; `None`: the calibration's.
     pub force_limit_kn: Option<f64>,
+    /// Static vertical load of one wheel of the vehicle that made the record, kN; `None`: the
+    /// record's `wheel_load_kn` header, else the calibration's vehicle (see [`wheel_load`]).
+    pub wheel_load_kn: Option<f64>,
+}
+
+/// Where the static wheel load an assessment used came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WheelLoadSource {
+    /// Given by the caller (`--wheel-load`).
+    Option,
+    /// The record's `wheel_load_kn` header.
+    Record,
+    /// Not given: the calibration's own vehicle.
+    Calibration,
+}
+
+/// The static wheel load a record is assessed at, and the calibration's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelLoad {
+    pub kn: f64,
+    pub source: WheelLoadSource,
+    /// The calibration vehicle's static wheel load, kN: (sprung + wheelset mass)·g/2.
+    pub calibration_kn: f64,
+}
+
+/// The header key of a record's static wheel load, kN.
+pub const WHEEL_LOAD_KEY: &str = "wheel_load_kn";
+
+/// The record's static wheel load: `opts.wheel_load_kn`, else its `wheel_load_kn` header, else
+/// the calibration's vehicle's. An input error when given and not a positive number.
+///
+/// The force is read off the calibration's runs, made at its vehicle's load. The dynamic part
+/// of the peak force, F_max − P, and the ABA hardly move with the static load P (the solver:
+/// sprung mass ×0.7 to ×2, P 33–84 kN, moves F_max − P by under 3 % and the upward ABA by a few
+/// percent where the wheel stays in contact), so a record at another load is read as the
+/// calibration's force plus the difference in static load (`assess/tests/wheel_load.rs`).
+pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> Result<WheelLoad, AssessError> {
+    let v = &cal.solver.base.vehicle;
+    let calibration_kn = (v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3;
+    let file = record.name();
+    let (kn, source) = match (opts.wheel_load_kn, record.meta(WHEEL_LOAD_KEY)) {
+        (Some(p), _) => (p, WheelLoadSource::Option),
+        (None, Some(text)) => {
+            let p = text.trim().parse::<f64>().map_err(|_| AssessError::Input { file: file.clone(), why: format!("header {WHEEL_LOAD_KEY} = {}: expected a number of kN", weldcheck_record::excerpt(text)) })?;
+            (p, WheelLoadSource::Record)
+        }
+        (None, None) => (calibration_kn, WheelLoadSource::Calibration),
+    };
+    if !(kn.is_finite() && kn > 0.0) {
+        let what = if source == WheelLoadSource::Option { "the wheel load".to_string() } else { format!("header {WHEEL_LOAD_KEY}") };
+        return Err(AssessError::Input { file, why: format!("{what} {kn}: expected a positive number of kN") });
+    }
+    Ok(WheelLoad { kn, source, calibration_kn })
+}
+
+/// The static wheel loads the additive rule of [`wheel_load`] is checked over, kN: the
+/// calibration vehicle's with its sprung mass scaled by the training draws' load factors.
+pub fn validated_wheel_loads_kn(cal: &Calibration) -> (f64, f64) {
+    let v = &cal.solver.base.vehicle;
+    let (lo, hi) = weldcheck_detect::synth::LOAD_FACTOR_RANGE;
+    let p = |f: f64| (f * v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3;
+    (p(lo), p(hi))
 }
 
 /// The largest weld height the calibration's relations are carried to, mm: the solver's weld
@@ -121,6 +185,9 @@ pub struct RecordAssessment {
     pub file: String,
     pub speed_kmh: f64,
     pub force_limit_kn: f64,
+    /// The static wheel load the record was assessed at, kN, and where it came from.
+    pub wheel_load_kn: f64,
+    pub wheel_load_source: WheelLoadSource,
     /// `exceeds` when a side inside the domain exceeds; else `not-assessable` when the record
     /// or a side is outside it; else `ok`.
     pub status: Status,
@@ -241,8 +308,23 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         return Err(AssessError::Param { name: "force limit".into(), why: format!("{limit} kN: expected a positive number") });
     }
     let table = cal.table()?;
+    let load = wheel_load(record, cal, opts)?;
+    let shift_kn = load.kn - load.calibration_kn;
+    if shift_kn != 0.0 && cal.class_relations().is_none() {
+        return Err(AssessError::Param {
+            name: "wheel load".into(),
+            why: format!("{} kN differs from the calibration's {:.1} kN, and the calibration file has no class sweep to read it on: remake it with `weldcheck calibrate`", load.kn, load.calibration_kn),
+        });
+    }
     let peaks = passage_peaks(record, &verdict.impact, cal.solver.base.end_after_weld_m, speed);
     let mut notes = outside_coverage(record, &verdict, cal, speed);
+    let (p_lo, p_hi) = validated_wheel_loads_kn(cal);
+    if load.kn < p_lo || load.kn > p_hi {
+        notes.push(Note::new(
+            NoteCode::WheelLoadOutsideValidated,
+            format!("static wheel load {} kN is outside the {p_lo:.1}–{p_hi:.1} kN over which the force's shift with load is checked on the solver", load.kn),
+        ));
+    }
     if limit != cal.force_limit_kn {
         notes.push(Note::new(
             NoteCode::ForceLimitDiffers,
@@ -260,7 +342,7 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
                 Err(OutOfDomain::Speed { speed_kmh: speed, top: BRACKET_KMH.1 })
             } else if let Some(rels) = cal.class_relations() {
                 let fs = record.sample_rate_hz();
-                assess_side_by_class(&ClassSide { rail: k, name, verdict: &verdict, rate_hz: fs }, p.max_up, speed, limit, cal, &rels)
+                assess_side_by_class(&ClassSide { rail: k, name, verdict: &verdict, rate_hz: fs, shift_kn }, p.max_up, speed, limit, cal, &rels)
             } else {
                 assess_side(p.max_up, speed, limit, cal, &table, name)
             };
@@ -302,6 +384,8 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         file,
         speed_kmh: speed,
         force_limit_kn: limit,
+        wheel_load_kn: load.kn,
+        wheel_load_source: load.source,
         status,
         reasons,
         allowable_speed_kmh: allowable,
@@ -321,6 +405,8 @@ struct ClassSide<'a> {
     name: &'static str,
     verdict: &'a Verdict,
     rate_hz: f64,
+    /// The record's static wheel load less the calibration's, kN: added to the force read.
+    shift_kn: f64,
 }
 
 /// One side's reading: its ABA peak (m/s²), the force estimated from it and its interval's upper
@@ -422,7 +508,9 @@ fn assess_side_by_class(
     let blend = |f: &dyn Fn(&Relation) -> f64| used.iter().map(|(w, r)| w * f(r)).sum::<f64>();
     let readings: Vec<(f64, crate::relation::Reading)> = used.iter().map(|(w, r)| (*w, r.read(aba, speed))).collect();
     let delta = readings.iter().map(|(w, r)| w * r.delta_mm).sum::<f64>().max(0.0);
-    let force = readings.iter().map(|(w, r)| w * r.force_kn).sum::<f64>();
+    // The calibration's force at its own load, moved by the difference in static load.
+    let shift = at.shift_kn;
+    let force = readings.iter().map(|(w, r)| w * r.force_kn).sum::<f64>() + shift;
     let mut notes = vec![];
     // The reading's weight carried by relations (the swept weld lengths and rates around this
     // one) whose largest weld stays below this ABA.
@@ -450,8 +538,8 @@ fn assess_side_by_class(
         return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
     }
     let interval = ((force - half).max(0.0), force + half);
-    let d_lo = blend(&|r| r.delta_for_force(interval.0, speed));
-    let d_hi = blend(&|r| r.delta_for_force(interval.1, speed));
+    let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
+    let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest { aba: blend(&|r| r.smallest_weld_aba(speed)), delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") };
     let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit }, &smallest, &mut notes);
     // Allowable speed: where the relation's force at this height (with the interval's
@@ -462,7 +550,7 @@ fn assess_side_by_class(
         used.iter()
             .zip(&readings)
             .map(|((w, r), (_, rd))| {
-                w * r.speed_reaching(rd.delta_mm, limit, margin).unwrap_or_else(|| {
+                w * r.speed_reaching(rd.delta_mm, limit, margin + shift).unwrap_or_else(|| {
                     capped.set(true);
                     top
                 })
@@ -477,7 +565,7 @@ fn assess_side_by_class(
     }
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
     let recommendation = recommend(status, a_int.0, rels.def.speeds_kmh[0]);
-    let master_line_force_kn = cal.master_line.line().predict(aba);
+    let master_line_force_kn = cal.master_line.line().predict(aba) + shift;
     for (quantity, value) in [
         ("the allowable speed", allowable),
         ("the allowable speed interval's lower end", a_int.0),

@@ -66,6 +66,9 @@ pub enum NoteCode {
     HeightOutsideLaw,
     /// The allowable speed is above the solver's validated range and reported capped.
     AllowableSpeedCapped,
+    /// The static wheel load is outside the loads over which the force's shift with load is
+    /// checked: not assessable.
+    WheelLoadOutsideValidated,
 }
 
 /// The code as the output contract spells it, e.g. `speed-unknown`.

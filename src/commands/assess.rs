@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use weldcheck_assess::assessment::Status;
+use weldcheck_assess::assessment::{Status, WheelLoadSource};
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, shipped_calibration};
 use weldcheck_detect::Model;
 use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
@@ -46,6 +46,12 @@ pub struct Args {
     /// Vertical force limit, kN (default: the calibration's, 170).
     #[arg(long, value_name = "KN")]
     pub force_limit: Option<f64>,
+    /// Static vertical load of one wheel of the recording vehicle, kN (default: the record's
+    /// `wheel_load_kn` header, else the calibration's vehicle, 45.0 kN). The force is the
+    /// calibration's plus the difference in static load; checked on the solver over 33–84 kN,
+    /// outside that the record is not assessable.
+    #[arg(long, value_name = "KN")]
+    pub wheel_load: Option<f64>,
     /// One JSON line per weld event (`file`, `event`, `time_s`, `position_m`, the assessment),
     /// in order along each record, and a summary line for a folder (docs/output.md, schema 1).
     #[arg(long)]
@@ -103,7 +109,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         None => shipped_calibration(),
     }?;
     let read = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, max_bytes: None };
-    let opts = AssessOptions { force_limit_kn: args.force_limit };
+    if let Some(p) = args.wheel_load {
+        if !(p.is_finite() && p > 0.0) {
+            return Err(CliError::Usage(format!("--wheel-load {p}: expected a positive number of kN")));
+        }
+    }
+    let opts = AssessOptions { force_limit_kn: args.force_limit, wheel_load_kn: args.wheel_load };
     let model = load_model(args.model.as_deref())?;
     let mut records = Records::list(&args.path)?;
     records.stream = args.stream;
@@ -280,8 +291,13 @@ fn print_text(file: &str, events: &[Assessed], order: Order) {
     };
     let n = events.len();
     let first = &events[0].assessment;
+    let load = match first.wheel_load_source {
+        WheelLoadSource::Calibration => String::new(),
+        WheelLoadSource::Option => format!(", wheel load {:.1} kN (--wheel-load)", first.wheel_load_kn),
+        WheelLoadSource::Record => format!(", wheel load {:.1} kN (the record's)", first.wheel_load_kn),
+    };
     println!(
-        "{file} at {} km/h: {n} weld event{}{}",
+        "{file} at {} km/h{load}: {n} weld event{}{}",
         first.speed_kmh,
         if n == 1 { "" } else { "s" },
         if order == Order::Worst && n > 1 { ", worst first" } else { "" }
