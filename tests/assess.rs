@@ -108,3 +108,30 @@ fn out_of_range_calibration_values_and_speeds_are_refused_naming_them() {
     assert!(v["left"]["max_force_kn"].is_null(), "{v}");
     assert!(v["left"]["notes"][0]["message"].as_str().unwrap().contains("validated to 500 km/h"), "{v}");
 }
+
+#[test]
+fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
+    let first = |run: crate::util::Run| serde_json::from_str::<serde_json::Value>(run.stdout.lines().next().unwrap()).unwrap();
+    let base = first(weldcheck(&["assess", EXAMPLE, "--json"]).expect_code(1));
+    assert_eq!(base["wheel_load_source"], "calibration", "{base}");
+    let p0 = base["wheel_load_kn"].as_f64().unwrap();
+    let heavy = first(weldcheck(&["assess", EXAMPLE, "--json", "--wheel-load", "70"]).expect_code(1));
+    assert_eq!((&heavy["wheel_load_kn"], &heavy["wheel_load_source"]), (&serde_json::json!(70.0), &serde_json::json!("option")));
+    let (f0, f1) = (base["left"]["max_force_kn"].as_f64().unwrap(), heavy["left"]["max_force_kn"].as_f64().unwrap());
+    assert!((f1 - f0 - (70.0 - p0)).abs() < 1e-6, "{f0} → {f1}");
+    // The same load from the record's header.
+    let dir = scratch();
+    let rec = dir.path().join("heavy.csv");
+    let text = std::fs::read_to_string(EXAMPLE).unwrap().replacen("# speed_kmh = 300\n", "# speed_kmh = 300\n# wheel_load_kn = 70\n", 1);
+    std::fs::write(&rec, text).unwrap();
+    let from_header = first(weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(1));
+    assert_eq!(from_header["wheel_load_source"], "record");
+    assert_eq!(from_header["left"]["max_force_kn"], heavy["left"]["max_force_kn"]);
+    // Outside the checked loads: not assessable, with its reason.
+    let out = first(weldcheck(&["assess", EXAMPLE, "--json", "--wheel-load", "150"]).expect_code(3));
+    assert!(out["reasons"].as_array().unwrap().contains(&serde_json::json!("wheel-load-outside-validated")), "{out}");
+    for bad in ["-3", "0", "NaN"] {
+        let run = weldcheck(&["assess", EXAMPLE, "--wheel-load", bad]).expect_code(2);
+        assert!(run.stderr.contains("--wheel-load") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
+    }
+}
