@@ -1,5 +1,5 @@
 //! The standard pass: the reference baseline (both rails +0.2 mm, λ = 0.1 m, 300 km/h), from
-//! 1.8 m before the weld to 0.5 m after it, at the default numerics (which pass the 1 %
+//! 1.8 m before the weld to 1.0 m after it, at the default numerics (which pass the 1 %
 //! convergence tests), elastic and rigid wheelset on the shipped system (the rail head on its
 //! web and the contact-patch filter on), and the elastic one on the earlier beam model
 //! (data/synthetic/systems/beam_model_v1.toml: both off, Zhai's worn-type G, 100 kg boxes,
