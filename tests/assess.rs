@@ -135,3 +135,14 @@ fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
         assert!(run.stderr.contains("--wheel-load") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
     }
 }
+
+#[test]
+fn calibrate_refuses_a_bad_system_file_before_any_run() {
+    let dir = scratch();
+    let cfg = dir.path().join("system.toml");
+    std::fs::write(&cfg, "[vehicle]\nsprung_mass_kg = -5\n").unwrap();
+    let out = dir.path().join("cal.json");
+    let run = weldcheck(&["calibrate", "--config", path_str(&cfg), "--out", path_str(&out)]).expect_code(2);
+    assert!(run.stderr.contains("system.toml") && run.stderr.contains("vehicle.sprung_mass_kg") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
+    assert!(!out.exists(), "nothing written");
+}

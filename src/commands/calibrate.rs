@@ -24,6 +24,12 @@ pub struct Args {
     /// comparison, the critical-speed curve beside the study's law) as a PNG.
     #[arg(long, value_name = "FILE.png")]
     pub png: Option<PathBuf>,
+    /// The system to calibrate: a parameter file (TOML, or JSON by a .json extension, as for
+    /// `simulate --config`; `simulate --print-config` writes a starting point) with your
+    /// vehicle and track. The sweeps set the welds and speeds; everything else is the file's.
+    /// Default: the shipped system.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -34,7 +40,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if let Some(png) = &args.png {
         crate::report::check_png_file(png, "--png")?;
     }
-    let opts = CalibrateOptions { force_limit_kn: args.force_limit, ..CalibrateOptions::default() };
+    let base = match &args.config {
+        Some(path) => crate::commands::simulate::read_valid_config(path)?,
+        None => weldcheck_solver::RunParams::default(),
+    };
+    let opts = CalibrateOptions { force_limit_kn: args.force_limit, base, ..CalibrateOptions::default() };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;

@@ -358,12 +358,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
 /// reference system.
 fn base_params(args: &Args) -> Result<RunParams, CliError> {
     match &args.config {
-        Some(path) => {
-            let base = crate::commands::simulate::read_config(path)?;
-            // A bad file fails here, once, naming its parameter, before any record is made.
-            base.clone().validate().map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
-            Ok(base)
-        }
+        Some(path) => crate::commands::simulate::read_valid_config(path),
         None => Ok(RunParams::default()),
     }
 }

@@ -355,6 +355,14 @@ fn whole_run(args: &Args, base: RunParams, config: run::RunConfig) -> Result<Exi
     Ok(ExitCode::SUCCESS)
 }
 
+/// A parameter file read and checked once, before anything is made from it: a bad file fails
+/// here, naming its parameter.
+pub fn read_valid_config(path: &Path) -> Result<RunParams, CliError> {
+    let base = read_config(path)?;
+    base.clone().validate().map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+    Ok(base)
+}
+
 /// A whole parameter file: JSON by its extension, else TOML.
 pub fn read_config(path: &Path) -> Result<RunParams, CliError> {
     let text = std::fs::read_to_string(path).map_err(CliError::io(path, "cannot read"))?;
