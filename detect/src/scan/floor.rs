@@ -4,10 +4,11 @@
 //!
 //! An impact's ring-down lasts well under a metre of track, and welds lie at least 25 m apart
 //! (the shortest rail strings), so over the [`FLOOR_SPAN_M`] around a block nearly all blocks
-//! are quiet: the median of their levels is the floor, and the median and robust spread
-//! (1.4826·MAD) of their peaks say how high quiet track reaches. A block's threshold is that
-//! median peak plus `threshold_sigmas` spreads: set by the roughness and noise of the stretch
-//! itself, not raised by the impacts in it.
+//! are quiet: the median of their levels is the floor, and the median and robust spread of
+//! their peaks say how high quiet track reaches. A block's threshold is that median peak plus
+//! `threshold_sigmas` spreads: set by the roughness and noise of the stretch itself, not
+//! raised by the impacts in it — also where the span is a short record crowded with welds and
+//! most of its blocks ring ([`quiet_threshold`] first sets the loud blocks aside).
 
 use crate::signal::median;
 
@@ -83,22 +84,55 @@ impl Blocks {
     }
 }
 
-/// The threshold `sigmas` spreads above the quiet blocks' median peak, both read from the
-/// lower half of the span's peaks only: the quartile q₂₅ and the median q₅₀ give the quiet
-/// spread σ = (q₅₀ − q₂₅)/0.6745 and the quiet median q₂₅ + 0.6745σ (Gaussian quantiles). So
-/// the events — loud blocks, the upper tail — do not raise it while they are fewer than half
-/// the span's blocks (a short record crowded with welds: three in 9 m), and on a quiet span it
-/// is the median plus `sigmas` standard deviations.
+/// The threshold `sigmas` spreads above the quiet blocks' median peak, read in two steps so
+/// that the loud blocks do not raise it even when they are most of a short span.
+///
+/// The quiet level and spread come from Gaussian quantiles of the sorted peaks: between the
+/// quantiles p₁ < p₂ lie (z(p₂) − z(p₁)) standard deviations, and q(p₂) lies z(p₂) of them
+/// from the median. Loud blocks (the impacts' ring-down) are the upper tail, so a pair of
+/// lower quantiles reads quiet blocks only while the loud ones are fewer than 1 − p₂ of the
+/// span: the pair (q₂₅, q₅₀) while they are under half of it. A long span has at most a
+/// few percent loud blocks (welds lie 25 m or more apart), but a short record crowded with
+/// welds does not: four 2.8 m clips joined, a weld every 2.8 m each ringing about 1.2 m, are
+/// 23 blocks of which 13 are loud, and the median peak is an impact's.
+///
+/// 1. **Which blocks are quiet**: from the pair (q₁₀, q₂₅), which reads quiet blocks while the
+///    loud ones are under three quarters of the span, σ₁ = (q₂₅ − q₁₀)/(z₇₅ − z₉₀) and the
+///    median q₂₅ + z₇₅σ₁ give a first threshold `sigmas` σ₁ above it; the blocks below it
+///    are the quiet ones. This pair is not used for the threshold itself: from a quarter of
+///    the blocks it scatters more than the median does, and it reads the lower tail of the
+///    peaks, where a block's largest value (skewed to the right) is compressed.
+/// 2. **The threshold**: the pair (q₂₅, q₅₀) of the quiet blocks alone, σ = (q₅₀ − q₂₅)/z₇₅
+///    and the median q₂₅ + z₇₅σ, the threshold `sigmas` σ above it. On a long quiet span the
+///    first step sets aside only the few loud blocks, so this is the pair of all the span's
+///    peaks as before, less their loud upper tail.
+///
+/// z₇₅ = 0.6745 and z₉₀ = 1.2816 are the standard normal's 75 % and 90 % quantiles. On a quiet
+/// span it is the median plus `sigmas` standard deviations.
 pub fn quiet_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
     if peaks.is_empty() {
         return f64::NAN;
     }
     peaks.sort_unstable_by(f64::total_cmp);
-    let q = |p: f64| peaks[((peaks.len() - 1) as f64 * p).round() as usize];
-    let (q25, q50) = (q(0.25), q(0.5));
-    const Z25: f64 = 0.6745;
-    let sigma = (q50 - q25) / Z25;
-    q25 + (Z25 + sigmas) * sigma
+    // The first step: the quiet blocks are a prefix of the sorted peaks.
+    let (q10, q25) = (quantile(&peaks, 0.10), quantile(&peaks, 0.25));
+    let sigma_1 = (q25 - q10) / (Z90 - Z75);
+    let first = q25 + (Z75 + sigmas) * sigma_1;
+    let quiet = &peaks[..peaks.partition_point(|&p| p <= first).max(1)];
+    // The second: the threshold from the quiet blocks' quartile and median.
+    let (q25, q50) = (quantile(quiet, 0.25), quantile(quiet, 0.5));
+    let sigma = (q50 - q25) / Z75;
+    q25 + (Z75 + sigmas) * sigma
+}
+
+/// The standard normal's 75 % quantile.
+const Z75: f64 = 0.6745;
+/// The standard normal's 90 % quantile.
+const Z90: f64 = 1.2816;
+
+/// The `p` quantile of `sorted` (not empty): its element nearest rank `(n − 1)·p`.
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
 #[cfg(test)]
@@ -122,5 +156,57 @@ mod tests {
         assert!((near / far - 1.0).abs() < 0.05, "{near} {far}");
         assert!(far > 1.0 && far < 2.0, "{far}");
         assert!((b.floor[0][80] - 1.0).abs() < 0.1);
+    }
+
+    /// The quiet spans' pair (q₂₅, q₅₀) of all the peaks, as the threshold read before the
+    /// loud blocks were set aside.
+    fn all_peaks_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
+        peaks.sort_unstable_by(f64::total_cmp);
+        let (q25, q50) = (quantile(&peaks, 0.25), quantile(&peaks, 0.5));
+        q25 + (Z75 + sigmas) * (q50 - q25) / Z75
+    }
+
+    #[test]
+    fn a_quiet_span_keeps_its_threshold_and_loud_blocks_do_not_raise_it() {
+        // 100 quiet peaks of 1 ± 0.1: every one is quiet, the threshold is the pair of all.
+        let quiet: Vec<f64> = (0..100).map(|i| 1.0 + 0.1 * (i as f64 * 1.7).sin()).collect();
+        let t = quiet_threshold(quiet.clone(), 6.0);
+        assert_eq!(t, all_peaks_threshold(quiet.clone(), 6.0));
+        // 60 of 100 blocks loud (a short record crowded with welds): set aside, the threshold
+        // is that of the 40 quiet blocks alone; read from all the peaks it would be among them.
+        let mut crowded: Vec<f64> = quiet[..40].to_vec();
+        crowded.extend((0..60).map(|i| 20.0 + 5.0 * i as f64));
+        let c = quiet_threshold(crowded.clone(), 6.0);
+        assert_eq!(c, quiet_threshold(quiet[..40].to_vec(), 6.0));
+        assert!(c > 1.1 && c < 2.0, "{c}");
+        assert!(all_peaks_threshold(crowded, 6.0) > 20.0);
+        // Three loud blocks in four are the most it sets aside.
+        let mut most: Vec<f64> = quiet[..30].to_vec();
+        most.extend((0..70).map(|i| 20.0 + 5.0 * i as f64));
+        assert!(quiet_threshold(most, 6.0) < 2.0);
+    }
+
+    #[test]
+    fn four_welds_in_eleven_metres_each_pass_the_threshold() {
+        // Four 2.8 m clips joined: a weld 1.8 m into each, ringing (50 → 5, decaying) for 1.2 m.
+        let clip_m = 2.8;
+        let d: Vec<f64> = (0..1120).map(|i| i as f64 * 0.01).collect();
+        let e: Vec<f64> = d
+            .iter()
+            .map(|&x| {
+                let after = x % clip_m - 1.8;
+                if (0.0..1.2).contains(&after) { 50.0 * (-after / 0.5).exp() } else { 1.0 + 0.1 * (x * 37.0).sin() }
+            })
+            .collect();
+        let b = Blocks::new(&d, &[Some(&e)], &[6.0]);
+        // More than half the blocks ring.
+        let loud = b.peak[0].iter().filter(|&&p| p > 2.0).count();
+        assert!(2 * loud > b.range.len(), "{loud} of {}", b.range.len());
+        for k in 0..4 {
+            let j = b.id.iter().position(|&id| id as f64 * BLOCK_M >= 1.8 + k as f64 * clip_m - BLOCK_M).unwrap();
+            assert!(b.peak[0][j] > 10.0 * b.threshold[0][j], "weld {k}: block {j}");
+        }
+        // The threshold is the quiet track's: near the long quiet record's one.
+        assert!(b.threshold.iter().flatten().all(|&t| t > 1.0 && t < 2.0), "{:?}", b.threshold[0]);
     }
 }
