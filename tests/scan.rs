@@ -54,7 +54,16 @@ fn joined(dir: &Path, name: &str, parts: &[PathBuf], odometer_km: Option<f64>) -
     out
 }
 
-/// Four single-weld clips (2.3 m at 300 km/h each) joined into one 9.2 m record.
+/// The track a clip takes in a joined record, m: its samples and the step to the next clip's
+/// first, at its speed.
+fn clip_span_m(clip: &Path) -> f64 {
+    let r = weldcheck_record::read_record(clip, &Default::default()).unwrap();
+    let dt = r.time_s[1] - r.time_s[0];
+    (r.time_s[r.len() - 1] - r.time_s[0] + dt) * r.speed_kmh.unwrap() / 3.6
+}
+
+/// Four single-weld clips (the solver's default pass: 1.8 m before the weld, 1.0 m after, at
+/// 300 km/h) joined into one record four clips long.
 fn four_welds(dir: &Path, odometer_km: Option<f64>) -> PathBuf {
     let clips: Vec<PathBuf> = ["0.3", "0.2", "0.4", "0.25"].iter().map(|h| simulated(dir, &format!("clip_{h}.csv"), &["--weld", h])).collect();
     joined(dir, if odometer_km.is_some() { "four_odometer.csv" } else { "four.csv" }, &clips, odometer_km)
@@ -71,8 +80,9 @@ fn four_welds_joined_into_one_record_give_four_located_events() {
     let run = weldcheck(&["detect", path_str(&four), "--json"]).expect_code(0);
     let ev = events(&run.stdout);
     assert_eq!(ev.len(), 4, "{}", run.stdout);
-    // Each clip's weld lies 1.8 m into it; the clips are 2.3 m (and one sample) long.
-    let clip_m = 0.0276171875 * 300.0 / 3.6 + 300.0 / 3.6 / 25_600.0;
+    // Each clip's weld lies 1.8 m into it; each clip is 2.8 m (and one sample) long.
+    let clip_m = clip_span_m(&dir.path().join("clip_0.3.csv"));
+    assert!((clip_m - 2.8).abs() < 0.01, "{clip_m}");
     for (k, e) in ev.iter().enumerate() {
         assert_eq!(e["event"], k + 1);
         let want = 1.8 + k as f64 * clip_m;
@@ -118,11 +128,18 @@ fn exit_codes_aggregate_over_events() {
     assert_eq!((&summary["records"], &summary["events"], &summary["errors"]), (&2.into(), &4.into(), &1.into()), "{summary}");
 }
 
-/// Open (issue 15): on the shipped system the scan finds 0–1 of these 3 welds (roughness seeds
-/// 1–5); a 9 m record's 18 blocks are too few for the quiet-stretch statistics the thresholds
-/// come from (before the fit it found all 3 with seed 2 only).
+/// Open (issue 15): the scan finds 0–1 of these 3 welds (roughness seeds 1–5). The 9 m record
+/// has no quiet stretch to read a threshold from: its 18 blocks are the solver's first metre
+/// or so, where the response to the roughness builds up (block peaks 16–58 m/s² against
+/// 90–170 further on), and three ring-downs 2.5 m apart that each stay above the roughness
+/// for 1.5–2 m at 300 km/h. Setting the loud blocks aside (`scan::floor::quiet_threshold`)
+/// does not help where the lowest blocks are the start-up: the threshold stays at 360–620
+/// m/s² (seeds 1–3), above the welds' block peaks of 130–370. In a 50 m record with the same
+/// welds (seed 2) it is 200–230 m/s², but the matched filters' statistic stays above its own
+/// threshold for metres after an impact and joins the welds into 2 events (the second placed
+/// at 9.5 m): open too.
 #[test]
-#[ignore = "open: 0–1 of 3 welds found in a 9 m record on the shipped system (issue 15)"]
+#[ignore = "open: 0–1 of 3 welds found in a 9 m record: no quiet stretch in it (issue 15)"]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
     let welds = dir.path().join("welds.csv");
