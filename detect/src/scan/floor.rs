@@ -99,7 +99,8 @@ impl Blocks {
 /// 1. **Which blocks are quiet**: from the pair (q₁₀, q₂₅), which reads quiet blocks while the
 ///    loud ones are under three quarters of the span, σ₁ = (q₂₅ − q₁₀)/(z₇₅ − z₉₀) and the
 ///    median q₂₅ + z₇₅σ₁ give a first threshold `sigmas` σ₁ above it; the blocks below it
-///    are the quiet ones. This pair is not used for the threshold itself: from a quarter of
+///    are the quiet ones (all of them when q₁₀ = q₂₅: tied lower quantiles, a dead channel's
+///    zeros, have no spread to tell them by). This pair is not used for the threshold itself: from a quarter of
 ///    the blocks it scatters more than the median does, and it reads the lower tail of the
 ///    peaks, where a block's largest value (skewed to the right) is compressed.
 /// 2. **The threshold**: the pair (q₂₅, q₅₀) of the quiet blocks alone, σ = (q₅₀ − q₂₅)/z₇₅
@@ -118,7 +119,9 @@ pub fn quiet_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
     let (q10, q25) = (quantile(&peaks, 0.10), quantile(&peaks, 0.25));
     let sigma_1 = (q25 - q10) / (Z90 - Z75);
     let first = q25 + (Z75 + sigmas) * sigma_1;
-    let quiet = &peaks[..peaks.partition_point(|&p| p <= first).max(1)];
+    // Tied lower quantiles (a dead channel's zeros) have no spread to tell loud from quiet by:
+    // every block is kept, as the pair of all the peaks reads them.
+    let quiet = if sigma_1 > 0.0 { &peaks[..peaks.partition_point(|&p| p <= first).max(1)] } else { &peaks[..] };
     // The second: the threshold from the quiet blocks' quartile and median.
     let (q25, q50) = (quantile(quiet, 0.25), quantile(quiet, 0.5));
     let sigma = (q50 - q25) / Z75;
@@ -163,7 +166,8 @@ mod tests {
     fn all_peaks_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
         peaks.sort_unstable_by(f64::total_cmp);
         let (q25, q50) = (quantile(&peaks, 0.25), quantile(&peaks, 0.5));
-        q25 + (Z75 + sigmas) * (q50 - q25) / Z75
+        let sigma = (q50 - q25) / Z75;
+        q25 + (Z75 + sigmas) * sigma
     }
 
     #[test]
@@ -184,6 +188,13 @@ mod tests {
         let mut most: Vec<f64> = quiet[..30].to_vec();
         most.extend((0..70).map(|i| 20.0 + 5.0 * i as f64));
         assert!(quiet_threshold(most, 6.0) < 2.0);
+        // A third of the blocks dead (zero): no spread below the quartile, all blocks kept, and
+        // no quiet block passes.
+        let mut dead = vec![0.0; 33];
+        dead.extend_from_slice(&quiet[..67]);
+        let d = quiet_threshold(dead.clone(), 6.0);
+        assert_eq!(d, all_peaks_threshold(dead, 6.0));
+        assert!(d > 1.1, "{d}");
     }
 
     #[test]
