@@ -251,12 +251,7 @@ pub(crate) fn header_reader<R: io::Read>(
 ) -> Result<(csv::Reader<io::Chain<io::Cursor<Vec<u8>>, R>>, Columns), RecordError> {
     let header_at = Location::line(name, pre.header_line);
     let header_line = std::mem::take(&mut pre.header).into_bytes();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        // No csv-level trimming: every field goes through `clean`, which trims without reallocating.
-        .comment(Some(b'#'))
-        .from_reader(io::Cursor::new(header_line).chain(text));
+    let mut reader = rows_reader(io::Cursor::new(header_line).chain(text));
     let mut header = csv::StringRecord::new();
     match reader.read_record(&mut header) {
         Ok(true) => {}
@@ -265,6 +260,17 @@ pub(crate) fn header_reader<R: io::Read>(
     }
     let cols = map_columns(&header, &header_at)?;
     Ok((reader, cols))
+}
+
+/// The CSV layer as every reader of rows sets it up: no header row (the preamble scan finds it),
+/// rows of any width (a row's width is checked with its line), `#` lines skipped.
+pub(crate) fn rows_reader<R: io::Read>(source: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        // No csv-level trimming: every field goes through `clean`, which trims without reallocating.
+        .comment(Some(b'#'))
+        .from_reader(source)
 }
 
 /// The record's units: the option, else its `units` metadata, else m/s².

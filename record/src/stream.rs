@@ -18,6 +18,7 @@ use std::path::Path;
 
 use crate::error::{Location, RecordError};
 use crate::header::{Preamble, Role, clean, scan_preamble};
+use crate::lines::{Line, Lines};
 use crate::limits::{MAX_ABA_MPS2, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ, MAX_ACCEPTED_SAMPLE_RATE_HZ, STEP_TOLERANCE};
 use crate::read::ReadOptions;
 use crate::record::META_SPEED;
@@ -58,17 +59,30 @@ impl Block {
     }
 }
 
+/// The CSV layer over a record's rows (from the header, or from the first line that is not
+/// plain).
+type CsvRows = csv::Reader<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>>;
+
+/// Where the rows come from: split as plain lines while they are ([`Lines`]), else by the CSV
+/// layer to the end of the file, its lines `line_offset` before the file's.
+enum Rows {
+    Plain(Lines<TextReader<ChainFile>>),
+    Csv { reader: CsvRows, fields: csv::ByteRecord, line_offset: usize },
+    /// Only while the plain lines are handed over.
+    Switching,
+}
+
 /// A record file read block by block (see the module doc).
 pub struct RecordStream {
     name: String,
-    reader: csv::Reader<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>>,
-    fields: csv::ByteRecord,
+    rows: Rows,
+    /// Byte ranges of the current row's fields.
+    bounds: Vec<(usize, usize)>,
     /// The current row's values, in column order.
     values: Vec<f64>,
     width: usize,
     /// Column names as written.
     names: Vec<String>,
-    line_offset: usize,
     /// Column index of time, ABA left/right, speed, odometer (with its metres per unit).
     time: usize,
     aba: [Option<usize>; 2],
@@ -82,11 +96,12 @@ pub struct RecordStream {
     metadata: Vec<(String, String)>,
     speed_kmh: Option<f64>,
     /// Checks on the time column: the last time, the first steps, the nominal step once known,
-    /// the finest printed resolution.
+    /// the finest printed resolution (and its power of ten).
     last_time_s: Option<f64>,
     first_steps: Vec<f64>,
     nominal_step_s: Option<f64>,
     resolution_s: f64,
+    finest_power: Option<i32>,
     /// Samples handed out so far.
     samples: usize,
     /// Steps seen before the nominal step was known, checked when it is.
@@ -100,6 +115,12 @@ impl RecordStream {
     /// # Errors
     /// A missing or unreadable file, and what the preamble and header rules refuse.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<RecordStream, RecordError> {
+        Self::open_split(path, opts, true)
+    }
+
+    /// [`RecordStream::open`]; `split_plain`: split plain lines without the CSV layer (false
+    /// only to test that the two give the same).
+    fn open_split(path: &Path, opts: &ReadOptions, split_plain: bool) -> Result<RecordStream, RecordError> {
         let name = path.display().to_string();
         let io_error = |action, source: io::Error| {
             if source.kind() == io::ErrorKind::NotFound {
@@ -123,12 +144,24 @@ impl RecordStream {
         let mut text = TextReader::new(ChainFile(source), cr_only, u64::MAX);
         let read_error = |e: io::Error| text_error(e, &name);
         let mut pre = scan_preamble(&mut text, &name, read_error)?;
-        Self::from_preamble(name, text, &mut pre, opts)
+        Self::from_preamble(name, text, &mut pre, opts, split_plain)
     }
 
-    fn from_preamble(name: String, text: TextReader<ChainFile>, pre: &mut Preamble, opts: &ReadOptions) -> Result<RecordStream, RecordError> {
-        let line_offset = pre.header_line - 1;
-        let (reader, cols) = crate::read::header_reader(text, pre, &name, |e| text_error(e, &name))?;
+    fn from_preamble(name: String, text: TextReader<ChainFile>, pre: &mut Preamble, opts: &ReadOptions, split_plain: bool) -> Result<RecordStream, RecordError> {
+        let header_line = pre.header_line;
+        let header = pre.header.as_bytes();
+        let header_crlf = header.ends_with(b"\r\n");
+        let body = header.strip_suffix(b"\n").unwrap_or(header);
+        let body = body.strip_suffix(b"\r").unwrap_or(body);
+        let plain_header = split_plain && memchr::memchr2(b'"', b'\r', body).is_none();
+        let (rows, cols) = if plain_header {
+            // The header alone gives the columns; the rows after it are split as plain lines.
+            let (_, cols) = crate::read::header_reader(io::empty(), pre, &name, |e| text_error(e, &name))?;
+            (Rows::Plain(Lines::new(text, header_line + 1, header_crlf)), cols)
+        } else {
+            let (reader, cols) = crate::read::header_reader(text, pre, &name, |e| text_error(e, &name))?;
+            (Rows::Csv { reader, fields: csv::ByteRecord::new(), line_offset: header_line - 1 }, cols)
+        };
         let units = crate::read::units_of(opts, pre, &name)?;
         let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), None, &name)?;
         let odometer = cols.names.iter().enumerate().find_map(|(j, n)| {
@@ -149,14 +182,14 @@ impl RecordStream {
             metadata: std::mem::take(&mut pre.metadata),
             speed_kmh,
             name,
-            reader,
-            fields: csv::ByteRecord::new(),
+            rows,
+            bounds: Vec::new(),
             values: Vec::new(),
-            line_offset,
             last_time_s: None,
             first_steps: Vec::with_capacity(NOMINAL_STEPS),
             nominal_step_s: None,
             resolution_s: f64::INFINITY,
+            finest_power: None,
             samples: 0,
             pending: Vec::new(),
         })
@@ -200,22 +233,10 @@ impl RecordStream {
             speed_kmh: self.speed.map(|_| Vec::with_capacity(max_rows)),
             odometer_m: self.odometer.map(|_| Vec::with_capacity(max_rows)),
         };
-        while block.len() < max_rows {
-            match self.reader.read_byte_record(&mut self.fields) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => {
-                    let line = e.position().map_or(0, |p| p.line() as usize) + self.line_offset;
-                    let name = self.name.clone();
-                    return Err(crate::rows::csv_error(e, &name, line, |e| text_error(e, &name)));
-                }
-            }
-            let line = self.fields.position().map_or(0, |p| p.line() as usize) + self.line_offset;
-            if self.fields.len() == 1 && self.fields[0].iter().all(u8::is_ascii_whitespace) {
-                continue;
-            }
-            self.row(line, &mut block)?;
-        }
+        let mut bounds = std::mem::take(&mut self.bounds);
+        let read = self.fill(&mut block, max_rows, &mut bounds);
+        self.bounds = bounds;
+        read?;
         if block.is_empty() {
             if self.nominal_step_s.is_none() {
                 self.settle_step()?;
@@ -228,31 +249,64 @@ impl RecordStream {
         Ok(Some(block))
     }
 
-    /// Parses and checks one row into `block`.
-    fn row(&mut self, line: usize, block: &mut Block) -> Result<(), RecordError> {
+    /// Reads rows into `block` until it holds `max_rows` or the record ends; `bounds` holds each
+    /// row's fields' byte ranges.
+    fn fill(&mut self, block: &mut Block, max_rows: usize, bounds: &mut Vec<(usize, usize)>) -> Result<(), RecordError> {
+        while block.len() < max_rows {
+            let mut rows = std::mem::replace(&mut self.rows, Rows::Switching);
+            let read = match &mut rows {
+                Rows::Plain(lines) => match lines.next_row(bounds) {
+                    Ok(Line::Row { text, line }) => self.row(line, text, bounds, block).map(|()| true),
+                    Ok(Line::NotPlain) => {
+                        let Rows::Plain(lines) = rows else { unreachable!("matched as plain") };
+                        let (rest, line_offset) = lines.into_rest();
+                        rows = Rows::Csv { reader: crate::read::rows_reader(rest), fields: csv::ByteRecord::new(), line_offset };
+                        Ok(true)
+                    }
+                    Ok(Line::End) => Ok(false),
+                    Err(e) => Err(text_error(e, &self.name)),
+                },
+                Rows::Csv { reader, fields, line_offset } => match reader.read_byte_record(fields) {
+                    Ok(true) => {
+                        let line = fields.position().map_or(0, |p| p.line() as usize) + *line_offset;
+                        bounds.clear();
+                        bounds.extend((0..fields.len()).filter_map(|j| fields.range(j)).map(|r| (r.start, r.end)));
+                        self.row(line, fields.as_slice(), bounds, block).map(|()| true)
+                    }
+                    Ok(false) => Ok(false),
+                    Err(e) => {
+                        let line = e.position().map_or(0, |p| p.line() as usize) + *line_offset;
+                        let name = self.name.clone();
+                        Err(crate::rows::csv_error(e, &name, line, |e| text_error(e, &name)))
+                    }
+                },
+                Rows::Switching => unreachable!("rows are put back after every row"),
+            };
+            self.rows = rows;
+            if !read? {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses and checks one row into `block`: its fields are `text[lo..hi]` for each `(lo, hi)`
+    /// of `bounds`. A row of one blank field (a line of spaces) is skipped.
+    fn row(&mut self, line: usize, text: &[u8], bounds: &[(usize, usize)], block: &mut Block) -> Result<(), RecordError> {
+        if let [(lo, hi)] = *bounds
+            && text[lo..hi].iter().all(u8::is_ascii_whitespace)
+        {
+            return Ok(());
+        }
         let at = |name: &str| Location::line(name, line);
-        if self.fields.len() != self.width {
-            return Err(RecordError::FieldCount { at: at(&self.name), expected: self.width, found: self.fields.len() });
+        if bounds.len() != self.width {
+            return Err(RecordError::FieldCount { at: at(&self.name), expected: self.width, found: bounds.len() });
         }
         // Every field must be a number, extra columns included (nothing is silently dropped).
-        // The row's bytes (its fields, concatenated) are checked as UTF-8 once; the fields were
-        // split at ASCII commas, so each lies on character boundaries.
         self.values.clear();
-        let row = std::str::from_utf8(self.fields.as_slice()).map_err(|_| RecordError::InvalidUtf8 { at: at(&self.name) })?;
-        for j in 0..self.width {
-            let field = self.fields.range(j).and_then(|r| row.get(r));
-            let text = clean(field.ok_or_else(|| RecordError::InvalidUtf8 { at: at(&self.name) })?);
-            match text.parse::<f64>() {
-                Ok(v) if v.is_finite() => self.values.push(v),
-                Ok(_) => return Err(RecordError::NonFinite { at: at(&self.name), column: self.column_name(j), found: text.to_string() }),
-                Err(_) => return Err(RecordError::NotANumber { at: at(&self.name), column: self.column_name(j), found: text.to_string() }),
-            }
-            // The time column's finest printed resolution so far.
-            if j == self.time
-                && let Some(p) = last_digit_power(text)
-            {
-                self.resolution_s = self.resolution_s.min(10f64.powi(p));
-            }
+        for (j, &(lo, hi)) in bounds.iter().enumerate() {
+            let v = self.value(j, &text[lo..hi], line)?;
+            self.values.push(v);
         }
         for (k, col) in self.aba.iter().enumerate() {
             if let Some(j) = *col {
@@ -284,6 +338,32 @@ impl RecordStream {
         block.time_s.push(t);
         self.samples += 1;
         Ok(())
+    }
+
+    /// The value of field `j` of a row: a finite number (see [`crate::number`]), else the error
+    /// naming its column; the time column's finest printed resolution is kept.
+    fn value(&mut self, j: usize, field: &[u8], line: usize) -> Result<f64, RecordError> {
+        let (v, text) = match crate::number::plain(field) {
+            Some((v, text)) => (v, text),
+            None => {
+                let at = || Location::line(&self.name, line);
+                let text = clean(std::str::from_utf8(field).map_err(|_| RecordError::InvalidUtf8 { at: at() })?);
+                match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => (v, text),
+                    Ok(_) => return Err(RecordError::NonFinite { at: at(), column: self.column_name(j), found: text.to_string() }),
+                    Err(_) => return Err(RecordError::NotANumber { at: at(), column: self.column_name(j), found: text.to_string() }),
+                }
+            }
+        };
+        if j == self.time
+            && let Some(p) = last_digit_power(text)
+            && self.finest_power.is_none_or(|q| p < q)
+        {
+            // 10^p grows with p: only a finer power can lower the resolution.
+            self.finest_power = Some(p);
+            self.resolution_s = self.resolution_s.min(10f64.powi(p));
+        }
+        Ok(v)
     }
 
     fn column_name(&self, j: usize) -> String {
@@ -456,5 +536,107 @@ mod tests {
         // Header only.
         let (_d, p) = file(head);
         assert!(matches!(read_all(&p, &ReadOptions::default(), 256).unwrap_err(), RecordError::NoData { .. }));
+    }
+
+    /// A record's text with the quirks other tools write, drawn from `seed`: LF, CRLF or mixed
+    /// line ends, spaces and tabs around numbers, exponents, '+' signs, blank, blank-looking and
+    /// `#` lines among the rows, now and then a quoted field (the CSV layer reads from there on,
+    /// one over two lines among them) and, in some files, a field that is not a finite number.
+    fn odd_text(seed: u64) -> String {
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1;
+        let mut draw = move |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        };
+        let ends = draw(3);
+        let mut text = String::from("# weldcheck-record v1\n# speed_kmh = 200\n");
+        let end = |draw: &mut dyn FnMut(u64) -> u64| match ends {
+            0 => "\n",
+            1 => "\r\n",
+            _ if draw(2) == 0 => "\n",
+            _ => "\r\n",
+        };
+        let header = ["time_s,aba_left,aba_right", " time_s , aba_left,aba_right "][draw(2) as usize];
+        text += header;
+        text += end(&mut draw);
+        let bad_row = if draw(2) == 0 { Some(300 + draw(400)) } else { None };
+        for i in 0..800u64 {
+            let t = i as f64 * 1e-4;
+            let time = match draw(6) {
+                0 => format!(" {t:.6}"),
+                1 => format!("+{t:.6}"),
+                2 => format!("{t:.7e}"),
+                _ => format!("{t:.6}"),
+            };
+            let value = |k: u64, draw: &mut dyn FnMut(u64) -> u64| {
+                let x = ((i * 7 + k * 13) % 97) as f64 * 0.37 - 17.0;
+                match draw(9) {
+                    0 => format!("{x:e}"),
+                    1 => format!("{x:+.4}"),
+                    2 => format!("  {x:.4}\t"),
+                    3 => format!("{:.3E}", x * 1e3),
+                    4 if draw(20) == 0 => format!(" \"{x:.4}\""),
+                    5 if draw(40) == 0 => format!("\"{x:.2}\n\""),
+                    _ => format!("{x:.4}"),
+                }
+            };
+            let mut row = format!("{time},{},{}", value(0, &mut draw), value(1, &mut draw));
+            if Some(i) == bad_row {
+                row = format!("{time},{},{}", ["x", "nan", "inf", "-1e400", "1.2.3", "NaN", " "][draw(7) as usize], value(1, &mut draw));
+            }
+            text += &row;
+            text += end(&mut draw);
+            match draw(40) {
+                0 => text += "",
+                1 => text += "   ",
+                2 => text += "# a note, \"quoted\"",
+                _ => continue,
+            }
+            text += end(&mut draw);
+        }
+        text
+    }
+
+    /// Every sample's bits, or the error as shown.
+    fn samples(p: &Path, split_plain: bool) -> Result<Vec<[u64; 3]>, String> {
+        let mut s = RecordStream::open_split(p, &ReadOptions::default(), split_plain).map_err(|e| e.to_string())?;
+        let mut out = vec![];
+        while let Some(b) = s.next_block(97).map_err(|e| e.to_string())? {
+            let [l, r] = &b.aba;
+            for i in 0..b.len() {
+                out.push([b.time_s[i].to_bits(), l.as_ref().unwrap()[i].to_bits(), r.as_ref().unwrap()[i].to_bits()]);
+            }
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn plain_lines_split_without_the_csv_layer_read_as_it_and_as_the_whole_file_reader() {
+        let (mut read, mut refused) = (0, 0);
+        for seed in 0..60 {
+            let text = odd_text(seed);
+            let (_d, p) = file(&text);
+            let fast = samples(&p, true);
+            assert_eq!(fast, samples(&p, false), "seed {seed}");
+            let whole = crate::read_record(&p, &ReadOptions::default());
+            match (&fast, whole) {
+                (Ok(fast), Ok(whole)) => {
+                    read += 1;
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(fast.iter().map(|s| s[0]).collect::<Vec<_>>(), bits(&whole.time_s), "seed {seed}");
+                    assert_eq!(fast.iter().map(|s| s[1]).collect::<Vec<_>>(), bits(whole.aba_left.as_ref().unwrap()), "seed {seed}");
+                    assert_eq!(fast.iter().map(|s| s[2]).collect::<Vec<_>>(), bits(whole.aba_right.as_ref().unwrap()), "seed {seed}");
+                }
+                (Err(fast), Err(whole)) => {
+                    refused += 1;
+                    assert_eq!(fast, &whole.to_string(), "seed {seed}");
+                }
+                (fast, whole) => panic!("seed {seed}: the stream gives {fast:?}, the whole-file reader {whole:?}"),
+            }
+        }
+        // Both kinds were drawn.
+        assert!(read > 10 && refused > 10, "{read} read, {refused} refused");
     }
 }
