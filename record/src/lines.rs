@@ -75,14 +75,18 @@ impl<R: BufRead> Lines<R> {
                 self.unread_lf += 1;
                 continue;
             }
+            // A byte at a time: the fields are a few bytes long, shorter than a vector search pays for.
             fields.clear();
             let mut lo = 0;
-            for i in memchr::memchr3_iter(b',', b'"', b'\r', body) {
-                if body[i] != b',' {
-                    return Ok(Line::NotPlain);
+            for (i, &b) in body.iter().enumerate() {
+                match b {
+                    b',' => {
+                        fields.push((lo, i));
+                        lo = i + 1;
+                    }
+                    b'"' | b'\r' => return Ok(Line::NotPlain),
+                    _ => {}
                 }
-                fields.push((lo, i));
-                lo = i + 1;
             }
             fields.push((lo, body.len()));
             let line = self.csv_line;

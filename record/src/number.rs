@@ -1,31 +1,56 @@
 //! Numbers in a record's fields, parsed from the bytes without the general path's steps where
-//! a field is plainly a number.
+//! a field is plainly a fixed-point number.
 //!
 //! The general path (`clean`, then `str::parse::<f64>`) trims Unicode white space and one pair
-//! of quotes, and names what it refuses. Most fields are a bare decimal number, perhaps with
-//! spaces around it: for those [`plain`] gives the same value, bit for bit (both parsers round
-//! correctly), from a faster parser, and leaves every other field (quotes, other white space,
-//! text, NaN, an infinity or an overflow) to the general path and its messages.
+//! of quotes, and names what it refuses. Nearly every field a logger or the solver writes is a
+//! fixed-point decimal (`-6.2090`, `44.69988281`), perhaps with spaces around it: for those
+//! with at most 15 digits and 22 decimals, [`plain`] reads the digits as an integer m and
+//! divides it by 10^d. Both are exact doubles (m < 2⁵³, 10^d ≤ 10²²), so the one rounding of
+//! the division gives the correctly rounded value, the one `str::parse` gives, bit for bit
+//! (Clinger's fast path, the first step of every correct parser). Every other field
+//! (exponents, more digits, quotes, other white space, text, NaN, infinities) is left to the
+//! general path and its messages. (fast-float2, tried first, cost the same as `str::parse`
+//! here: the time is in the steps around the digits, not in the rounding.)
 
-/// A field that is plainly a finite number: its value and its text as the general path would
-/// quote it (`clean`'s result); None for anything else.
-pub(crate) fn plain(field: &[u8]) -> Option<(f64, &str)> {
+/// 10^d for d = 0..=22, each exact.
+const POW10: [f64; 23] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22];
+/// Most digits read as an exact integer: 10¹⁵ < 2⁵³.
+const MAX_DIGITS: usize = 15;
+
+/// A field that is plainly a fixed-point number (`[+-]digits[.digits]`, spaces or tabs around
+/// it): its value and the power of ten of its last digit (`-6.2090` → -4, as
+/// [`crate::rows::last_digit_power`] says); None for anything else.
+pub(crate) fn plain(field: &[u8]) -> Option<(f64, i32)> {
     let text = trim_spaces(field);
-    // Ends that are visible ASCII and not a quote: `clean` trims nothing more and strips no quotes.
-    let (&first, &last) = (text.first()?, text.last()?);
-    if !(plain_end(first) && plain_end(last)) {
+    let (negative, digits) = match text.first()? {
+        b'-' => (true, &text[1..]),
+        b'+' => (false, &text[1..]),
+        _ => (false, text),
+    };
+    let mut mantissa: u64 = 0;
+    let mut count = 0;
+    let mut point = None;
+    for (i, &b) in digits.iter().enumerate() {
+        match b {
+            b'0'..=b'9' => {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+                count += 1;
+                if count > MAX_DIGITS {
+                    return None;
+                }
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return None,
+        }
+    }
+    if count == 0 {
         return None;
     }
-    let v: f64 = fast_float2::parse(text).ok()?;
-    if !v.is_finite() {
-        return None;
-    }
-    // A number the parser took is ASCII.
-    Some((v, std::str::from_utf8(text).ok()?))
-}
-
-fn plain_end(b: u8) -> bool {
-    b.is_ascii_graphic() && b != b'"'
+    let decimals = point.map_or(0, |i| digits.len() - i - 1);
+    // Below 10¹⁵ the mantissa is an i64 (a signed conversion is one instruction, an unsigned
+    // one several) and a double, exactly.
+    let v = mantissa as i64 as f64 / POW10[decimals];
+    Some((if negative { -v } else { v }, -(decimals as i32)))
 }
 
 /// Spaces and tabs trimmed from both ends.
@@ -39,45 +64,48 @@ fn trim_spaces(field: &[u8]) -> &[u8] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rows::last_digit_power;
     use proptest::prelude::*;
 
-    /// The general path, as the readers run it.
-    fn general(field: &str) -> Option<f64> {
-        crate::header::clean(field).parse::<f64>().ok().filter(|v| v.is_finite())
+    /// The general path, as the readers run it: the value and the last digit's power.
+    fn general(field: &str) -> Option<(u64, Option<i32>)> {
+        let text = crate::header::clean(field);
+        text.parse::<f64>().ok().filter(|v| v.is_finite()).map(|v| (v.to_bits(), last_digit_power(text)))
+    }
+
+    fn fast(field: &str) -> Option<(u64, Option<i32>)> {
+        plain(field.as_bytes()).map(|(v, p)| (v.to_bits(), Some(p)))
     }
 
     #[test]
     fn plain_numbers_and_what_is_left_to_the_general_path() {
-        for (field, value) in [("1.5", 1.5f64), (" -2.25e-3\t", -2.25e-3), ("+7", 7.0), ("1.", 1.0), (".5", 0.5), ("1E+2", 100.0), ("-0", -0.0)] {
-            let (v, text) = plain(field.as_bytes()).unwrap();
-            assert_eq!(v.to_bits(), value.to_bits(), "{field}");
-            assert_eq!(text, crate::header::clean(field), "{field}");
+        for (field, value, power) in [("1.5", 1.5f64, -1), (" -2.25\t", -2.25, -2), ("+7", 7.0, 0), ("1.", 1.0, 0), (".5", 0.5, -1), ("-0", -0.0, 0), ("0.000503", 0.000503, -6), ("123456789012345", 123456789012345.0, 0)] {
+            assert_eq!(plain(field.as_bytes()).map(|(v, p)| (v.to_bits(), p)), Some((value.to_bits(), power)), "{field}");
+            assert_eq!(fast(field), general(field), "{field}");
         }
-        for field in ["", " ", "\"1.5\"", "nan", "NaN", "inf", "-infinity", "1e400", "1,5", "1.5x", "\u{a0}1", "1e", "e5", ".", "+", "0x10", "1_0", "１"] {
+        for field in ["", " ", "\"1.5\"", "nan", "inf", "1e5", "1E+2", "1,5", "1.5x", "1.2.3", "--1", "+-1", "\u{a0}1", ".", "+", "-", "0x10", "1_0", "1234567890123456", "0.12345678901234567"] {
             assert!(plain(field.as_bytes()).is_none(), "{field}");
         }
     }
 
     proptest! {
-        /// Whatever `plain` takes, the general path takes too, with the same bits and text.
+        /// Whatever `plain` takes, the general path takes too, with the same bits and power.
         #[test]
-        fn plain_agrees_with_the_general_path(field in "[ \t\"+\\-0-9.eEinfaINF]{0,14}") {
-            if let Some((v, text)) = plain(field.as_bytes()) {
-                let g = general(&field);
-                prop_assert_eq!(g.map(f64::to_bits), Some(v.to_bits()), "{:?}", field);
-                prop_assert_eq!(text, crate::header::clean(&field));
+        fn plain_agrees_with_the_general_path(field in "[ \t\"+\\-0-9.eEinfa]{0,18}") {
+            if fast(&field).is_some() {
+                prop_assert_eq!(fast(&field), general(&field), "{:?}", field);
             }
         }
 
-        /// Every finite double, printed the ways a logger prints it, reads back the same.
+        /// Fixed-point numbers as loggers print them: every one is plain, with the general
+        /// path's bits.
         #[test]
-        fn printed_doubles_read_back_as_the_general_path_reads_them(bits in any::<u64>(), decimals in 0usize..12) {
+        fn printed_numbers_read_as_the_general_path_reads_them(bits in any::<u64>(), decimals in 0usize..=12, sign in "[+]?") {
             let x = f64::from_bits(bits);
-            prop_assume!(x.is_finite());
-            for text in [format!("{x}"), format!("{x:e}"), format!("{x:.decimals$}"), format!("{:.decimals$e}", x), format!("{:+.4}", x / 1e300)] {
-                let (v, _) = plain(text.as_bytes()).expect("a plain number");
-                prop_assert_eq!(Some(v.to_bits()), general(&text).map(f64::to_bits), "{}", text);
-            }
+            prop_assume!(x.is_finite() && x.abs() < 1e3);
+            let text = if x.is_sign_negative() { format!("{x:.decimals$}") } else { format!("{sign}{x:.decimals$}") };
+            prop_assert!(fast(&text).is_some(), "{}", text);
+            prop_assert_eq!(fast(&text), general(&text), "{}", text);
         }
     }
 }

@@ -67,8 +67,8 @@ type CsvRows = csv::Reader<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>
 /// layer to the end of the file, its lines `line_offset` before the file's.
 enum Rows {
     Plain(Lines<TextReader<ChainFile>>),
-    Csv { reader: CsvRows, fields: csv::ByteRecord, line_offset: usize },
-    /// Only while the plain lines are handed over.
+    Csv { reader: Box<CsvRows>, fields: csv::ByteRecord, line_offset: usize },
+    /// Only while a block is read (the rows are taken out) or the plain lines are handed over.
     Switching,
 }
 
@@ -160,7 +160,7 @@ impl RecordStream {
             (Rows::Plain(Lines::new(text, header_line + 1, header_crlf)), cols)
         } else {
             let (reader, cols) = crate::read::header_reader(text, pre, &name, |e| text_error(e, &name))?;
-            (Rows::Csv { reader, fields: csv::ByteRecord::new(), line_offset: header_line - 1 }, cols)
+            (Rows::Csv { reader: Box::new(reader), fields: csv::ByteRecord::new(), line_offset: header_line - 1 }, cols)
         };
         let units = crate::read::units_of(opts, pre, &name)?;
         let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), None, &name)?;
@@ -252,39 +252,41 @@ impl RecordStream {
     /// Reads rows into `block` until it holds `max_rows` or the record ends; `bounds` holds each
     /// row's fields' byte ranges.
     fn fill(&mut self, block: &mut Block, max_rows: usize, bounds: &mut Vec<(usize, usize)>) -> Result<(), RecordError> {
+        // Taken out for the block (not for each row: the CSV layer's reader is large to move).
+        let mut rows = std::mem::replace(&mut self.rows, Rows::Switching);
+        let read = self.fill_from(&mut rows, block, max_rows, bounds);
+        self.rows = rows;
+        read
+    }
+
+    fn fill_from(&mut self, rows: &mut Rows, block: &mut Block, max_rows: usize, bounds: &mut Vec<(usize, usize)>) -> Result<(), RecordError> {
         while block.len() < max_rows {
-            let mut rows = std::mem::replace(&mut self.rows, Rows::Switching);
-            let read = match &mut rows {
+            match rows {
                 Rows::Plain(lines) => match lines.next_row(bounds) {
-                    Ok(Line::Row { text, line }) => self.row(line, text, bounds, block).map(|()| true),
+                    Ok(Line::Row { text, line }) => self.row(line, text, bounds, block)?,
                     Ok(Line::NotPlain) => {
-                        let Rows::Plain(lines) = rows else { unreachable!("matched as plain") };
+                        let Rows::Plain(lines) = std::mem::replace(rows, Rows::Switching) else { unreachable!("matched as plain") };
                         let (rest, line_offset) = lines.into_rest();
-                        rows = Rows::Csv { reader: crate::read::rows_reader(rest), fields: csv::ByteRecord::new(), line_offset };
-                        Ok(true)
+                        *rows = Rows::Csv { reader: Box::new(crate::read::rows_reader(rest)), fields: csv::ByteRecord::new(), line_offset };
                     }
-                    Ok(Line::End) => Ok(false),
-                    Err(e) => Err(text_error(e, &self.name)),
+                    Ok(Line::End) => break,
+                    Err(e) => return Err(text_error(e, &self.name)),
                 },
                 Rows::Csv { reader, fields, line_offset } => match reader.read_byte_record(fields) {
                     Ok(true) => {
                         let line = fields.position().map_or(0, |p| p.line() as usize) + *line_offset;
                         bounds.clear();
                         bounds.extend((0..fields.len()).filter_map(|j| fields.range(j)).map(|r| (r.start, r.end)));
-                        self.row(line, fields.as_slice(), bounds, block).map(|()| true)
+                        self.row(line, fields.as_slice(), bounds, block)?;
                     }
-                    Ok(false) => Ok(false),
+                    Ok(false) => break,
                     Err(e) => {
                         let line = e.position().map_or(0, |p| p.line() as usize) + *line_offset;
                         let name = self.name.clone();
-                        Err(crate::rows::csv_error(e, &name, line, |e| text_error(e, &name)))
+                        return Err(crate::rows::csv_error(e, &name, line, |e| text_error(e, &name)));
                     }
                 },
-                Rows::Switching => unreachable!("rows are put back after every row"),
-            };
-            self.rows = rows;
-            if !read? {
-                break;
+                Rows::Switching => unreachable!("rows are put back after every block"),
             }
         }
         Ok(())
@@ -340,23 +342,23 @@ impl RecordStream {
         Ok(())
     }
 
-    /// The value of field `j` of a row: a finite number (see [`crate::number`]), else the error
-    /// naming its column; the time column's finest printed resolution is kept.
+    /// The value of field `j` of a row: a finite number, else the error naming its column; the
+    /// time column's finest printed resolution is kept.
     fn value(&mut self, j: usize, field: &[u8], line: usize) -> Result<f64, RecordError> {
-        let (v, text) = match crate::number::plain(field) {
-            Some((v, text)) => (v, text),
+        let (v, power) = match crate::number::plain(field) {
+            Some((v, power)) => (v, Some(power)),
             None => {
                 let at = || Location::line(&self.name, line);
                 let text = clean(std::str::from_utf8(field).map_err(|_| RecordError::InvalidUtf8 { at: at() })?);
                 match text.parse::<f64>() {
-                    Ok(v) if v.is_finite() => (v, text),
+                    Ok(v) if v.is_finite() => (v, if j == self.time { last_digit_power(text) } else { None }),
                     Ok(_) => return Err(RecordError::NonFinite { at: at(), column: self.column_name(j), found: text.to_string() }),
                     Err(_) => return Err(RecordError::NotANumber { at: at(), column: self.column_name(j), found: text.to_string() }),
                 }
             }
         };
         if j == self.time
-            && let Some(p) = last_digit_power(text)
+            && let Some(p) = power
             && self.finest_power.is_none_or(|q| p < q)
         {
             // 10^p grows with p: only a finer power can lower the resolution.
@@ -376,13 +378,14 @@ impl RecordStream {
 
     /// Time strictly increasing; once the nominal step is known, every step near it.
     fn check_time(&mut self, t: f64, line: usize) -> Result<(), RecordError> {
-        let at = Location::line(&self.name, line);
+        // The location is made only for an error (it copies the name).
+        let at = || Location::line(&self.name, line);
         if let Some(previous_s) = self.last_time_s {
             if t < previous_s {
-                return Err(RecordError::TimeBackwards { at, time_s: t, previous_s });
+                return Err(RecordError::TimeBackwards { at: at(), time_s: t, previous_s });
             }
             if t == previous_s {
-                return Err(RecordError::TimeRepeats { at, time_s: t });
+                return Err(RecordError::TimeRepeats { at: at(), time_s: t });
             }
             let step = t - previous_s;
             match self.nominal_step_s {
@@ -425,14 +428,14 @@ impl RecordStream {
     }
 
     fn check_step(&self, step_s: f64, nominal_s: f64, line: usize) -> Result<(), RecordError> {
-        let at = Location::line(&self.name, line);
+        let at = || Location::line(&self.name, line);
         if step_s > MAX_STEP_RATIO * nominal_s {
-            return Err(RecordError::TimeGap { at, step_s, median_s: nominal_s });
+            return Err(RecordError::TimeGap { at: at(), step_s, median_s: nominal_s });
         }
         let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
         let tolerance_s = STEP_TOLERANCE * nominal_s + resolution;
         if (step_s - nominal_s).abs() > tolerance_s {
-            return Err(RecordError::TimeJitter { at, step_s, mean_s: nominal_s, tolerance_s });
+            return Err(RecordError::TimeJitter { at: at(), step_s, mean_s: nominal_s, tolerance_s });
         }
         Ok(())
     }
