@@ -65,6 +65,7 @@ impl Blocks {
             }
             // The span around each block, by block number (two pointers: ids increase).
             let (mut first, mut last) = (0usize, 0usize);
+            let (mut levels, mut peaks) = (Vec::new(), Vec::new());
             for j in 0..b.range.len() {
                 while b.id[first] < b.id[j] - half {
                     first += 1;
@@ -72,11 +73,13 @@ impl Blocks {
                 while last + 1 < b.range.len() && b.id[last + 1] <= b.id[j] + half {
                     last += 1;
                 }
-                let levels: Vec<f64> = b.level[k][first..=last].iter().copied().filter(|v| v.is_finite()).collect();
-                let peaks: Vec<f64> = b.peak[k][first..=last].iter().copied().filter(|v| v.is_finite()).collect();
+                levels.clear();
+                levels.extend(b.level[k][first..=last].iter().copied().filter(|v| v.is_finite()));
+                peaks.clear();
+                peaks.extend(b.peak[k][first..=last].iter().copied().filter(|v| v.is_finite()));
                 let floor = median(&levels);
                 b.floor[k].push(floor);
-                b.threshold[k].push(quiet_threshold(peaks, sigmas[k]));
+                b.threshold[k].push(quiet_threshold(&mut peaks, sigmas[k]));
             }
         }
         b
@@ -89,13 +92,17 @@ impl Blocks {
 /// the events — loud blocks, the upper tail — do not raise it while they are fewer than half
 /// the span's blocks (a short record crowded with welds: three in 9 m), and on a quiet span it
 /// is the median plus `sigmas` standard deviations.
-pub fn quiet_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
+///
+/// `peaks` is reordered (the two quantiles are selected in place, not sorted).
+pub fn quiet_threshold(peaks: &mut [f64], sigmas: f64) -> f64 {
     if peaks.is_empty() {
         return f64::NAN;
     }
-    peaks.sort_unstable_by(f64::total_cmp);
-    let q = |p: f64| peaks[((peaks.len() - 1) as f64 * p).round() as usize];
-    let (q25, q50) = (q(0.25), q(0.5));
+    let at = |p: f64| ((peaks.len() - 1) as f64 * p).round() as usize;
+    let (i25, i50) = (at(0.25), at(0.5));
+    // The median first; the quartile then lies among the values below it.
+    let q50 = *peaks.select_nth_unstable_by(i50, f64::total_cmp).1;
+    let q25 = if i25 < i50 { *peaks[..i50].select_nth_unstable_by(i25, f64::total_cmp).1 } else { q50 };
     const Z25: f64 = 0.6745;
     let sigma = (q50 - q25) / Z25;
     q25 + (Z25 + sigmas) * sigma

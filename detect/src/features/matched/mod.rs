@@ -128,6 +128,7 @@ impl Matched {
 }
 
 /// Dot product in eight independent partial sums (so it vectorises; the sum's order is fixed).
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
@@ -138,6 +139,34 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         }
     }
     acc.iter().sum::<f64>() + tail
+}
+
+/// Positions a window slides over at a time in [`dots`].
+const LANES: usize = 4;
+
+/// [`dot`]`(&a[p..p + w.len()], w)` for the [`LANES`] positions p = 0, 1, …, each summed in
+/// exactly `dot`'s order (the same bits): the four sums are independent, so they run side by
+/// side instead of each waiting on its own additions. `a` holds `w.len() + LANES - 1` values.
+#[inline(always)]
+fn dots(a: &[f64], w: &[f64]) -> [f64; LANES] {
+    let n = w.len();
+    assert!(a.len() >= n + LANES - 1, "a window per position");
+    let full = n - n % 8;
+    let mut acc = [[0.0; 8]; LANES];
+    for (c, y) in w[..full].chunks_exact(8).enumerate() {
+        for (p, acc) in acc.iter_mut().enumerate() {
+            let x = &a[p + 8 * c..p + 8 * c + 8];
+            for k in 0..8 {
+                acc[k] += x[k] * y[k];
+            }
+        }
+    }
+    let mut out = [0.0; LANES];
+    for p in 0..LANES {
+        let tail: f64 = a[p + full..p + n].iter().zip(&w[full..]).map(|(x, y)| x * y).sum();
+        out[p] = acc[p].iter().sum::<f64>() + tail;
+    }
+    out
 }
 
 /// The band of `v` among `edges` (a value outside them falls in the nearest band).
