@@ -1,9 +1,11 @@
-//! The data rows of a record read as lines split at commas, without the CSV layer, while every
-//! line is *plain*: no quote and no CR except one just before its LF. On such lines the CSV
-//! layer (csv, set up as [`crate::read::header_reader`] sets it up) splits exactly at the
-//! commas, skips empty lines and `#` lines, and names each row's line as this module does; the
-//! first line that is not plain (a quoted field may run over lines, a lone CR ends a record)
-//! is left for the CSV layer, with everything after it ([`Lines::into_rest`]).
+//! The data rows of a record read as lines, without the CSV layer, while every line is
+//! *plain*: no quote and no CR except one just before its LF. On such lines the CSV layer
+//! (csv, set up as [`crate::read::rows_reader`] sets it up) splits exactly at the commas
+//! ([`split`]), skips empty lines and `#` lines, and names each row's line as this module
+//! does; the first line that is not plain (a quoted field may run over lines, a lone CR ends a
+//! record) is put back ([`Lines::put_back`]) and left for the CSV layer, with everything after
+//! it ([`Lines::into_rest`]). A line is only checked when one of its fields is not plainly a
+//! number (a line of numbers holds no quote or CR).
 //!
 //! The line a row is named by is the CSV layer's: the line after the previous row's LF, so a
 //! row after a CRLF row (whose LF the layer reads with the next row) or after skipped blank or
@@ -13,11 +15,8 @@ use std::io::{self, BufRead, Read};
 
 /// A data line as the splitter hands it out.
 pub(crate) enum Line<'a> {
-    /// A row: its bytes (without the line end; the fields are `text[lo..hi]` for each `(lo,
-    /// hi)` the call wrote) and the line the CSV layer names it by.
+    /// A row: its bytes (without the line end) and the line the CSV layer names it by.
     Row { text: &'a [u8], line: usize },
-    /// A line that is not plain: the CSV layer reads from here on ([`Lines::into_rest`]).
-    NotPlain,
     /// The end of the input.
     End,
 }
@@ -37,6 +36,8 @@ pub(crate) struct Lines<R> {
     unread_lf: usize,
     /// The source has ended.
     eof: bool,
+    /// `(pos, line, csv_line, unread_lf)` before the last row, for [`Lines::put_back`].
+    before_row: (usize, usize, usize, usize),
 }
 
 impl<R: BufRead> Lines<R> {
@@ -44,15 +45,14 @@ impl<R: BufRead> Lines<R> {
     /// ended in CRLF or not.
     pub fn new(source: R, line: usize, header_crlf: bool) -> Lines<R> {
         let (csv_line, unread_lf) = if header_crlf { (line - 1, 1) } else { (line, 0) };
-        Lines { source, buf: Vec::new(), pos: 0, line, csv_line, unread_lf, eof: false }
+        Lines { source, buf: Vec::new(), pos: 0, line, csv_line, unread_lf, eof: false, before_row: (0, line, csv_line, unread_lf) }
     }
 
-    /// The next row, its fields' byte ranges written to `fields`; skips what the CSV layer
-    /// skips (empty lines, `#` lines).
+    /// The next row; skips what the CSV layer skips (empty lines, `#` lines).
     ///
     /// # Errors
     /// The source's own (bad text, I/O), as the CSV layer would pass them on.
-    pub fn next_row(&mut self, fields: &mut Vec<(usize, usize)>) -> io::Result<Line<'_>> {
+    pub fn next_row(&mut self) -> io::Result<Line<'_>> {
         loop {
             let (end, next) = match memchr::memchr(b'\n', &self.buf[self.pos..]) {
                 Some(i) => (self.pos + i, self.pos + i + 1),
@@ -75,20 +75,7 @@ impl<R: BufRead> Lines<R> {
                 self.unread_lf += 1;
                 continue;
             }
-            // A byte at a time: the fields are a few bytes long, shorter than a vector search pays for.
-            fields.clear();
-            let mut lo = 0;
-            for (i, &b) in body.iter().enumerate() {
-                match b {
-                    b',' => {
-                        fields.push((lo, i));
-                        lo = i + 1;
-                    }
-                    b'"' | b'\r' => return Ok(Line::NotPlain),
-                    _ => {}
-                }
-            }
-            fields.push((lo, body.len()));
+            self.before_row = (self.pos, self.line, self.csv_line, self.unread_lf);
             let line = self.csv_line;
             // The CSV layer reads a LF with its row, the LF of a CRLF with the next one.
             (self.csv_line, self.unread_lf) = if crlf { (self.line, 1) } else { (self.line + 1, 0) };
@@ -97,6 +84,11 @@ impl<R: BufRead> Lines<R> {
             self.line += 1;
             return Ok(Line::Row { text: &self.buf[start..start + body.len()], line });
         }
+    }
+
+    /// Takes the last row back (a line that is not plain): [`Lines::into_rest`] starts at it.
+    pub fn put_back(&mut self) {
+        (self.pos, self.line, self.csv_line, self.unread_lf) = self.before_row;
     }
 
     /// Moves the unsplit bytes to the front and appends the source's next piece.
@@ -126,6 +118,25 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
+/// Splits a plain line's fields at its commas into `fields` (byte ranges); false (and
+/// `fields` unfinished) when the line is not plain.
+pub(crate) fn split(text: &[u8], fields: &mut Vec<(usize, usize)>) -> bool {
+    fields.clear();
+    let mut lo = 0;
+    for (i, &b) in text.iter().enumerate() {
+        match b {
+            b',' => {
+                fields.push((lo, i));
+                lo = i + 1;
+            }
+            b'"' | b'\r' => return false,
+            _ => {}
+        }
+    }
+    fields.push((lo, text.len()));
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,9 +148,9 @@ mod tests {
         let mut fields = Vec::new();
         let mut out = Vec::new();
         loop {
-            match lines.next_row(&mut fields).unwrap() {
-                Line::Row { text, line } => out.push(Some((line, fields.iter().map(|&(a, b)| String::from_utf8(text[a..b].to_vec()).unwrap()).collect()))),
-                Line::NotPlain => {
+            match lines.next_row().unwrap() {
+                Line::Row { text, line } if split(text, &mut fields) => out.push(Some((line, fields.iter().map(|&(a, b)| String::from_utf8(text[a..b].to_vec()).unwrap()).collect()))),
+                Line::Row { .. } => {
                     out.push(None);
                     return out;
                 }
@@ -162,9 +173,10 @@ mod tests {
             assert_eq!(rows("1,2\n3\r4\n", step), [row(2, &["1", "2"]), None]);
         }
         let mut lines = Lines::new(&b"1,2\r\n\n#\n\"3\n\",4\n"[..], 2, false);
-        let mut fields = Vec::new();
-        assert!(matches!(lines.next_row(&mut fields).unwrap(), Line::Row { line: 2, .. }));
-        assert!(matches!(lines.next_row(&mut fields).unwrap(), Line::NotPlain));
+        assert!(matches!(lines.next_row().unwrap(), Line::Row { line: 2, .. }));
+        // The quoted row (file line 5) is named after the CRLF row, as the CSV layer names it.
+        assert!(matches!(lines.next_row().unwrap(), Line::Row { text: b"\"3", line: 2 }));
+        lines.put_back();
         let (mut rest, offset) = lines.into_rest();
         let mut s = String::new();
         rest.read_to_string(&mut s).unwrap();

@@ -21,44 +21,76 @@ const MAX_DIGITS: usize = 15;
 /// it): its value and the power of ten of its last digit (`-6.2090` → -4, as
 /// [`crate::rows::last_digit_power`] says); None for anything else.
 pub(crate) fn plain(field: &[u8]) -> Option<(f64, i32)> {
-    let text = trim_spaces(field);
-    let (negative, digits) = match text.first()? {
-        b'-' => (true, &text[1..]),
-        b'+' => (false, &text[1..]),
-        _ => (false, text),
-    };
-    let mut mantissa: u64 = 0;
-    let mut count = 0;
-    let mut point = None;
-    for (i, &b) in digits.iter().enumerate() {
-        match b {
-            b'0'..=b'9' => {
-                mantissa = mantissa * 10 + u64::from(b - b'0');
-                count += 1;
-                if count > MAX_DIGITS {
-                    return None;
-                }
-            }
-            b'.' if point.is_none() => point = Some(i),
-            _ => return None,
-        }
+    match leading(field)? {
+        (v, power, end) if end == field.len() => Some((v, power)),
+        _ => None,
     }
-    if count == 0 {
+}
+
+/// A row's fields (split at commas) when every one is plainly a number (see [`plain`]): their
+/// values into `values`, and the last digit's power of field `power_of`; None otherwise
+/// (`values` unfinished). One pass over the bytes, splitting and parsing together.
+pub(crate) fn plain_row(text: &[u8], values: &mut Vec<f64>, power_of: usize) -> Option<i32> {
+    values.clear();
+    let mut power = 0;
+    let mut at = 0;
+    loop {
+        let (v, p, end) = leading(&text[at..])?;
+        if values.len() == power_of {
+            power = p;
+        }
+        values.push(v);
+        at += end;
+        if at == text.len() {
+            return Some(power);
+        }
+        at += 1; // the comma
+    }
+}
+
+/// The plain number at the start of `text` up to a comma or the end: its value, its last
+/// digit's power and where it ends (the comma's index, or the length); None when what comes
+/// before the comma is not plainly a number.
+fn leading(text: &[u8]) -> Option<(f64, i32, usize)> {
+    let is_space = |b: u8| b == b' ' || b == b'\t';
+    let mut i = 0;
+    while i < text.len() && is_space(text[i]) {
+        i += 1;
+    }
+    let negative = text.get(i) == Some(&b'-');
+    if matches!(text.get(i), Some(b'-' | b'+')) {
+        i += 1;
+    }
+    let start = i;
+    let mut mantissa: u64 = 0;
+    let mut point = None;
+    while i < text.len() {
+        let digit = text[i].wrapping_sub(b'0');
+        if digit < 10 {
+            // Past MAX_DIGITS digits the wrapped mantissa is thrown away below.
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        } else if text[i] == b'.' && point.is_none() {
+            point = Some(i);
+        } else {
+            break;
+        }
+        i += 1;
+    }
+    let count = i - start - usize::from(point.is_some());
+    if count == 0 || count > MAX_DIGITS {
         return None;
     }
-    let decimals = point.map_or(0, |i| digits.len() - i - 1);
+    let decimals = point.map_or(0, |p| i - p - 1);
+    while i < text.len() && is_space(text[i]) {
+        i += 1;
+    }
+    if i < text.len() && text[i] != b',' {
+        return None;
+    }
     // Below 10¹⁵ the mantissa is an i64 (a signed conversion is one instruction, an unsigned
     // one several) and a double, exactly.
     let v = mantissa as i64 as f64 / POW10[decimals];
-    Some((if negative { -v } else { v }, -(decimals as i32)))
-}
-
-/// Spaces and tabs trimmed from both ends.
-fn trim_spaces(field: &[u8]) -> &[u8] {
-    let is_space = |b: &u8| *b == b' ' || *b == b'\t';
-    let start = field.iter().position(|b| !is_space(b)).unwrap_or(field.len());
-    let end = field.iter().rposition(|b| !is_space(b)).map_or(start, |i| i + 1);
-    &field[start..end]
+    Some((if negative { -v } else { v }, -(decimals as i32), i))
 }
 
 #[cfg(test)]
@@ -85,6 +117,17 @@ mod tests {
         }
         for field in ["", " ", "\"1.5\"", "nan", "inf", "1e5", "1E+2", "1,5", "1.5x", "1.2.3", "--1", "+-1", "\u{a0}1", ".", "+", "-", "0x10", "1_0", "1234567890123456", "0.12345678901234567"] {
             assert!(plain(field.as_bytes()).is_none(), "{field}");
+        }
+    }
+
+    #[test]
+    fn rows_of_plain_numbers_split_and_parse_in_one_pass() {
+        let mut values = Vec::new();
+        assert_eq!(plain_row(b"0.5000, -1.25 ,+3,\t.5", &mut values, 0), Some(-4));
+        assert_eq!(values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), [0.5f64, -1.25, 3.0, 0.5].map(f64::to_bits));
+        assert_eq!(plain_row(b"1,2.50", &mut values, 1), Some(-2));
+        for text in [&b"1,,2"[..], b"1,2,", b"1,x", b"1,\"2\"", b"1 2,3", b"", b"1,2\r"] {
+            assert_eq!(plain_row(text, &mut values, 0), None, "{}", String::from_utf8_lossy(text));
         }
     }
 

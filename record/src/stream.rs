@@ -262,12 +262,22 @@ impl RecordStream {
     fn fill_from(&mut self, rows: &mut Rows, block: &mut Block, max_rows: usize, bounds: &mut Vec<(usize, usize)>) -> Result<(), RecordError> {
         while block.len() < max_rows {
             match rows {
-                Rows::Plain(lines) => match lines.next_row(bounds) {
-                    Ok(Line::Row { text, line }) => self.row(line, text, bounds, block)?,
-                    Ok(Line::NotPlain) => {
-                        let Rows::Plain(lines) = std::mem::replace(rows, Rows::Switching) else { unreachable!("matched as plain") };
-                        let (rest, line_offset) = lines.into_rest();
-                        *rows = Rows::Csv { reader: Box::new(crate::read::rows_reader(rest)), fields: csv::ByteRecord::new(), line_offset };
+                Rows::Plain(lines) => match lines.next_row() {
+                    Ok(Line::Row { text, line }) => {
+                        // A row of plain numbers, split and parsed in one pass; else the general
+                        // path on its fields, or the CSV layer from this line on.
+                        if let Some(power) = crate::number::plain_row(text, &mut self.values, self.time)
+                            && self.values.len() == self.width
+                        {
+                            self.checked(line, Some(power), block)?;
+                        } else if crate::lines::split(text, bounds) {
+                            self.row(line, text, bounds, block)?;
+                        } else {
+                            lines.put_back();
+                            let Rows::Plain(lines) = std::mem::replace(rows, Rows::Switching) else { unreachable!("matched as plain") };
+                            let (rest, line_offset) = lines.into_rest();
+                            *rows = Rows::Csv { reader: Box::new(crate::read::rows_reader(rest)), fields: csv::ByteRecord::new(), line_offset };
+                        }
                     }
                     Ok(Line::End) => break,
                     Err(e) => return Err(text_error(e, &self.name)),
@@ -306,9 +316,27 @@ impl RecordStream {
         }
         // Every field must be a number, extra columns included (nothing is silently dropped).
         self.values.clear();
+        let mut time_power = None;
         for (j, &(lo, hi)) in bounds.iter().enumerate() {
-            let v = self.value(j, &text[lo..hi], line)?;
+            let (v, power) = self.value(j, &text[lo..hi], line)?;
             self.values.push(v);
+            if j == self.time {
+                time_power = power;
+            }
+        }
+        self.checked(line, time_power, block)
+    }
+
+    /// Checks the row whose values `values` holds and puts it in `block`; `time_power`: the power
+    /// of ten of the time field's last digit.
+    fn checked(&mut self, line: usize, time_power: Option<i32>, block: &mut Block) -> Result<(), RecordError> {
+        let at = |name: &str| Location::line(name, line);
+        if let Some(p) = time_power
+            && self.finest_power.is_none_or(|q| p < q)
+        {
+            // 10^p grows with p: only a finer power can lower the resolution.
+            self.finest_power = Some(p);
+            self.resolution_s = self.resolution_s.min(10f64.powi(p));
         }
         for (k, col) in self.aba.iter().enumerate() {
             if let Some(j) = *col {
@@ -342,30 +370,19 @@ impl RecordStream {
         Ok(())
     }
 
-    /// The value of field `j` of a row: a finite number, else the error naming its column; the
-    /// time column's finest printed resolution is kept.
-    fn value(&mut self, j: usize, field: &[u8], line: usize) -> Result<f64, RecordError> {
-        let (v, power) = match crate::number::plain(field) {
-            Some((v, power)) => (v, Some(power)),
-            None => {
-                let at = || Location::line(&self.name, line);
-                let text = clean(std::str::from_utf8(field).map_err(|_| RecordError::InvalidUtf8 { at: at() })?);
-                match text.parse::<f64>() {
-                    Ok(v) if v.is_finite() => (v, if j == self.time { last_digit_power(text) } else { None }),
-                    Ok(_) => return Err(RecordError::NonFinite { at: at(), column: self.column_name(j), found: text.to_string() }),
-                    Err(_) => return Err(RecordError::NotANumber { at: at(), column: self.column_name(j), found: text.to_string() }),
-                }
-            }
-        };
-        if j == self.time
-            && let Some(p) = power
-            && self.finest_power.is_none_or(|q| p < q)
-        {
-            // 10^p grows with p: only a finer power can lower the resolution.
-            self.finest_power = Some(p);
-            self.resolution_s = self.resolution_s.min(10f64.powi(p));
+    /// The value of field `j` of a row, a finite number, and its last digit's power of ten
+    /// where it is the time field; else the error naming its column.
+    fn value(&self, j: usize, field: &[u8], line: usize) -> Result<(f64, Option<i32>), RecordError> {
+        if let Some((v, power)) = crate::number::plain(field) {
+            return Ok((v, Some(power)));
         }
-        Ok(v)
+        let at = || Location::line(&self.name, line);
+        let text = clean(std::str::from_utf8(field).map_err(|_| RecordError::InvalidUtf8 { at: at() })?);
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok((v, if j == self.time { last_digit_power(text) } else { None })),
+            Ok(_) => Err(RecordError::NonFinite { at: at(), column: self.column_name(j), found: text.to_string() }),
+            Err(_) => Err(RecordError::NotANumber { at: at(), column: self.column_name(j), found: text.to_string() }),
+        }
     }
 
     fn column_name(&self, j: usize) -> String {
