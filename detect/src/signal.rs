@@ -151,10 +151,14 @@ pub fn moving_rms(x: &[f64], half: usize) -> Vec<f64> {
 
 /// Median of a slice (NaN when empty); does not reorder the input.
 pub fn median(x: &[f64]) -> f64 {
-    if x.is_empty() {
+    median_mut(&mut x.to_vec())
+}
+
+/// [`median`] of values that may be reordered (no copy).
+pub fn median_mut(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
         return f64::NAN;
     }
-    let mut v: Vec<f64> = x.to_vec();
     let mid = v.len() / 2;
     let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let m = *m;

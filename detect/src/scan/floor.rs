@@ -9,7 +9,7 @@
 //! median peak plus `threshold_sigmas` spreads: set by the roughness and noise of the stretch
 //! itself, not raised by the impacts in it.
 
-use crate::signal::median;
+use crate::signal::median_mut;
 
 /// Length of a block of track, m: short against the span (a hundred blocks), long enough to
 /// hold a few hundred samples at 25.6 kHz and 300 km/h for a stable median.
@@ -60,29 +60,63 @@ impl Blocks {
             for &(lo, hi) in &b.range {
                 scratch.clear();
                 scratch.extend(e[lo..hi].iter().copied().filter(|v| v.is_finite()));
-                b.level[k].push(median(&scratch));
                 b.peak[k].push(scratch.iter().copied().fold(f64::NAN, f64::max));
+                b.level[k].push(median_mut(&mut scratch));
             }
-            // The span around each block, by block number (two pointers: ids increase).
+            // The span around each block, by block number (two pointers: ids increase), its
+            // finite levels and peaks kept sorted as it slides.
             let (mut first, mut last) = (0usize, 0usize);
-            let (mut levels, mut peaks) = (Vec::new(), Vec::new());
+            let (mut levels, mut peaks) = (Sorted::default(), Sorted::default());
+            levels.insert(b.level[k][0]);
+            peaks.insert(b.peak[k][0]);
             for j in 0..b.range.len() {
                 while b.id[first] < b.id[j] - half {
+                    levels.remove(b.level[k][first]);
+                    peaks.remove(b.peak[k][first]);
                     first += 1;
                 }
                 while last + 1 < b.range.len() && b.id[last + 1] <= b.id[j] + half {
                     last += 1;
+                    levels.insert(b.level[k][last]);
+                    peaks.insert(b.peak[k][last]);
                 }
-                levels.clear();
-                levels.extend(b.level[k][first..=last].iter().copied().filter(|v| v.is_finite()));
-                peaks.clear();
-                peaks.extend(b.peak[k][first..=last].iter().copied().filter(|v| v.is_finite()));
-                let floor = median(&levels);
-                b.floor[k].push(floor);
-                b.threshold[k].push(quiet_threshold(&mut peaks, sigmas[k]));
+                b.floor[k].push(levels.median());
+                b.threshold[k].push(quiet_threshold_sorted(&peaks.0, sigmas[k]));
             }
         }
         b
+    }
+}
+
+/// The finite values of a span of blocks, in ascending (total) order.
+#[derive(Default)]
+struct Sorted(Vec<f64>);
+
+impl Sorted {
+    fn insert(&mut self, v: f64) {
+        if v.is_finite() {
+            let i = self.0.partition_point(|x| x.total_cmp(&v).is_lt());
+            self.0.insert(i, v);
+        }
+    }
+
+    /// Removes one value equal to `v` (in the total order: the same bits).
+    fn remove(&mut self, v: f64) {
+        if v.is_finite() {
+            let i = self.0.partition_point(|x| x.total_cmp(&v).is_lt());
+            debug_assert!(self.0[i].total_cmp(&v).is_eq(), "a value of the span");
+            self.0.remove(i);
+        }
+    }
+
+    /// As [`crate::signal::median`] of the values: the middle one, or the mean of the two.
+    fn median(&self) -> f64 {
+        let v = &self.0;
+        match v.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => v[n / 2],
+            n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+        }
     }
 }
 
@@ -92,17 +126,18 @@ impl Blocks {
 /// the events — loud blocks, the upper tail — do not raise it while they are fewer than half
 /// the span's blocks (a short record crowded with welds: three in 9 m), and on a quiet span it
 /// is the median plus `sigmas` standard deviations.
-///
-/// `peaks` is reordered (the two quantiles are selected in place, not sorted).
 pub fn quiet_threshold(peaks: &mut [f64], sigmas: f64) -> f64 {
+    peaks.sort_unstable_by(f64::total_cmp);
+    quiet_threshold_sorted(peaks, sigmas)
+}
+
+/// [`quiet_threshold`] of peaks in ascending order.
+fn quiet_threshold_sorted(peaks: &[f64], sigmas: f64) -> f64 {
     if peaks.is_empty() {
         return f64::NAN;
     }
-    let at = |p: f64| ((peaks.len() - 1) as f64 * p).round() as usize;
-    let (i25, i50) = (at(0.25), at(0.5));
-    // The median first; the quartile then lies among the values below it.
-    let q50 = *peaks.select_nth_unstable_by(i50, f64::total_cmp).1;
-    let q25 = if i25 < i50 { *peaks[..i50].select_nth_unstable_by(i25, f64::total_cmp).1 } else { q50 };
+    let q = |p: f64| peaks[((peaks.len() - 1) as f64 * p).round() as usize];
+    let (q25, q50) = (q(0.25), q(0.5));
     const Z25: f64 = 0.6745;
     let sigma = (q50 - q25) / Z25;
     q25 + (Z25 + sigmas) * sigma
