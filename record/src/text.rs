@@ -160,7 +160,8 @@ impl<R: Read> Read for TextReader<R> {
 }
 
 fn count_lf(bytes: &[u8]) -> usize {
-    bytes.iter().filter(|&&b| b == b'\n').count()
+    // memchr counts with vector instructions (the plain filter-count is a byte at a time).
+    memchr::memchr_iter(b'\n', bytes).count()
 }
 
 /// True when a source holds a CR and no LF (old Mac line ends, still written by some

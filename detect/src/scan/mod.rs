@@ -157,15 +157,18 @@ pub fn is_one_window(record: &Record) -> bool {
 /// The matched filters' detection statistic ([`FilterBank::strongest_response`]) at each
 /// held sample: the held stretch put on the track grid at its mean speed. None without both
 /// channels or a speed.
-fn matched_statistic(bank: &FilterBank, tr: &Track) -> Option<Vec<f64>> {
+fn matched_statistic(bank: &FilterBank, tr: &mut Track) -> Option<Vec<f64>> {
     let v = tr.speed_kmh.iter().sum::<f64>() / tr.len() as f64;
-    if !(v.is_finite() && v > 0.0) {
+    if !(v.is_finite() && v > 0.0 && tr.aba[0].is_some() && tr.aba[1].is_some()) {
         return None;
     }
-    let mut rec = Record::new(tr.time_s.clone());
-    rec.aba_left = Some(tr.aba[0].clone()?);
-    rec.aba_right = Some(tr.aba[1].clone()?);
-    let trace = crate::features::matched::trace(&rec, Some(v), None)?;
+    // The held samples lent to a record for the trace (moved, not copied) and moved back.
+    let mut rec = Record::new(std::mem::take(&mut tr.time_s));
+    rec.aba_left = tr.aba[0].take();
+    rec.aba_right = tr.aba[1].take();
+    let trace = crate::features::matched::trace(&rec, Some(v), None);
+    (tr.time_s, tr.aba[0], tr.aba[1]) = (rec.time_s, rec.aba_left, rec.aba_right);
+    let trace = trace?;
     let z = bank.strongest_response(&trace, v)?;
     let t0 = tr.time_s[0];
     Some(tr.time_s.iter().map(|t| trace.index_of((t - t0) * v / 3.6).map_or(f64::NAN, |k| z[k])).collect())
@@ -255,15 +258,16 @@ impl<'a> Scanner<'a> {
     /// Scans the core `core_lo..core_hi` (record indices) on the held track, then drops what
     /// the next core does not need.
     fn scan_core(&mut self, core_hi: usize) -> Result<Vec<ScanEvent>, DetectError> {
-        let tr = &self.track;
-        let n = tr.len();
+        let n = self.track.len();
         if n < 16 {
             return Err(DetectError::record(self.template.name(), format!("{n} samples is too short to hold an impact, expected at least 16")));
         }
-        let fs = (n - 1) as f64 / (tr.time_s[n - 1] - tr.time_s[0]);
+        let fs = (n - 1) as f64 / (self.track.time_s[n - 1] - self.track.time_s[0]);
         if !(fs.is_finite() && fs > 0.0) {
             return Err(DetectError::record(self.template.name(), "sample rate unknown, expected increasing times"));
         }
+        let z = self.bank.and_then(|bank| matched_statistic(bank, &mut self.track));
+        let tr = &self.track;
         let io = ImpactOptions::default();
         let half = *self.half.get_or_insert(((io.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1));
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
@@ -273,7 +277,6 @@ impl<'a> Scanner<'a> {
                 SideSignal { hp, env }
             })
         });
-        let z = self.bank.and_then(|bank| matched_statistic(bank, tr));
         let channels = [sides[0].as_ref().map(|s| s.env.as_slice()), sides[1].as_ref().map(|s| s.env.as_slice()), z.as_deref()];
         let blocks = Blocks::new(&tr.distance_m, &channels, &[self.opts.threshold_sigmas, self.opts.threshold_sigmas, self.opts.matched_sigmas]);
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);

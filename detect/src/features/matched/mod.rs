@@ -141,18 +141,16 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
-/// Positions a window slides over at a time in [`dots`].
-const LANES: usize = 4;
-
-/// [`dot`]`(&a[p..p + w.len()], w)` for the [`LANES`] positions p = 0, 1, …, each summed in
-/// exactly `dot`'s order (the same bits): the four sums are independent, so they run side by
-/// side instead of each waiting on its own additions. `a` holds `w.len() + LANES - 1` values.
+/// [`dot`]`(&a[p..p + w.len()], w)` for the `L` positions p = 0, 1, …, each summed in
+/// exactly `dot`'s order (the same bits): the `L` sums are independent, so they run side by
+/// side (a vector across positions) instead of each waiting on its own additions. `a` holds
+/// `w.len() + L - 1` values.
 #[inline(always)]
-fn dots(a: &[f64], w: &[f64]) -> [f64; LANES] {
+fn dots<const L: usize>(a: &[f64], w: &[f64]) -> [f64; L] {
     let n = w.len();
-    assert!(a.len() >= n + LANES - 1, "a window per position");
+    assert!(a.len() >= n + L - 1, "a window per position");
     let full = n - n % 8;
-    let mut acc = [[0.0; 8]; LANES];
+    let mut acc = [[0.0; 8]; L];
     for (c, y) in w[..full].chunks_exact(8).enumerate() {
         for (p, acc) in acc.iter_mut().enumerate() {
             let x = &a[p + 8 * c..p + 8 * c + 8];
@@ -161,8 +159,8 @@ fn dots(a: &[f64], w: &[f64]) -> [f64; LANES] {
             }
         }
     }
-    let mut out = [0.0; LANES];
-    for p in 0..LANES {
+    let mut out = [0.0; L];
+    for p in 0..L {
         let tail: f64 = a[p + full..p + n].iter().zip(&w[full..]).map(|(x, y)| x * y).sum();
         out[p] = acc[p].iter().sum::<f64>() + tail;
     }

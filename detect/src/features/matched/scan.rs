@@ -1,7 +1,7 @@
 //! Reading a record with the bank: the filters' responses over the scan around the impact,
 //! the event, and each rail's filters read against the other rail's.
 
-use super::{Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, LANES, band, before_len, dot, dots, window_len};
+use super::{Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
 
 impl FilterBank {
     /// The filters' responses over the track within [`SCAN_M`] of the impact (track
@@ -167,8 +167,8 @@ impl<'a> Scan<'a> {
 }
 
 /// Each filter's response, read for a weld on `side`, at grid positions `lo..=hi`: per
-/// position the two boxes' dot products, [`LANES`] positions at a time, compiled for AVX2
-/// where the processor has it (the same arithmetic, so the same bits).
+/// position the two boxes' dot products, four positions at a time, compiled for AVX2 where the
+/// processor has it (the same arithmetic, no fused multiply–add, so the same bits).
 fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usize) -> Vec<Vec<f64>> {
     let (own, other) = (&trace.sides[side][..], &trace.sides[1 - side][..]);
     let mut out = Vec::with_capacity(filters.len());
@@ -181,7 +181,7 @@ fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usi
             out.push(z);
             continue;
         }
-        filter_responses(own, other, &f.weights, lo, &mut z);
+        filter_responses::<4>(own, other, &f.weights, lo, &mut z);
         out.push(z);
     }
     out
@@ -190,23 +190,24 @@ fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usi
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn responses_avx2(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
-    filter_responses(own, other, weights, lo, z);
+    // Four positions: one vector of four doubles per partial sum.
+    filter_responses::<4>(own, other, weights, lo, z);
 }
 
 /// One filter's responses (`weights`: the own box's, then the other's) at grid positions `lo`,
-/// `lo + 1`, … into `z`.
+/// `lo + 1`, … into `z`, `L` positions at a time.
 #[inline(always)]
-fn filter_responses(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
+fn filter_responses<const L: usize>(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
     let (b, n) = (before_len(), window_len());
     let (wo, wt) = weights.split_at(n);
     let mut k = 0;
-    while k + LANES <= z.len() {
+    while k + L <= z.len() {
         let s = lo + k - b;
-        let (zo, zt) = (dots(&own[s..s + n + LANES - 1], wo), dots(&other[s..s + n + LANES - 1], wt));
-        for p in 0..LANES {
+        let (zo, zt) = (dots::<L>(&own[s..s + n + L - 1], wo), dots::<L>(&other[s..s + n + L - 1], wt));
+        for p in 0..L {
             z[k + p] = zo[p] + zt[p];
         }
-        k += LANES;
+        k += L;
     }
     for k in k..z.len() {
         let s = lo + k - b;
