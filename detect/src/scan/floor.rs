@@ -10,7 +10,7 @@
 //! raised by the impacts in it — also where the span is a short record crowded with welds and
 //! most of its blocks ring ([`quiet_threshold`] first sets the loud blocks aside).
 
-use crate::signal::median;
+use crate::signal::median_mut;
 
 /// Length of a block of track, m: short against the span (a hundred blocks), long enough to
 /// hold a few hundred samples at 25.6 kHz and 300 km/h for a stable median.
@@ -61,26 +61,63 @@ impl Blocks {
             for &(lo, hi) in &b.range {
                 scratch.clear();
                 scratch.extend(e[lo..hi].iter().copied().filter(|v| v.is_finite()));
-                b.level[k].push(median(&scratch));
                 b.peak[k].push(scratch.iter().copied().fold(f64::NAN, f64::max));
+                b.level[k].push(median_mut(&mut scratch));
             }
-            // The span around each block, by block number (two pointers: ids increase).
+            // The span around each block, by block number (two pointers: ids increase), its
+            // finite levels and peaks kept sorted as it slides.
             let (mut first, mut last) = (0usize, 0usize);
+            let (mut levels, mut peaks) = (Sorted::default(), Sorted::default());
+            levels.insert(b.level[k][0]);
+            peaks.insert(b.peak[k][0]);
             for j in 0..b.range.len() {
                 while b.id[first] < b.id[j] - half {
+                    levels.remove(b.level[k][first]);
+                    peaks.remove(b.peak[k][first]);
                     first += 1;
                 }
                 while last + 1 < b.range.len() && b.id[last + 1] <= b.id[j] + half {
                     last += 1;
+                    levels.insert(b.level[k][last]);
+                    peaks.insert(b.peak[k][last]);
                 }
-                let levels: Vec<f64> = b.level[k][first..=last].iter().copied().filter(|v| v.is_finite()).collect();
-                let peaks: Vec<f64> = b.peak[k][first..=last].iter().copied().filter(|v| v.is_finite()).collect();
-                let floor = median(&levels);
-                b.floor[k].push(floor);
-                b.threshold[k].push(quiet_threshold(peaks, sigmas[k]));
+                b.floor[k].push(levels.median());
+                b.threshold[k].push(quiet_threshold_sorted(&peaks.0, sigmas[k]));
             }
         }
         b
+    }
+}
+
+/// The finite values of a span of blocks, in ascending (total) order.
+#[derive(Default)]
+struct Sorted(Vec<f64>);
+
+impl Sorted {
+    fn insert(&mut self, v: f64) {
+        if v.is_finite() {
+            let i = self.0.partition_point(|x| x.total_cmp(&v).is_lt());
+            self.0.insert(i, v);
+        }
+    }
+
+    /// Removes one value equal to `v` (in the total order: the same bits).
+    fn remove(&mut self, v: f64) {
+        if v.is_finite() {
+            let i = self.0.partition_point(|x| x.total_cmp(&v).is_lt());
+            debug_assert!(self.0[i].total_cmp(&v).is_eq(), "a value of the span");
+            self.0.remove(i);
+        }
+    }
+
+    /// As [`crate::signal::median`] of the values: the middle one, or the mean of the two.
+    fn median(&self) -> f64 {
+        let v = &self.0;
+        match v.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => v[n / 2],
+            n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+        }
     }
 }
 
@@ -110,11 +147,16 @@ impl Blocks {
 ///
 /// z₇₅ = 0.6745 and z₉₀ = 1.2816 are the standard normal's 75 % and 90 % quantiles. On a quiet
 /// span it is the median plus `sigmas` standard deviations.
-pub fn quiet_threshold(mut peaks: Vec<f64>, sigmas: f64) -> f64 {
+pub fn quiet_threshold(peaks: &mut [f64], sigmas: f64) -> f64 {
+    peaks.sort_unstable_by(f64::total_cmp);
+    quiet_threshold_sorted(peaks, sigmas)
+}
+
+/// [`quiet_threshold`] of peaks in ascending order.
+fn quiet_threshold_sorted(peaks: &[f64], sigmas: f64) -> f64 {
     if peaks.is_empty() {
         return f64::NAN;
     }
-    peaks.sort_unstable_by(f64::total_cmp);
     // The first step: the quiet blocks are a prefix of the sorted peaks.
     let (q10, q25) = (quantile(&peaks, 0.10), quantile(&peaks, 0.25));
     let sigma_1 = (q25 - q10) / (Z90 - Z75);
@@ -174,25 +216,25 @@ mod tests {
     fn a_quiet_span_keeps_its_threshold_and_loud_blocks_do_not_raise_it() {
         // 100 quiet peaks of 1 ± 0.1: every one is quiet, the threshold is the pair of all.
         let quiet: Vec<f64> = (0..100).map(|i| 1.0 + 0.1 * (i as f64 * 1.7).sin()).collect();
-        let t = quiet_threshold(quiet.clone(), 6.0);
+        let t = quiet_threshold(&mut quiet.clone(), 6.0);
         assert_eq!(t, all_peaks_threshold(quiet.clone(), 6.0));
         // 60 of 100 blocks loud (a short record crowded with welds): set aside, the threshold
         // is that of the 40 quiet blocks alone; read from all the peaks it would be among them.
         let mut crowded: Vec<f64> = quiet[..40].to_vec();
         crowded.extend((0..60).map(|i| 20.0 + 5.0 * i as f64));
-        let c = quiet_threshold(crowded.clone(), 6.0);
-        assert_eq!(c, quiet_threshold(quiet[..40].to_vec(), 6.0));
+        let c = quiet_threshold(&mut crowded.clone(), 6.0);
+        assert_eq!(c, quiet_threshold(&mut quiet[..40].to_vec(), 6.0));
         assert!(c > 1.1 && c < 2.0, "{c}");
         assert!(all_peaks_threshold(crowded, 6.0) > 20.0);
         // Three loud blocks in four are the most it sets aside.
         let mut most: Vec<f64> = quiet[..30].to_vec();
         most.extend((0..70).map(|i| 20.0 + 5.0 * i as f64));
-        assert!(quiet_threshold(most, 6.0) < 2.0);
+        assert!(quiet_threshold(&mut most, 6.0) < 2.0);
         // A third of the blocks dead (zero): no spread below the quartile, all blocks kept, and
         // no quiet block passes.
         let mut dead = vec![0.0; 33];
         dead.extend_from_slice(&quiet[..67]);
-        let d = quiet_threshold(dead.clone(), 6.0);
+        let d = quiet_threshold(&mut dead.clone(), 6.0);
         assert_eq!(d, all_peaks_threshold(dead, 6.0));
         assert!(d > 1.1, "{d}");
     }
