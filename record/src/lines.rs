@@ -9,7 +9,9 @@
 //!
 //! The line a row is named by is the CSV layer's: the line after the previous row's LF, so a
 //! row after a CRLF row (whose LF the layer reads with the next row) or after skipped blank or
-//! `#` lines is named by the earlier line, as the whole-file reader names it.
+//! `#` lines is named by the earlier line, as the whole-file reader names it. (The readers hand
+//! it text through [`crate::text::TextReader`], which turns CRLF into LF, so there only the
+//! skipped lines' quirk remains.)
 
 use std::io::{self, BufRead, Read};
 

@@ -1,6 +1,10 @@
 //! A record's bytes as checked text, read in pieces: a UTF-8 byte-order mark is dropped, CR
-//! line ends become LF (in a file without any LF), UTF-8 is checked as the bytes arrive and a
-//! size limit is kept, so that a file is read once and never held whole.
+//! line ends become LF (in a file without any LF), CRLF line ends become LF, UTF-8 is checked as
+//! the bytes arrive and a size limit is kept, so that a file is read once and never held whole.
+//!
+//! CRLF becomes LF here because the CSV layer counts lines at LF bytes and names a row after a
+//! CRLF one by the line before it (rust-csv issue 395): a bad value on line 6 of a CRLF file
+//! was reported on line 5.
 
 use std::io::{self, BufRead, Read};
 
@@ -91,6 +95,11 @@ impl<R: Read> TextReader<R> {
                 Err(e) => return Err(e),
             };
             if n == 0 {
+                // A CR held back for the LF that did not come: a lone CR, handed out as it is.
+                if &self.buf[self.valid..self.end] == b"\r" {
+                    self.valid = self.end;
+                    return Ok(());
+                }
                 // A sequence cut off by the end of the input.
                 return if self.end > self.valid {
                     Err(self.invalid_at(self.valid))
@@ -115,6 +124,11 @@ impl<R: Read> TextReader<R> {
                 }
             }
             self.end += n;
+            if !self.cr_only {
+                // Everything in buf[..end] is still to be handed out: CRLF → LF over all of it
+                // (a CR held back from the last piece meets its LF here).
+                self.end = drop_cr_before_lf(&mut self.buf[..self.end]);
+            }
             if self.at_start {
                 if self.end < BOM.len() && BOM.starts_with(&self.buf[..self.end]) {
                     continue; // too few bytes yet to tell a byte-order mark
@@ -128,6 +142,10 @@ impl<R: Read> TextReader<R> {
                 Ok(_) => self.valid = self.end,
                 Err(e) if e.error_len().is_none() => self.valid = e.valid_up_to(),
                 Err(e) => return Err(self.invalid_at(e.valid_up_to())),
+            }
+            // A CR ending the piece waits for the next: it may be half of a CRLF.
+            if !self.cr_only && self.valid > self.start && self.buf[self.valid - 1] == b'\r' {
+                self.valid -= 1;
             }
             if self.valid > self.start {
                 return Ok(());
@@ -157,6 +175,25 @@ impl<R: Read> Read for TextReader<R> {
         self.consume(n);
         Ok(n)
     }
+}
+
+/// Drops every CR that an LF follows, in place; returns the new length.
+fn drop_cr_before_lf(bytes: &mut [u8]) -> usize {
+    let Some(first) = memchr::memmem::find(bytes, b"\r\n") else {
+        return bytes.len();
+    };
+    let mut w = first;
+    let mut r = first;
+    while r < bytes.len() {
+        if bytes[r] == b'\r' && bytes.get(r + 1) == Some(&b'\n') {
+            r += 1;
+            continue;
+        }
+        bytes[w] = bytes[r];
+        w += 1;
+        r += 1;
+    }
+    w
 }
 
 fn count_lf(bytes: &[u8]) -> usize {
@@ -236,6 +273,18 @@ mod tests {
             assert_eq!(invalid_line(b"a\nb\xe2\x82", step), Some(2), "{step}");
             assert_eq!(invalid_line(b"\xef\xbb", step), Some(1), "{step}");
             assert_eq!(text(b"\xef\xbb\xbf", step, false).unwrap(), "", "{step}");
+        }
+    }
+
+    #[test]
+    fn crlf_becomes_lf_across_every_piece_boundary_and_a_lone_cr_stays() {
+        let bytes = "\u{feff}t,a\r\n1,é\r\n\r\n2,x\ry\r\r\n3,4\r".as_bytes();
+        for step in 1..9 {
+            assert_eq!(text(bytes, step, false).unwrap(), "t,a\n1,é\n\n2,x\ry\r\n3,4\r", "{step}");
+        }
+        // Invalid UTF-8 after CRLF lines is still named by its line.
+        for step in [1, 2, 3, 64] {
+            assert_eq!(invalid_line(b"a\r\nb\r\nc\xff\r\n", step), Some(3), "{step}");
         }
     }
 

@@ -34,6 +34,27 @@ fn crlf_line_ends() {
     same_data(&parse(&valid().replace('\n', "\r\n")).unwrap(), &plain());
 }
 
+/// A bad row of a CRLF file is named by its own line, read whole and as a stream (the CSV layer
+/// alone names a row after a CRLF row by the line before it).
+#[test]
+fn crlf_rows_are_named_by_their_own_line() {
+    let text = replace_line(&valid(), 9, "0.002500,bad,1").replace('\n', "\r\n");
+    let e = fail(&text);
+    assert!(e.to_string().starts_with("x.csv:9:"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("x.csv");
+    std::fs::write(&path, &text).unwrap();
+    let mut stream = weldcheck_record::RecordStream::open(&path, &ReadOptions::default()).unwrap();
+    let e = loop {
+        match stream.next_block(7) {
+            Ok(Some(_)) => continue,
+            Ok(None) => panic!("the bad row was read"),
+            Err(e) => break e,
+        }
+    };
+    assert!(e.to_string().contains("x.csv:9:"), "{e}");
+}
+
 #[test]
 fn cr_only_line_ends() {
     same_data(&parse(&valid().replace('\n', "\r")).unwrap(), &plain());
