@@ -60,8 +60,7 @@ pub const WHEEL_LOAD_KEY: &str = "wheel_load_kn";
 /// percent where the wheel stays in contact), so a record at another load is read as the
 /// calibration's force plus the difference in static load (`assess/tests/wheel_load.rs`).
 pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> Result<WheelLoad, AssessError> {
-    let v = &cal.solver.base.vehicle;
-    let calibration_kn = (v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3;
+    let calibration_kn = calibration_wheel_load_kn(cal, 1.0);
     let file = record.name();
     let (kn, source) = match (opts.wheel_load_kn, record.meta(WHEEL_LOAD_KEY)) {
         (Some(p), _) => (p, WheelLoadSource::Option),
@@ -81,10 +80,15 @@ pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> R
 /// The static wheel loads the additive rule of [`wheel_load`] is checked over, kN: the
 /// calibration vehicle's with its sprung mass scaled by the training draws' load factors.
 pub fn validated_wheel_loads_kn(cal: &Calibration) -> (f64, f64) {
-    let v = &cal.solver.base.vehicle;
     let (lo, hi) = weldcheck_detect::synth::LOAD_FACTOR_RANGE;
-    let p = |f: f64| (f * v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3;
-    (p(lo), p(hi))
+    (calibration_wheel_load_kn(cal, lo), calibration_wheel_load_kn(cal, hi))
+}
+
+/// The static load of one wheel of the calibration's vehicle with its sprung mass scaled by
+/// `sprung_factor`, kN: (factor × sprung mass + wheelset mass)·g/2.
+fn calibration_wheel_load_kn(cal: &Calibration, sprung_factor: f64) -> f64 {
+    let v = &cal.solver.base.vehicle;
+    (sprung_factor * v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3
 }
 
 /// The largest weld height the calibration's relations are carried to, mm: the solver's weld
