@@ -130,8 +130,8 @@ pub fn limiting_side(a: &RecordAssessment) -> Option<(&'static str, &SideAssessm
         .map(|(side, s)| (side.as_str(), s))
 }
 
-/// The record report of an assessment: the ABA limit from the calibration, the impact window
-/// shaded, and the caption with the estimated force and allowable speed of the limiting side.
+/// The record report of an assessment: the ABA limit from the calibration, the window its
+/// ABA peaks were read in shaded, and the caption with the estimated force and allowable speed of the limiting side.
 pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibration, window_s: (f64, f64)) -> RecordReport {
     let mut caption = Caption::new(format!(
         "weldcheck assess: {} at {} km/h: {}",
@@ -183,7 +183,7 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
         caption.lines.push(format!("Note: {n}"));
     }
     caption.lines.push(format!(
-        "ABA limit ±{:.0} m/s² = where the calibration's master line reaches {} kN; impact window {:.4}–{:.4} s shaded",
+        "ABA limit ±{:.0} m/s² = where the calibration's master line reaches {} kN; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)",
         cal.master_line.aba_limit_ms2, cal.force_limit_kn, window_s.0, window_s.1
     ));
     let mut r = record_report(record, vec![window_s], caption);

@@ -16,6 +16,10 @@ fn example_record_exceeds_with_the_contract_keys() {
     assert_eq!(v["speed_kmh"], 300.0);
     assert_eq!(v["status"], "exceeds");
     assert!(v["allowable_speed_kmh"].as_f64().is_some_and(|x| x > 100.0 && x < 300.0), "{v}");
+    // The peaks' window reaches 1.0 m (the calibration runs' end) past the impact at 300 km/h.
+    let (w, t) = (v["aba_window_s"].as_array().unwrap(), v["impact_time_s"].as_f64().unwrap());
+    let (w0, w1) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+    assert!(w0 < t && (w1 - t - 1.0 / (300.0 / 3.6)).abs() < 1e-9, "{v}");
     for side in ["left", "right"] {
         let s = &v[side];
         for key in ["max_up_aba", "max_force_kn", "weld_height_mm", "allowable_speed_kmh"] {

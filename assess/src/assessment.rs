@@ -12,7 +12,7 @@ use crate::estimator::AbaTable;
 use crate::calibration::WAVELENGTH_RATIO;
 use crate::root::BRACKET_KMH;
 use weldcheck_detect::error::Num;
-use weldcheck_detect::impact::passage_peaks;
+use weldcheck_detect::impact::{passage_peaks, passage_window_s};
 use weldcheck_detect::verdict::RATE_TOLERANCE;
 use weldcheck_detect::{Class, DefectSide, Judgement, Model, Note, NoteCode, Verdict};
 use crate::relation::{ClassRelations, Relation, class_signs, run_rail};
@@ -201,6 +201,9 @@ pub struct RecordAssessment {
     pub allowable_speed_kmh: f64,
     pub recommendation: String,
     pub impact_time_s: f64,
+    /// Where the sides' ABA peaks were read, s (record time base): the impact window extended
+    /// to the calibration runs' `end_after_weld_m` past the impact.
+    pub aba_window_s: (f64, f64),
     /// The detector's verdict the assessment read: class, side, δ and λ per rail, the same as
     /// `weldcheck detect` gives.
     pub detection: Verdict,
@@ -320,7 +323,9 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
             why: format!("{} kN differs from the calibration's {:.1} kN, and the calibration file has no class sweep to read it on: remake it with `weldcheck calibrate`", load.kn, load.calibration_kn),
         });
     }
-    let peaks = passage_peaks(record, &verdict.impact, cal.solver.base.end_after_weld_m, speed);
+    let after_m = cal.solver.base.end_after_weld_m;
+    let peaks = passage_peaks(record, &verdict.impact, after_m, speed);
+    let aba_window_s = passage_window_s(&verdict.impact, after_m, speed);
     let mut notes = outside_coverage(record, &verdict, cal, speed);
     let (p_lo, p_hi) = validated_wheel_loads_kn(cal);
     if load.kn < p_lo || load.kn > p_hi {
@@ -395,6 +400,7 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         allowable_speed_kmh: allowable,
         recommendation,
         impact_time_s: verdict.impact_time_s,
+        aba_window_s,
         detection: verdict,
         left,
         right,

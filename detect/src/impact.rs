@@ -412,8 +412,13 @@ pub fn window_peaks(record: &Record, impact: &Impact) -> [Option<WindowPeaks>; 2
 /// about half a metre on, and the landing is often the largest upward ABA; the solver's runs
 /// that calibrate the assessment end `after_m` past the weld for that reason.
 pub fn passage_peaks(record: &Record, impact: &Impact, after_m: f64, speed_kmh: f64) -> [Option<WindowPeaks>; 2] {
-    let end_s = impact.end_s.max(impact.time_s + after_m / (speed_kmh / 3.6));
-    peaks_between(record, impact.start_s, end_s)
+    let (start_s, end_s) = passage_window_s(impact, after_m, speed_kmh);
+    peaks_between(record, start_s, end_s)
+}
+
+/// The window [`passage_peaks`] reads, s (record time base; not clipped to the record).
+pub fn passage_window_s(impact: &Impact, after_m: f64, speed_kmh: f64) -> (f64, f64) {
+    (impact.start_s, impact.end_s.max(impact.time_s + after_m / (speed_kmh / 3.6)))
 }
 
 /// Largest up and down ABA of each side over `start_s..=end_s` (clipped to the record).

@@ -208,8 +208,9 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
     if let (Some(target), Some(a)) = (&pictures.record, worst) {
         match &judged.record {
             Some(rec) if judged.trace.is_empty() => {
-                let w = &a.assessment.detection.impact;
-                let report = crate::report::assessment_report(rec, &a.assessment, cal, (w.start_s, w.end_s));
+                let w = a.assessment.aba_window_s;
+                let end = w.1.min(rec.time_s.last().copied().unwrap_or(w.1));
+                let report = crate::report::assessment_report(rec, &a.assessment, cal, (w.0, end));
                 crate::report::write_record_png(&target.path_for(path), &report)?;
             }
             rec => {
