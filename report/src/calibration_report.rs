@@ -21,6 +21,7 @@ use weldcheck_assess::calibration::MasterLine;
 use weldcheck_assess::powerlaw::Law;
 use weldcheck_assess::relation::ClassMasterLine;
 
+use crate::style::HouseMesh;
 use crate::canvas::write_report;
 use crate::caption::{caption_lines, draw_caption};
 use crate::check::{finite, finite_value, invalid, monotonic, not_empty, positive, same_len};
@@ -28,7 +29,7 @@ use crate::class_table::{self, class_colour, draw_class_table};
 use crate::colormap::{category, viridis};
 use crate::layout::{PageLayout, PanelKind, calibration_layout};
 use crate::style::{
-    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, GRID_BOLD, GRID_LIGHT, INK, LIMIT, MUTED,
+    Area, CHART_MARGIN, DrawResult, GRID_BOLD, INK, LIMIT, MUTED,
     PANEL_TITLE_PX, TICK_PX, X_LABEL_AREA, Y_LABEL_AREA, anchored, fit, log_ticks, round_sig,
     sub_area, text, text_width, tick,
 };
@@ -448,10 +449,7 @@ fn draw_master_line(area: &Area, m: &MasterLinePanel) -> DrawResult {
             "Max upward ABA (m/s²)"
         })
         .y_desc("Max contact force (kN)")
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(9)
         .y_labels(9)
         .x_label_formatter(&|v| tick(*v))
@@ -760,10 +758,7 @@ fn draw_critical_speed(area: &Area, c: &CriticalSpeedCurve) -> DrawResult {
         .configure_mesh()
         .x_desc("Weld height δ (mm)")
         .y_desc("Critical speed (km/h)")
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(10)
         .y_labels(10)
         .x_label_formatter(&|v| tick(round_sig(*v)))

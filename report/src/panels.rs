@@ -7,13 +7,14 @@ use std::iter::once;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
+use crate::style::HouseMesh;
 use crate::colormap::viridis;
 use crate::decimate::min_max_envelope;
 use crate::layout::Rect;
 use crate::spectrum::AmplitudeSpectrum;
 use crate::stft::Spectrogram;
 use crate::style::{
-    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, GRID_BOLD, GRID_LIGHT, LIMIT, MUTED, NO_DATA,
+    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, LIMIT, MUTED, NO_DATA,
     PANEL_TITLE_PX, TICK_PX, WINDOW, X_LABEL_AREA, Y_LABEL_AREA, anchored, fit, sub_area, text,
     text_width, tick,
 };
@@ -76,10 +77,7 @@ pub(crate) fn draw_series(area: &Area, p: &SeriesPanel) -> DrawResult {
         .configure_mesh()
         .x_desc(p.x_desc)
         .y_desc(p.y_desc)
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(9)
         .y_labels(8)
         .x_label_formatter(&|v| tick(*v))
@@ -194,10 +192,7 @@ pub(crate) fn draw_spectrum(area: &Area, p: &SpectrumPanel) -> DrawResult {
         .configure_mesh()
         .x_desc("Frequency (Hz)")
         .y_desc(p.y_desc)
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(9)
         .y_labels(6)
         .x_label_formatter(&|v| tick(*v))

@@ -291,3 +291,19 @@ mod tests {
         assert!(text_width(&f, 15.0) <= 200);
     }
 }
+
+/// The mesh of every chart in the house style: tick and axis-title fonts, light and bold grid.
+pub(crate) trait HouseMesh {
+    fn house_style(&mut self) -> &mut Self;
+}
+
+impl<X: plotters::coord::ranged1d::Ranged, Y: plotters::coord::ranged1d::Ranged, DB: plotters::prelude::DrawingBackend> HouseMesh
+    for plotters::chart::MeshStyle<'_, '_, X, Y, DB>
+{
+    fn house_style(&mut self) -> &mut Self {
+        self.label_style(text(TICK_PX))
+            .axis_desc_style(text(AXIS_DESC_PX))
+            .light_line_style(GRID_LIGHT)
+            .bold_line_style(GRID_BOLD)
+    }
+}

@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use image::RgbImage;
 use weldcheck_assess::calibration::MasterLine;
@@ -18,20 +18,8 @@ use weldcheck_report::{
     render_record_report,
 };
 
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "weldcheck-report-test-{name}-{}",
-        std::process::id()
-    ));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn decode(path: &Path) -> RgbImage {
-    image::open(path).expect("a decodable PNG").to_rgb8()
-}
+mod common;
+use common::{decode, scratch};
 
 /// Pixels in `rect` that are not (near) white.
 fn inked(img: &RgbImage, rect: Rect) -> usize {

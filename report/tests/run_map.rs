@@ -2,7 +2,7 @@
 //! envelope of long records, atomic writes and errors.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use image::RgbImage;
 use weldcheck_assess::assessment::Status;
@@ -12,25 +12,14 @@ use weldcheck_report::{
     worst_events,
 };
 
+mod common;
+use common::{decode, scratch};
+
 /// The status colours of `style.rs`, as drawn (markers are filled in them exactly).
 const RED: [u8; 3] = [200, 0, 0];
 const GREEN: [u8; 3] = [0, 150, 100];
 /// The left rail's trace colour.
 const LEFT_BLUE: [u8; 3] = [0, 90, 181];
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "weldcheck-run-map-test-{name}-{}",
-        std::process::id()
-    ));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn decode(path: &Path) -> RgbImage {
-    image::open(path).expect("a decodable PNG").to_rgb8()
-}
 
 /// The pixels of `rect` in exactly `colour`, as (x, y).
 fn pixels_of(img: &RgbImage, rect: Rect, colour: [u8; 3]) -> Vec<(u32, u32)> {

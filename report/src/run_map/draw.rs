@@ -10,11 +10,12 @@ use weldcheck_record::Side;
 use super::envelope::column_extremes;
 use super::labels::{LabelRequest, LabelRoom, PlacedLabel, place_labels};
 use super::{EventDetail, LABELLED_EVENTS, RunEvent, RunMap, RunMapLayout, worst_events};
+use crate::style::HouseMesh;
 use crate::caption::draw_caption;
 use crate::decimate::min_max_envelope;
 use crate::layout::Rect;
 use crate::style::{
-    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, GRID_BOLD, GRID_LIGHT, MUTED, PANEL_TITLE_PX,
+    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, GRID_BOLD, MUTED, PANEL_TITLE_PX,
     TICK_PX, X_LABEL_AREA, Y_LABEL_AREA, anchored, bold, bold_width, draw_note, fit, padded,
     side_colour, side_colour_ref, status_colour, status_name, sub_area, text, text_width, tick,
 };
@@ -414,10 +415,7 @@ fn draw_lane(
     let x_fmt = |v: &f64| page.x_tick(*v);
     let mut mesh = chart.configure_mesh();
     mesh.y_desc("ABA (m/s², up +)")
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(12)
         .y_labels(5)
         .x_label_formatter(&x_fmt)
@@ -639,10 +637,7 @@ fn draw_detail(
             tick((ms_per_m * 10.0).round() / 10.0)
         ))
         .y_desc("ABA (m/s², up +)")
-        .label_style(text(TICK_PX))
-        .axis_desc_style(text(AXIS_DESC_PX))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
+        .house_style()
         .x_labels(9)
         .y_labels(6)
         .x_label_formatter(&|v| tick(*v))
