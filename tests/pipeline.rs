@@ -100,6 +100,15 @@ fn a_left_only_record_gets_no_right_rail_delta() {
     assert!(d["right_delta_mm"].is_null() && d["right_lambda_m"].is_null(), "{d}");
     assert!(d["left_delta_mm"].is_number(), "{d}");
     assert!(!reasons(&d).contains(&"channels-fewer".to_string()), "{d}");
+    // The example's convex pair, seen on the left rail alone: the left rail's convex weld.
+    assert_eq!((d["class"].as_str(), d["side"].as_str()), (Some("one-sided-convex"), Some("left")), "{d}");
+    let right = edited_example(dir.path(), "right_only.csv", |l| {
+        let c: Vec<&str> = l.split(',').collect();
+        if c.len() > 2 { format!("{},{}", c[0], c[2]) } else { l.to_string() }
+    });
+    let r = event(&["detect", path_str(&right), "--json"], 0);
+    assert_eq!((r["class"].as_str(), r["side"].as_str()), (Some("one-sided-convex"), Some("right")), "{r}");
+    assert!(r["left_delta_mm"].is_null() && r["right_delta_mm"].is_number(), "{r}");
     // The calibration's relations are of two-channel records: not assessable there.
     let a = event(&["assess", path_str(&f), "--json"], 3);
     assert!(a["right"].is_null() && a["detection"]["right_delta_mm"].is_null(), "{a}");

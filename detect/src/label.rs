@@ -119,6 +119,37 @@ impl Label {
         Label::all().iter().position(|l| *l == self)
     }
 
+    /// The label whose weld signs per side are `signs` (+ convex, − concave, 0 smooth).
+    pub fn from_signs(signs: [f64; 2]) -> Label {
+        use Class::*;
+        use DefectSide as D;
+        let s = |v: f64| if v > 0.0 { 1 } else if v < 0.0 { -1 } else { 0 };
+        let (class, side) = match (s(signs[0]), s(signs[1])) {
+            (0, 0) => (Smooth, D::None),
+            (1, 1) => (Convex, D::Both),
+            (-1, -1) => (Concave, D::Both),
+            (1, 0) => (OneSidedConvex, D::Left),
+            (0, 1) => (OneSidedConvex, D::Right),
+            (-1, 0) => (OneSidedConcave, D::Left),
+            (0, -1) => (OneSidedConcave, D::Right),
+            (1, -1) => (Mixed, D::Left),
+            _ => (Mixed, D::Right),
+        };
+        Label { class, side }
+    }
+
+    /// The label as a record with ABA on the `recorded` rails ([left, right]) shows it: the
+    /// weld of a rail without a channel is not seen, so that rail counts as smooth. On a
+    /// left-only record a convex pair is the left rail's convex weld, one-sided-convex/left;
+    /// a right rail's weld alone is smooth. Unchanged when both or neither rail is recorded.
+    pub fn as_recorded(self, recorded: [bool; 2]) -> Label {
+        if recorded[0] == recorded[1] {
+            return self;
+        }
+        let signs = self.signs();
+        Label::from_signs([0, 1].map(|k| if recorded[k] { signs[k] } else { 0.0 }))
+    }
+
     /// Sign of the weld on each side implied by the label: +1 convex, −1 concave, 0 smooth.
     pub fn signs(self) -> [f64; 2] {
         use Class::*;
@@ -132,6 +163,36 @@ impl Label {
             (OneSidedConcave, _) => [-1.0, 0.0],
             (Mixed, DefectSide::Right) => [-1.0, 1.0],
             (Mixed, _) => [1.0, -1.0],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_label_is_its_own_signs() {
+        for l in Label::all() {
+            assert_eq!(Label::from_signs(l.signs()), l, "{}", l.name());
+        }
+    }
+
+    /// One channel shows its own rail's weld only; two channels show the label as it is.
+    #[test]
+    fn a_one_channel_record_shows_its_own_rails_weld() {
+        let name = |l: Label, rec: [bool; 2]| l.as_recorded(rec).name();
+        let l = |class, side| Label { class, side };
+        use Class::*;
+        use DefectSide as D;
+        assert_eq!(name(l(Convex, D::Both), [true, false]), "one-sided-convex/left");
+        assert_eq!(name(l(Concave, D::Both), [false, true]), "one-sided-concave/right");
+        assert_eq!(name(l(Mixed, D::Left), [false, true]), "one-sided-concave/right");
+        assert_eq!(name(l(Mixed, D::Left), [true, false]), "one-sided-convex/left");
+        assert_eq!(name(l(OneSidedConvex, D::Right), [true, false]), "smooth");
+        assert_eq!(name(l(OneSidedConcave, D::Left), [true, false]), "one-sided-concave/left");
+        for x in Label::all() {
+            assert_eq!(x.as_recorded([true, true]), x);
         }
     }
 }

@@ -297,6 +297,14 @@ fn index_of(name: &str) -> usize {
     feature_names().iter().position(|n| n == name).expect("feature name in schema")
 }
 
+/// The rails whose ABA a feature vector was measured on ([left, right]): a side's `p2p_n` is
+/// measured whenever its channel exists.
+fn recorded_rails(values: &[f64]) -> [bool; 2] {
+    static AT: std::sync::OnceLock<[usize; 2]> = std::sync::OnceLock::new();
+    let at = AT.get_or_init(|| [index_of("left.p2p_n"), index_of("right.p2p_n")]);
+    at.map(|i| values.get(i).is_some_and(|v| v.is_finite()))
+}
+
 /// Where each feature goes in the mirror image, and its sign there (built once: the names
 /// are fixed by the schema).
 fn mirror_map() -> &'static [(usize, f64)] {
@@ -491,6 +499,15 @@ impl Model {
             p[all[k].mirrored().index().unwrap_or(k)] += q;
         }
         p.iter_mut().for_each(|v| *v *= 0.5);
+        // One channel: each label's probability goes to the label the record can show.
+        let recorded = recorded_rails(values);
+        if recorded[0] != recorded[1] {
+            let mut q = vec![0.0; p.len()];
+            for (k, v) in p.iter().enumerate() {
+                q[all[k].as_recorded(recorded).index().unwrap_or(k)] += v;
+            }
+            p = q;
+        }
         let mut best = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
         let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index().unwrap_or(0);
         if self.smooth_threshold.is_some_and(|t| p[smooth] >= t) {
@@ -929,6 +946,34 @@ mod tests {
 
     fn prediction(label: usize) -> Prediction {
         Prediction { label: Label::all()[label], probabilities: vec![0.0; 9], delta_mm: [0.0; 2], lambda_m: [0.1; 2] }
+    }
+
+    /// A one-channel feature vector gets a label of its own rail's weld only, with all the
+    /// probability on such labels; the other rail gets no δ.
+    #[test]
+    fn a_one_channel_vector_gets_a_label_its_rail_can_show() {
+        let model = crate::verdict::shipped_model().unwrap();
+        let names = feature_names();
+        for (kept, lost) in [("left.", 1), ("right.", 0)] {
+            // Every feature of the kept side and the record's own (not the other side's, not
+            // across) at a loud impact's values: the impact score and peaks high.
+            let mut v = vec![f64::NAN; names.len()];
+            for (i, n) in names.iter().enumerate() {
+                if n.starts_with(kept) {
+                    v[i] = 1.0;
+                }
+            }
+            let p = model.predict(&v);
+            assert_eq!(p.label.signs()[lost], 0.0, "{}", p.label.name());
+            assert_eq!(p.delta_mm[lost], 0.0);
+            let total: f64 = p.probabilities.iter().sum();
+            assert!((total - 1.0).abs() < 1e-9, "{total}");
+            for (k, l) in Label::all().into_iter().enumerate() {
+                if l.signs()[lost] != 0.0 {
+                    assert_eq!(p.probabilities[k], 0.0, "{}", l.name());
+                }
+            }
+        }
     }
 
     /// The figures from linfa's confusion matrix are the counts by hand, with linfa's order of

@@ -285,7 +285,9 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
     let f = extract(rec, opts)?;
     let noise_rms = rec.meta("label.noise_rms_mps2").and_then(|v| v.trim().parse().ok()).unwrap_or(f64::NAN);
     let channels = usize::from(rec.aba_left.is_some()) + usize::from(rec.aba_right.is_some());
-    let info = RecordInfo { speed_kmh, noise_rms, sample_rate_hz: rec.sample_rate_hz(), channels };
+    let clip = rec.meta("label.clip_s").is_some_and(|v| v.trim().parse::<f64>().is_ok_and(f64::is_finite));
+    let rigid_wheelset = rec.meta("label.rigid_wheelset").is_some_and(|v| v.trim() == "true");
+    let info = RecordInfo { speed_kmh, noise_rms, sample_rate_hz: rec.sample_rate_hz(), channels, clip, rigid_wheelset };
     let matched = matched_input(rec, &f).map(|(trace, speed_kmh, impact_m)| {
         let weld_m = rec
             .meta("weld_time_s")
@@ -294,6 +296,14 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
             .map(|t| (t - rec.time_s[0]) * speed_kmh / 3.6);
         MatchedInput { trace, speed_kmh, impact_m, weld_m }
     });
+    // A one-channel record is labelled with what it shows: the unrecorded rail's weld, if any,
+    // is not its truth to learn (Label::as_recorded).
+    sample.label = sample.label.as_recorded(f.channels);
+    for k in 0..2 {
+        if !f.channels[k] {
+            sample.delta_mm[k] = 0.0;
+        }
+    }
     sample.values = f.values;
     Ok(Loaded { file, sample, info, matched })
 }

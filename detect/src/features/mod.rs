@@ -187,7 +187,7 @@ pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, Detect
     let metres_per_ms = speed.map_or(f64::NAN, |v| v / 3.6 * 1e-3);
     for (k, name) in Side::BOTH.into_iter().enumerate() {
         let Some(h) = &en.hp[k] else {
-            notes.push(Note::new(NoteCode::ChannelMissing, format!("no {name} channel: {name} and cross-side features missing")));
+            notes.push(Note::new(NoteCode::ChannelMissing, format!("no {name} channel: {name} and cross-side features missing; the class is the other rail's alone, the {name} rail is not judged")));
             continue;
         };
         let w = &h.window(lo, hi)[..];
