@@ -17,8 +17,8 @@ pub struct RecordInfo {
     pub sample_rate_hz: f64,
     /// ABA channels the record has (1 or 2).
     pub channels: usize,
-    /// The record is a triggered clip (its `label.clip_s`), not a whole pass.
-    pub clip: bool,
+    /// A triggered clip's length, s (its `label.clip_s`); NaN for a whole pass.
+    pub clip_s: f64,
     /// The record was made with a rigid wheelset (its `label.rigid_wheelset`; false if unknown).
     pub rigid_wheelset: bool,
 }
@@ -148,12 +148,21 @@ pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) ->
             line(&mut out, &format!("{:.1}–{:.1} defective", w[0], w[1] - 0.01), &de, false);
         }
     }
+    // Triggered clips by length: the draws' 5–40 ms, log-uniform.
+    header(&mut out, "triggered clips by length (ms):");
+    for w in [5.0, 10.0, 20.0, 40.01].windows(2) {
+        let inside = |r: &&(&Sample, &Prediction, &RecordInfo)| (w[0]..w[1]).contains(&(1e3 * r.2.clip_s));
+        let sm = tally(rows.iter().filter(inside).filter(|r| r.0.label.class == Class::Smooth).map(|r| (r.0, r.1)));
+        let de = tally(rows.iter().filter(inside).filter(|r| r.0.label.class != Class::Smooth).map(|r| (r.0, r.1)));
+        line(&mut out, &format!("{:.0}–{:.0} smooth", w[0], w[1]), &sm, true);
+        line(&mut out, &format!("{:.0}–{:.0} defective", w[0], w[1]), &de, false);
+    }
     // What the record is: one channel or two (a one-channel record is scored on the rail it
     // has), a triggered clip or a whole pass, an elastic or a rigid wheelset.
     type Kinds = (&'static str, fn(&RecordInfo) -> bool, [&'static str; 2]);
     let kinds: [Kinds; 3] = [
         ("by channels:", |i| i.channels == 1, ["two channels", "one channel"]),
-        ("by record:", |i| i.clip, ["whole pass", "triggered clip"]),
+        ("by record:", |i| i.clip_s.is_finite(), ["whole pass", "triggered clip"]),
         ("by wheelset:", |i| i.rigid_wheelset, ["elastic", "rigid"]),
     ];
     for (title, is, names) in kinds {
@@ -196,7 +205,7 @@ mod tests {
         ];
         let predicted = |label| Prediction { label, probabilities: vec![0.0; 9], delta_mm: [0.0; 2], lambda_m: [0.1; 2] };
         let preds = vec![predicted(smooth), predicted(smooth)];
-        let info = vec![RecordInfo { speed_kmh: 200.0, sample_rate_hz: 25_600.0, noise_rms: 1.0, channels: 2, clip: false, rigid_wheelset: false }; 2];
+        let info = vec![RecordInfo { speed_kmh: 200.0, sample_rate_hz: 25_600.0, noise_rms: 1.0, channels: 2, clip_s: f64::NAN, rigid_wheelset: false }; 2];
         let text = breakdown(&truth, &preds, &info);
         assert!(!text.contains("NaN"), "{text}");
         let row = |name: &str| text.lines().find(|l| l.trim_start().starts_with(name)).unwrap_or_else(|| panic!("{name} in {text}")).to_string();

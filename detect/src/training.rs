@@ -285,9 +285,9 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
     let f = extract(rec, opts)?;
     let noise_rms = rec.meta("label.noise_rms_mps2").and_then(|v| v.trim().parse().ok()).unwrap_or(f64::NAN);
     let channels = usize::from(rec.aba_left.is_some()) + usize::from(rec.aba_right.is_some());
-    let clip = rec.meta("label.clip_s").is_some_and(|v| v.trim().parse::<f64>().is_ok_and(f64::is_finite));
+    let clip_s = rec.meta("label.clip_s").and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
     let rigid_wheelset = rec.meta("label.rigid_wheelset").is_some_and(|v| v.trim() == "true");
-    let info = RecordInfo { speed_kmh, noise_rms, sample_rate_hz: rec.sample_rate_hz(), channels, clip, rigid_wheelset };
+    let info = RecordInfo { speed_kmh, noise_rms, sample_rate_hz: rec.sample_rate_hz(), channels, clip_s, rigid_wheelset };
     let matched = matched_input(rec, &f).map(|(trace, speed_kmh, impact_m)| {
         let weld_m = rec
             .meta("weld_time_s")
