@@ -50,6 +50,7 @@ mod columns;
 mod error;
 mod header;
 mod limits;
+mod line_index;
 mod lines;
 mod list;
 mod number;

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Location, RecordError};
 use crate::header::{Columns, Preamble, Role, map_columns, scan_preamble};
 use crate::limits::{DEFAULT_MAX_BYTES, MAX_ABA_MPS2, MAX_FORCE_KN};
+use crate::line_index::{CSV_BUFFER_BYTES, LineIndex};
 use crate::record::{META_SPEED, META_UNITS, Record};
 use crate::rows::{Table, csv_error, read_rows};
 use crate::side::Side;
@@ -205,9 +206,8 @@ fn parse_text(
     let mut text = TextReader::new(source, cr_only, opts.byte_limit());
     let mut pre = scan_preamble(&mut text, name, &read_error)?;
     let header_at = Location::line(name, pre.header_line);
-    let line_offset = pre.header_line - 1;
     let (mut reader, cols) = header_reader(text, &mut pre, name, &read_error)?;
-    let table = read_rows(&mut reader, &cols, name, line_offset, &read_error)?;
+    let table = read_rows(&mut reader, &cols, name, &read_error)?;
     if table.rows() == 0 {
         return Err(RecordError::NoData { at: header_at });
     }
@@ -240,7 +240,6 @@ fn parse_text(
     Ok(record)
 }
 
-/// The units of the ABA columns: the option, else the header, else m/s².
 /// The csv reader over a record's rows, its header line (kept by the preamble scan) read and
 /// mapped to columns: the same for a record read whole and one read as a stream.
 pub(crate) fn header_reader<R: io::Read>(
@@ -248,10 +247,10 @@ pub(crate) fn header_reader<R: io::Read>(
     pre: &mut Preamble,
     name: &str,
     read_error: impl Fn(io::Error) -> RecordError,
-) -> Result<(csv::Reader<io::Chain<io::Cursor<Vec<u8>>, R>>, Columns), RecordError> {
+) -> Result<(csv::Reader<LineIndex<io::Chain<io::Cursor<Vec<u8>>, R>>>, Columns), RecordError> {
     let header_at = Location::line(name, pre.header_line);
     let header_line = std::mem::take(&mut pre.header).into_bytes();
-    let mut reader = rows_reader(io::Cursor::new(header_line).chain(text));
+    let mut reader = rows_reader(io::Cursor::new(header_line).chain(text), pre.header_line);
     let mut header = csv::StringRecord::new();
     match reader.read_record(&mut header) {
         Ok(true) => {}
@@ -263,14 +262,17 @@ pub(crate) fn header_reader<R: io::Read>(
 }
 
 /// The CSV layer as every reader of rows sets it up: no header row (the preamble scan finds it),
-/// rows of any width (a row's width is checked with its line), `#` lines skipped.
-pub(crate) fn rows_reader<R: io::Read>(source: R) -> csv::Reader<R> {
+/// rows of any width (a row's width is checked with its line), `#` lines skipped, its bytes
+/// passed through a [`LineIndex`] (`source`'s first byte is on file line `first_line`) that
+/// names each row's line.
+pub(crate) fn rows_reader<R: io::Read>(source: R, first_line: usize) -> csv::Reader<LineIndex<R>> {
     csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         // No csv-level trimming: every field goes through `clean`, which trims without reallocating.
         .comment(Some(b'#'))
-        .from_reader(source)
+        .buffer_capacity(CSV_BUFFER_BYTES)
+        .from_reader(LineIndex::new(source, first_line))
 }
 
 /// The record's units: the option, else its `units` metadata, else m/s².

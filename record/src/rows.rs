@@ -2,6 +2,7 @@
 
 use crate::error::{Location, RecordError};
 use crate::header::{Columns, Role, clean, foreign_delimiter};
+use crate::line_index::{LineIndex, last_byte_line, offset_in, row_line, text_line};
 
 /// Maps row indexes to file lines without storing one line per row: only the rows where the
 /// line numbering stops being consecutive (blank lines, comments, quoted line breaks).
@@ -68,13 +69,13 @@ fn number(field: &str, column: &str, at: impl FnOnce() -> Location) -> Result<f6
     }
 }
 
-/// Reads every row after the header. `line_offset` + the CSV layer's line = the file line;
-/// `read_error` turns an error of the byte source on a line into the record's error.
+/// Reads every row after the header, each named by the line it starts on (and a bad field by
+/// the line its text starts on); `read_error` turns an error of the byte source on a line into
+/// the record's error.
 pub(crate) fn read_rows<R: std::io::Read>(
-    reader: &mut csv::Reader<R>,
+    reader: &mut csv::Reader<LineIndex<R>>,
     cols: &Columns,
     name: &str,
-    line_offset: usize,
     read_error: impl Fn(std::io::Error) -> RecordError,
 ) -> Result<Table, RecordError> {
     let width = cols.names.len();
@@ -89,11 +90,11 @@ pub(crate) fn read_rows<R: std::io::Read>(
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => {
-                let line = e.position().map_or(0, |p| p.line() as usize) + line_offset;
+                let line = last_byte_line(reader);
                 return Err(csv_error(e, name, line, &read_error));
             }
         }
-        let line = fields.position().map_or(0, |p| p.line() as usize) + line_offset;
+        let line = row_line(reader, fields.as_byte_record());
         let at = || Location::line(name, line);
         if fields.len() == 1 && fields[0].trim().is_empty() {
             continue; // a line of spaces
@@ -114,11 +115,17 @@ pub(crate) fn read_rows<R: std::io::Read>(
                 found: fields.len(),
             });
         }
+        let bytes = fields.as_byte_record().as_slice();
         for (j, field) in fields.iter().enumerate() {
-            let field = clean(field);
-            columns[j].push(number(field, &cols.names[j], at)?);
+            let text = clean(field);
+            // A quoted field may hold line breaks: its text is named by the line it starts on.
+            let at = || {
+                let start = fields.range(j).map_or(0, |r| r.start) + offset_in(field, text);
+                Location::line(name, text_line(line, &bytes[..start]))
+            };
+            columns[j].push(number(text, &cols.names[j], at)?);
             if Some(j) == time_col
-                && let Some(p) = last_digit_power(field)
+                && let Some(p) = last_digit_power(text)
             {
                 finest_power = Some(finest_power.map_or(p, |q| q.min(p)));
             }

@@ -18,6 +18,7 @@ use std::path::Path;
 
 use crate::error::{Location, RecordError};
 use crate::header::{Preamble, Role, clean, scan_preamble};
+use crate::line_index::{LineIndex, last_byte_line, offset_in, row_line, text_line};
 use crate::lines::{Line, Lines};
 use crate::limits::{MAX_ABA_MPS2, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ, MAX_ACCEPTED_SAMPLE_RATE_HZ, STEP_TOLERANCE};
 use crate::read::ReadOptions;
@@ -61,13 +62,13 @@ impl Block {
 
 /// The CSV layer over a record's rows (from the header, or from the first line that is not
 /// plain).
-type CsvRows = csv::Reader<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>>;
+type CsvRows = csv::Reader<LineIndex<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>>>;
 
 /// Where the rows come from: split as plain lines while they are ([`Lines`]), else by the CSV
-/// layer to the end of the file, its lines `line_offset` before the file's.
+/// layer to the end of the file.
 enum Rows {
     Plain(Lines<TextReader<ChainFile>>),
-    Csv { reader: Box<CsvRows>, fields: csv::ByteRecord, line_offset: usize },
+    Csv { reader: Box<CsvRows>, fields: csv::ByteRecord },
     /// Only while a block is read (the rows are taken out) or the plain lines are handed over.
     Switching,
 }
@@ -150,17 +151,16 @@ impl RecordStream {
     fn from_preamble(name: String, text: TextReader<ChainFile>, pre: &mut Preamble, opts: &ReadOptions, split_plain: bool) -> Result<RecordStream, RecordError> {
         let header_line = pre.header_line;
         let header = pre.header.as_bytes();
-        let header_crlf = header.ends_with(b"\r\n");
         let body = header.strip_suffix(b"\n").unwrap_or(header);
         let body = body.strip_suffix(b"\r").unwrap_or(body);
         let plain_header = split_plain && memchr::memchr2(b'"', b'\r', body).is_none();
         let (rows, cols) = if plain_header {
             // The header alone gives the columns; the rows after it are split as plain lines.
             let (_, cols) = crate::read::header_reader(io::empty(), pre, &name, |e| text_error(e, &name))?;
-            (Rows::Plain(Lines::new(text, header_line + 1, header_crlf)), cols)
+            (Rows::Plain(Lines::new(text, header_line + 1)), cols)
         } else {
             let (reader, cols) = crate::read::header_reader(text, pre, &name, |e| text_error(e, &name))?;
-            (Rows::Csv { reader: Box::new(reader), fields: csv::ByteRecord::new(), line_offset: header_line - 1 }, cols)
+            (Rows::Csv { reader: Box::new(reader), fields: csv::ByteRecord::new() }, cols)
         };
         let units = crate::read::units_of(opts, pre, &name)?;
         let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), None, &name)?;
@@ -275,23 +275,23 @@ impl RecordStream {
                         } else {
                             lines.put_back();
                             let Rows::Plain(lines) = std::mem::replace(rows, Rows::Switching) else { unreachable!("matched as plain") };
-                            let (rest, line_offset) = lines.into_rest();
-                            *rows = Rows::Csv { reader: Box::new(crate::read::rows_reader(rest)), fields: csv::ByteRecord::new(), line_offset };
+                            let (rest, line) = lines.into_rest();
+                            *rows = Rows::Csv { reader: Box::new(crate::read::rows_reader(rest, line)), fields: csv::ByteRecord::new() };
                         }
                     }
                     Ok(Line::End) => break,
                     Err(e) => return Err(text_error(e, &self.name)),
                 },
-                Rows::Csv { reader, fields, line_offset } => match reader.read_byte_record(fields) {
+                Rows::Csv { reader, fields } => match reader.read_byte_record(fields) {
                     Ok(true) => {
-                        let line = fields.position().map_or(0, |p| p.line() as usize) + *line_offset;
+                        let line = row_line(reader, fields);
                         bounds.clear();
                         bounds.extend((0..fields.len()).filter_map(|j| fields.range(j)).map(|r| (r.start, r.end)));
                         self.row(line, fields.as_slice(), bounds, block)?;
                     }
                     Ok(false) => break,
                     Err(e) => {
-                        let line = e.position().map_or(0, |p| p.line() as usize) + *line_offset;
+                        let line = last_byte_line(reader);
                         let name = self.name.clone();
                         return Err(crate::rows::csv_error(e, &name, line, |e| text_error(e, &name)));
                     }
@@ -303,7 +303,8 @@ impl RecordStream {
     }
 
     /// Parses and checks one row into `block`: its fields are `text[lo..hi]` for each `(lo, hi)`
-    /// of `bounds`. A row of one blank field (a line of spaces) is skipped.
+    /// of `bounds`; it starts on file line `line`. A row of one blank field (a line of spaces) is
+    /// skipped.
     fn row(&mut self, line: usize, text: &[u8], bounds: &[(usize, usize)], block: &mut Block) -> Result<(), RecordError> {
         if let [(lo, hi)] = *bounds
             && text[lo..hi].iter().all(u8::is_ascii_whitespace)
@@ -317,8 +318,8 @@ impl RecordStream {
         // Every field must be a number, extra columns included (nothing is silently dropped).
         self.values.clear();
         let mut time_power = None;
-        for (j, &(lo, hi)) in bounds.iter().enumerate() {
-            let (v, power) = self.value(j, &text[lo..hi], line)?;
+        for (j, &field) in bounds.iter().enumerate() {
+            let (v, power) = self.value(j, text, field, line)?;
             self.values.push(v);
             if j == self.time {
                 time_power = power;
@@ -370,14 +371,18 @@ impl RecordStream {
         Ok(())
     }
 
-    /// The value of field `j` of a row, a finite number, and its last digit's power of ten
-    /// where it is the time field; else the error naming its column.
-    fn value(&self, j: usize, field: &[u8], line: usize) -> Result<(f64, Option<i32>), RecordError> {
+    /// The value of field `j` of a row, `row[lo..hi]`, a finite number, and its last digit's power
+    /// of ten where it is the time field; else the error naming its column and the line its text
+    /// starts on (a quoted field may hold line breaks; the row starts on `line`).
+    fn value(&self, j: usize, row: &[u8], (lo, hi): (usize, usize), line: usize) -> Result<(f64, Option<i32>), RecordError> {
+        let field = &row[lo..hi];
         if let Some((v, power)) = crate::number::plain(field) {
             return Ok((v, Some(power)));
         }
-        let at = || Location::line(&self.name, line);
-        let text = clean(std::str::from_utf8(field).map_err(|_| RecordError::InvalidUtf8 { at: at() })?);
+        let at_byte = |i: usize| Location::line(&self.name, text_line(line, &row[..i]));
+        let raw = std::str::from_utf8(field).map_err(|e| RecordError::InvalidUtf8 { at: at_byte(lo + e.valid_up_to()) })?;
+        let text = clean(raw);
+        let at = || at_byte(lo + offset_in(raw, text));
         match text.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok((v, if j == self.time { last_digit_power(text) } else { None })),
             Ok(_) => Err(RecordError::NonFinite { at: at(), column: self.column_name(j), found: text.to_string() }),

@@ -2,11 +2,14 @@
 //! line ends become LF (in a file without any LF), CRLF line ends become LF, UTF-8 is checked as
 //! the bytes arrive and a size limit is kept, so that a file is read once and never held whole.
 //!
-//! CRLF becomes LF here because the CSV layer counts lines at LF bytes and names a row after a
-//! CRLF one by the line before it (rust-csv issue 395): a bad value on line 6 of a CRLF file
-//! was reported on line 5.
+//! CRLF becomes LF here so that what reads the text sees one line end: the plain-line splitter
+//! and the CSV layer end every row at its LF, and the CSV layer reads no CRLF row's LF with the
+//! next row (rust-csv issue 395). Rows are named by lines counted from byte offsets
+//! ([`crate::line_index`]), never by the CSV layer's own line numbers.
 
 use std::io::{self, BufRead, Read};
+
+use crate::line_index::count_lf;
 
 /// Why the text stopped early. Travels inside an [`io::Error`] through the CSV layer, which
 /// only passes I/O errors on; [`TextError::of`] gets it back.
@@ -194,11 +197,6 @@ fn drop_cr_before_lf(bytes: &mut [u8]) -> usize {
         r += 1;
     }
     w
-}
-
-fn count_lf(bytes: &[u8]) -> usize {
-    // memchr counts with vector instructions (the plain filter-count is a byte at a time).
-    memchr::memchr_iter(b'\n', bytes).count()
 }
 
 /// True when a source holds a CR and no LF (old Mac line ends, still written by some
