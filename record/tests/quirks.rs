@@ -39,22 +39,137 @@ fn crlf_line_ends() {
 #[test]
 fn crlf_rows_are_named_by_their_own_line() {
     let text = replace_line(&valid(), 9, "0.002500,bad,1").replace('\n', "\r\n");
-    let e = fail(&text);
-    assert!(e.to_string().starts_with("x.csv:9:"), "{e}");
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("x.csv");
-    std::fs::write(&path, &text).unwrap();
-    let mut stream = weldcheck_record::RecordStream::open(&path, &ReadOptions::default()).unwrap();
-    let e = loop {
-        match stream.next_block(7) {
-            Ok(Some(_)) => continue,
-            Ok(None) => panic!("the bad row was read"),
-            Err(e) => break e,
-        }
-    };
-    assert!(e.to_string().contains("x.csv:9:"), "{e}");
+    assert_eq!(named_lines(&text), (Some(9), Some(9)));
 }
 
+/// Rows after blank and `#` lines (one or several, CRLF among them, after a row quoted over two
+/// lines, after a quoted header) are named by their own line, read whole and as a stream (its
+/// plain-line path and its CSV path), for every kind of row error. The CSV layer alone names a
+/// row after skipped lines by the line before them.
+#[test]
+fn rows_after_blank_and_comment_lines_are_named_by_their_own_line() {
+    // The issue's file: the bad value is on line 6.
+    let text = "# speed_kmh = 300\ntime_s,aba_left\n0,1\n\n# c\n0.002,oops\n";
+    assert_eq!(named_lines(text), (Some(6), Some(6)));
+    let fillers: [&[&str]; 5] = [
+        &["\n"],
+        &["# operator note\n"],
+        &["\n", "\n", "# a\n", "\n", "# \"quoted, note\n", "#\n"],
+        &["\r\n", "# crlf note\r\n", "\n", "   \r\n"],
+        &[],
+    ];
+    let bad_rows: [fn(f64) -> String; 6] = [
+        |t| format!("{t:.6},oops,1"),       // not a number
+        |t| format!("{t:.6},nan,1"),        // not finite
+        |t| format!("{t:.6},1"),            // a field short
+        |t| format!("{t:.6},1e9,1"),        // beyond 5000 g
+        |t| format!("{:.6},1,1", t - 0.002), // time backwards
+        |t| format!("{t:.6};1;1"),          // another delimiter
+    ];
+    for before in fillers {
+        for bad in bad_rows {
+            for layout in [Layout::Plain, Layout::QuotedRowBefore, Layout::QuotedHeader] {
+                let (text, line) = with_bad_row(layout, before, &bad(20.0 / 2000.0));
+                assert_eq!(named_lines(&text), (Some(line), Some(line)), "{layout:?}, {before:?}, {:?}", bad(0.01));
+            }
+        }
+    }
+}
+
+/// A bad field of a row over several lines is named by the line its text starts on.
+#[test]
+fn a_bad_field_after_a_line_break_in_its_row_is_named_by_its_own_line() {
+    for (bad, lines_on) in [
+        ("0.010000,\"1.5\n\",oops", 1),
+        ("0.010000,\"\noops\",1", 1),
+        ("0.010000,\"1\n\n\",\" \nx\"", 3),
+        ("\"0.010000\n\",1", 0), // a field short: named by the row's first line
+    ] {
+        for before in [&[][..], &["\n", "# c\n"][..]] {
+            let (text, line) = with_bad_row(Layout::Plain, before, bad);
+            assert_eq!(named_lines(&text), (Some(line + lines_on), Some(line + lines_on)), "{bad:?} after {before:?}");
+        }
+    }
+}
+
+/// The property behind the tests above: whatever blank, `#`, blank-looking and CRLF lines and
+/// quoted rows come before a bad row, both readers name the line it was written on.
+mod line_property {
+    use proptest::prelude::*;
+
+    use crate::util::*;
+
+    /// A line before the bad row: a row (plain or quoted over two lines) or one the reader skips.
+    #[derive(Clone, Copy, Debug)]
+    enum Filler {
+        Blank,
+        Comment,
+        QuotedComment,
+        Spaces,
+        Row,
+        QuotedRow,
+    }
+
+    fn filler() -> impl Strategy<Value = (Filler, bool)> {
+        (
+            prop_oneof![
+                Just(Filler::Blank),
+                Just(Filler::Comment),
+                Just(Filler::QuotedComment),
+                Just(Filler::Spaces),
+                Just(Filler::Row),
+                Just(Filler::Row),
+                Just(Filler::QuotedRow),
+            ],
+            any::<bool>(),
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+        #[test]
+        fn the_bad_row_is_named_by_the_line_it_was_written_on(
+            fillers in prop::collection::vec(filler(), 0..60),
+            bad in 0..4usize,
+            crlf_header in any::<bool>(),
+        ) {
+            let mut text = format!("# weldcheck-record v1\n# speed_kmh = 300\ntime_s,aba_left,aba_right{}", if crlf_header { "\r\n" } else { "\n" });
+            // Row 0 first, so that a row can repeat the time of the one before it.
+            text += &format!("0.000000,{:.3},{:.3}\n", aba(0, 0), aba(0, 1));
+            let mut line = 5;
+            let mut row = 1usize;
+            let t = |i: usize| i as f64 / 2000.0;
+            for (f, crlf) in fillers {
+                let end = if crlf { "\r\n" } else { "\n" };
+                let (written, lines) = match f {
+                    Filler::Blank => (String::new(), 1),
+                    Filler::Comment => ("# note, 1".to_string(), 1),
+                    Filler::QuotedComment => ("# \"half a quote".to_string(), 1),
+                    Filler::Spaces => ("  \t ".to_string(), 1),
+                    Filler::Row => (format!("{:.6},{:.3},{:.3}", t(row), aba(row, 0), aba(row, 1)), 1),
+                    Filler::QuotedRow => (format!("{:.6},\"{:.3}{end}\",{:.3}", t(row), aba(row, 0), aba(row, 1)), 2),
+                };
+                if matches!(f, Filler::Row | Filler::QuotedRow) {
+                    row += 1;
+                }
+                text += &written;
+                text += end;
+                line += lines;
+            }
+            let bad_row = [
+                format!("{:.6},1,oops", t(row)),
+                format!("{:.6},1", t(row)),
+                format!("{:.6},1,-1e9", t(row)),
+                format!("{:.6},1,1", t(row - 1)),
+            ][bad].clone();
+            text += &(bad_row + "\n");
+            for i in row + 1..row + 60 {
+                text += &format!("{:.6},{:.3},{:.3}\n", t(i), aba(i, 0), aba(i, 1));
+            }
+            prop_assert_eq!(named_lines(&text), (Some(line), Some(line)), "{:?}", text);
+        }
+    }
+}
 #[test]
 fn cr_only_line_ends() {
     same_data(&parse(&valid().replace('\n', "\r")).unwrap(), &plain());

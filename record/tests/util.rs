@@ -101,3 +101,59 @@ pub fn assert_close(a: &[f64], b: &[f64], tol: f64) {
         );
     }
 }
+
+/// Where the rows of [`with_bad_row`] come from in the stream: plain lines all along, the CSV
+/// layer from a row quoted over two lines just before the bad row's fillers, or from the header
+/// on (a quoted header).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    Plain,
+    QuotedRowBefore,
+    QuotedHeader,
+}
+
+/// [`valid`] with row 20 (time 0.01 s) written as `bad`, after the lines `before` (blank, `#`
+/// …, each with its line end); returns the text and the 1-based line `bad` starts on.
+pub fn with_bad_row(layout: Layout, before: &[&str], bad: &str) -> (String, usize) {
+    let header = match layout {
+        Layout::QuotedHeader => "\"time_s\",aba_left,aba_right",
+        _ => "time_s,aba_left,aba_right",
+    };
+    let row = |i: usize| {
+        let (t, a, b) = (i as f64 / 2000.0, aba(i, 0), aba(i, 1));
+        if i == 19 && layout == Layout::QuotedRowBefore {
+            format!("{t:.6},\"{a:.3}\n\",{b:.3}\n")
+        } else {
+            format!("{t:.6},{a:.3},{b:.3}\n")
+        }
+    };
+    let mut text = format!("# weldcheck-record v1\n# speed_kmh = 300\n{header}\n");
+    text.extend((0..20).map(row));
+    text.extend(before.iter().copied());
+    let line = text.matches('\n').count() + 1;
+    text += bad;
+    text += "\n";
+    text.extend((21..100).map(row));
+    (text, line)
+}
+
+/// The line the error names of `text` read whole (as `x.csv`) and read as a stream (a file
+/// `x.csv`); None where a reader accepts it or names no line.
+pub fn named_lines(text: &str) -> (Option<usize>, Option<usize>) {
+    let whole = parse(text).err().map(|e| e.to_string());
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(dir.path(), "x.csv", text);
+    let stream = (|| {
+        let mut stream = weldcheck_record::RecordStream::open(&path, &ReadOptions::default()).map_err(|e| e.to_string())?;
+        while stream.next_block(7).map_err(|e| e.to_string())?.is_some() {}
+        Ok::<(), String>(())
+    })()
+    .err();
+    (whole.as_deref().and_then(line_named), stream.as_deref().and_then(line_named))
+}
+
+/// The line a message names after `x.csv:`.
+pub fn line_named(message: &str) -> Option<usize> {
+    let rest = &message[message.find("x.csv:")? + "x.csv:".len()..];
+    rest.split(':').next()?.parse().ok()
+}
