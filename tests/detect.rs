@@ -175,6 +175,21 @@ fn bad_file_is_a_one_line_error_with_exit_2() {
     assert!(line.contains("bad.csv"), "{line}");
 }
 
+/// A bad value after a blank and a `#` line is named by its own line (6), read whole and as a
+/// stream (the CSV layer alone names the row before the skipped lines, 4).
+#[test]
+fn a_bad_row_after_blank_and_comment_lines_is_named_by_its_own_line() {
+    let d = scratch();
+    let p = d.path().join("b.csv");
+    std::fs::write(&p, "# speed_kmh = 300\ntime_s,aba_left\n0,1\n\n# c\n0.002,oops\n").unwrap();
+    for stream in [false, true] {
+        let args: &[&str] = if stream { &["detect", path_str(&p), "--stream"] } else { &["detect", path_str(&p)] };
+        let r = weldcheck(args).expect_code(2);
+        let line = r.one_line_error();
+        assert!(line.contains("b.csv:6: column aba_left: expected a number, found \"oops\""), "stream {stream}: {line}");
+    }
+}
+
 /// Open (issue 16): the detector retrained on the second draws (down to 2 kHz and 60 km/h)
 /// names 9 of the 11 events its scan finds in the field recordings a defect with confidence
 /// ≥ 0.5. They carry no weld labels; `assess` calls every one of them not assessable (1987 Hz
