@@ -1,13 +1,16 @@
 //! File lines of the rows the CSV layer reads, counted from byte offsets.
 //!
 //! The CSV layer (csv) gives each row the position where it stood before the row: after skipped
-//! blank or `#` lines, that is the line of the row before them (a bad value on line 6 after a
-//! blank and a `#` line was named line 4). So the readers count lines themselves: the bytes the
-//! CSV layer reads pass through a [`LineIndex`], which keeps the offsets of the line ends it
-//! may still be asked about, and a row's line is the line of its last byte (the CSV layer's
-//! position after the row) less the line breaks inside its fields (a quoted field may hold
-//! some). Memory stays bounded: only the line ends in the last [`CSV_BUFFER_BYTES`] bytes
-//! handed out, and those after the last row asked about, are kept.
+//! blank or `#` lines, that is the line after the row before them (a bad value on line 6 after
+//! a blank and a `#` line was named line 4). What it counts is right, where it puts a row is
+//! not: the line count of a position is the number of LF bytes read before it (csv-core counts
+//! every LF it reads, in comments and quoted fields too). So a row is named from where the CSV
+//! layer stands *after* it: the line after its last LF, less the LFs that belong to the row
+//! (its line end, and those inside its fields, which the fields keep). Whether the row ended at
+//! an LF, at a lone CR (a CSV line end too) or at the end of the input is told by the
+//! [`LineIndex`] its bytes pass through. Only where the CSV layer read more than one LF with a
+//! row (skipped lines, a quoted line break) are its fields' bytes counted; an ordinary row costs
+//! a few comparisons.
 
 use std::collections::VecDeque;
 use std::io::{self, Read};
@@ -15,39 +18,44 @@ use std::io::{self, Read};
 /// The CSV layer's read buffer, bytes ([`crate::read::rows_reader`] sets it): it never holds
 /// more than this many bytes that it has not parsed, so a row's last byte is at most this far
 /// behind the bytes handed out.
-pub(crate) const CSV_BUFFER_BYTES: usize = 64 * 1024;
+pub(crate) const CSV_BUFFER_BYTES: usize = 8 * 1024;
 
-/// A byte source that counts the lines of what it hands out (see the module doc).
+/// A byte source that keeps what the CSV layer's positions do not tell: where the input ended
+/// and where its lone CRs are (see the module doc).
 pub(crate) struct LineIndex<R> {
     inner: R,
     /// 1-based file line of the first byte handed out.
     first_line: usize,
     /// Bytes handed out so far.
     handed_out: u64,
-    /// Offsets of the LFs handed out that a question may still be about, in order.
-    lf_offsets: VecDeque<u64>,
-    /// LFs handed out before the first kept one.
-    lfs_dropped: usize,
+    /// Offsets of the CRs handed out that a question may still be about, in order. The text
+    /// reader turns CRLF into LF, so these are lone CRs: rare.
+    cr_offsets: VecDeque<u64>,
+    /// The source has ended: a read gave no byte.
+    ended: bool,
 }
 
 impl<R> LineIndex<R> {
-    /// Counts the lines of `inner`, whose first byte is on file line `first_line`.
+    /// Indexes `inner`, whose first byte is on file line `first_line`.
     pub fn new(inner: R, first_line: usize) -> LineIndex<R> {
-        LineIndex { inner, first_line, handed_out: 0, lf_offsets: VecDeque::new(), lfs_dropped: 0 }
+        LineIndex { inner, first_line, handed_out: 0, cr_offsets: VecDeque::new(), ended: false }
     }
 
-    /// The 1-based file line of the byte at `offset` (counted from the first byte handed out).
-    /// Offsets asked about never go back, and are at most [`CSV_BUFFER_BYTES`] behind the bytes
-    /// handed out: the line ends before `offset` are dropped.
-    pub fn line_of(&mut self, offset: u64) -> usize {
-        self.drop_before(offset);
-        self.first_line + self.lfs_dropped
+    /// True when the bytes before `end` (a position the CSV layer reached at the end of a row)
+    /// end in a line end of their own, an LF: not at the end of the input, not at a lone CR.
+    /// Positions asked about never go back and are at most [`CSV_BUFFER_BYTES`] behind the
+    /// bytes handed out.
+    fn ends_in_lf(&mut self, end: u64) -> bool {
+        if end == 0 || (self.ended && end == self.handed_out) {
+            return false;
+        }
+        self.drop_crs_before(end - 1);
+        self.cr_offsets.front() != Some(&(end - 1))
     }
 
-    fn drop_before(&mut self, offset: u64) {
-        while self.lf_offsets.front().is_some_and(|&lf| lf < offset) {
-            self.lf_offsets.pop_front();
-            self.lfs_dropped += 1;
+    fn drop_crs_before(&mut self, offset: u64) {
+        while self.cr_offsets.front().is_some_and(|&cr| cr < offset) {
+            self.cr_offsets.pop_front();
         }
     }
 }
@@ -55,27 +63,40 @@ impl<R> LineIndex<R> {
 impl<R: Read> Read for LineIndex<R> {
     fn read(&mut self, out: &mut [u8]) -> io::Result<usize> {
         let n = self.inner.read(out)?;
+        if n == 0 && !out.is_empty() {
+            self.ended = true;
+        }
         let start = self.handed_out;
-        self.lf_offsets.extend(memchr::memchr_iter(b'\n', &out[..n]).map(|i| start + i as u64));
+        self.cr_offsets.extend(memchr::memchr_iter(b'\r', &out[..n]).map(|i| start + i as u64));
         self.handed_out += n as u64;
         // No row's last byte is further back than the CSV layer's buffer (and one byte).
-        self.drop_before(self.handed_out.saturating_sub(CSV_BUFFER_BYTES as u64 + 1));
+        self.drop_crs_before(self.handed_out.saturating_sub(CSV_BUFFER_BYTES as u64 + 1));
         Ok(n)
     }
 }
 
 /// The 1-based file line a row the CSV layer has just read (`fields`) starts on.
 pub(crate) fn row_line<R: Read>(reader: &mut csv::Reader<LineIndex<R>>, fields: &csv::ByteRecord) -> usize {
-    // A row ends at its line end, a lone CR or the end of the input: its last byte is on its
-    // last line, and every line break before it is inside a field (fields keep their breaks).
-    let last_line = last_byte_line(reader);
-    last_line.saturating_sub(count_lf(fields.as_slice()))
+    let (end, end_line) = (reader.position().byte(), reader.position().line());
+    let read_lfs = end_line - fields.position().map_or(1, csv::Position::line);
+    let index = reader.get_mut();
+    let own_end = u64::from(index.ends_in_lf(end));
+    // More LFs than the row's own line end: skipped lines, or line breaks inside its fields.
+    let inner_lfs = if read_lfs > own_end { count_lf(fields.as_slice()) as u64 } else { 0 };
+    file_line(index.first_line, end_line - own_end - inner_lfs)
 }
 
 /// The 1-based file line of the last byte the CSV layer has read (where it stopped on an error).
 pub(crate) fn last_byte_line<R: Read>(reader: &mut csv::Reader<LineIndex<R>>) -> usize {
-    let end = reader.position().byte();
-    reader.get_mut().line_of(end.saturating_sub(1))
+    let (end, end_line) = (reader.position().byte(), reader.position().line());
+    let index = reader.get_mut();
+    let own_end = u64::from(index.ends_in_lf(end));
+    file_line(index.first_line, end_line - own_end)
+}
+
+/// The file line of the CSV layer's line `csv_line` (its first line is `first_line`).
+fn file_line(first_line: usize, csv_line: u64) -> usize {
+    first_line + usize::try_from(csv_line.saturating_sub(1)).unwrap_or(usize::MAX - first_line)
 }
 
 /// The line a field's text starts on: `row_line` is the line its row starts on, `before` the
@@ -121,18 +142,31 @@ mod tests {
     }
 
     #[test]
-    fn memory_stays_bounded_over_long_comments_and_fields() {
-        let comments = "# a note\n".repeat(100_000);
-        let field = "\"".to_string() + &"x\n".repeat(100_000) + "\"";
-        let text = format!("a\n{comments}b\n{field},c\nd\n");
+    fn long_comments_and_fields_and_many_lone_crs_keep_memory_bounded() {
+        let comments = "# a note\r\n".repeat(100_000);
+        let field = "\"".to_string() + &"x\r\n".repeat(100_000) + "\"";
+        let crs = "0\r".repeat(100_000);
+        let text = format!("a\n{comments}b\n{field},c\n{crs}d\n\"e\n");
         let mut reader = crate::read::rows_reader(text.as_bytes(), 1);
         let mut fields = csv::ByteRecord::new();
         let mut got = vec![];
         while reader.read_byte_record(&mut fields).unwrap() {
             got.push(row_line(&mut reader, &fields));
-            assert!(reader.get_ref().lf_offsets.len() <= CSV_BUFFER_BYTES + 1);
+            assert!(reader.get_ref().cr_offsets.len() <= CSV_BUFFER_BYTES + 1);
         }
-        assert_eq!(got, [1, 100_002, 100_003, 200_004]);
+        // A line of lone-CR rows, then `d`; a quote left open runs to the end of the input.
+        let mut expected = vec![1, 100_002, 100_003];
+        expected.extend([200_004; 100_001]);
+        expected.push(200_005);
+        assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn rows_at_the_end_of_the_input_and_after_lone_crs() {
+        assert_eq!(lines("a\n\nb"), [1, 3]);
+        assert_eq!(lines("a\n\n\"b\n"), [1, 3]);
+        assert_eq!(lines("\r\ra\r\r\nb\n"), [1, 2]);
+        assert_eq!(lines("a"), [1]);
     }
 
     #[test]
