@@ -240,6 +240,9 @@ fn parse_text(
     Ok(record)
 }
 
+/// The CSV layer over a record's rows from its header line (held) on, then `R`.
+pub(crate) type RowsFromHeader<R> = csv::Reader<LineIndex<io::Chain<io::Cursor<Vec<u8>>, R>>>;
+
 /// The csv reader over a record's rows, its header line (kept by the preamble scan) read and
 /// mapped to columns: the same for a record read whole and one read as a stream.
 pub(crate) fn header_reader<R: io::Read>(
@@ -247,7 +250,7 @@ pub(crate) fn header_reader<R: io::Read>(
     pre: &mut Preamble,
     name: &str,
     read_error: impl Fn(io::Error) -> RecordError,
-) -> Result<(csv::Reader<LineIndex<io::Chain<io::Cursor<Vec<u8>>, R>>>, Columns), RecordError> {
+) -> Result<(RowsFromHeader<R>, Columns), RecordError> {
     let header_at = Location::line(name, pre.header_line);
     let header_line = std::mem::take(&mut pre.header).into_bytes();
     let mut reader = rows_reader(io::Cursor::new(header_line).chain(text), pre.header_line);

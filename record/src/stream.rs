@@ -18,7 +18,7 @@ use std::path::Path;
 
 use crate::error::{Location, RecordError};
 use crate::header::{Preamble, Role, clean, scan_preamble};
-use crate::line_index::{LineIndex, last_byte_line, offset_in, row_line, text_line};
+use crate::line_index::{last_byte_line, offset_in, row_line, text_line};
 use crate::lines::{Line, Lines};
 use crate::limits::{MAX_ABA_MPS2, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ, MAX_ACCEPTED_SAMPLE_RATE_HZ, STEP_TOLERANCE};
 use crate::read::ReadOptions;
@@ -62,7 +62,7 @@ impl Block {
 
 /// The CSV layer over a record's rows (from the header, or from the first line that is not
 /// plain).
-type CsvRows = csv::Reader<LineIndex<io::Chain<io::Cursor<Vec<u8>>, TextReader<ChainFile>>>>;
+type CsvRows = crate::read::RowsFromHeader<TextReader<ChainFile>>;
 
 /// Where the rows come from: split as plain lines while they are ([`Lines`]), else by the CSV
 /// layer to the end of the file.

@@ -40,6 +40,10 @@ fn crlf_line_ends() {
 fn crlf_rows_are_named_by_their_own_line() {
     let text = replace_line(&valid(), 9, "0.002500,bad,1").replace('\n', "\r\n");
     assert_eq!(named_lines(&text), (Some(9), Some(9)));
+    // CR-only line ends, blank and `#` lines before the bad row.
+    let (text, line) = with_bad_row(Layout::Plain, &["\n", "# c\n", "\n"], "0.010000,bad,1");
+    assert_eq!(named_lines(&text.replace('\n', "\r")), (Some(line), Some(line)));
+    assert_eq!(named_lines(&text.replace('\n', "\r\n")), (Some(line), Some(line)));
 }
 
 /// Rows after blank and `#` lines (one or several, CRLF among them, after a row quoted over two
