@@ -9,7 +9,9 @@
 //! record (the strongest filter's response, in background standard deviations) is a third
 //! channel with its own floor and threshold: it finds the welds that ring no harder than the
 //! roughness. A stretch where any channel passes its threshold is a candidate, candidates
-//! closer than [`MERGE_M`] are one event ([`candidates`]).
+//! closer than [`MERGE_M`] are one stretch ([`candidates`]), and a stretch holding more than
+//! one impact is split into one event per impact ([`split`]: two welds 2.5 m apart whose
+//! ring-downs touch are two events).
 //!
 //! Each event is then judged on its own window, cut the same way whatever the record's
 //! length: [`BEFORE_M`] of track before its onset and [`AFTER_M`] after it, the geometry of
@@ -27,6 +29,7 @@
 
 pub mod candidates;
 pub mod floor;
+pub mod split;
 pub mod track;
 
 use weldcheck_record::{Block, Record, Side};
@@ -282,7 +285,8 @@ impl<'a> Scanner<'a> {
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
-        for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half) {
+        let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
+        for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
             if !(lo..hi).contains(&c.onset) {
                 continue;
             }
