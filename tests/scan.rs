@@ -128,18 +128,25 @@ fn exit_codes_aggregate_over_events() {
     assert_eq!((&summary["records"], &summary["events"], &summary["errors"]), (&2.into(), &4.into(), &1.into()), "{summary}");
 }
 
-/// Open (issue 15): the scan finds 0–1 of these 3 welds (roughness seeds 1–5). The 9 m record
-/// has no quiet stretch to read a threshold from: its 18 blocks are the solver's first metre
-/// or so, where the response to the roughness builds up (block peaks 16–58 m/s² against
-/// 90–170 further on), and three ring-downs 2.5 m apart that each stay above the roughness
-/// for 1.5–2 m at 300 km/h. Setting the loud blocks aside (`scan::floor::quiet_threshold`)
-/// does not help where the lowest blocks are the start-up: the threshold stays at 360–620
-/// m/s² (seeds 1–3), above the welds' block peaks of 130–370. In a 50 m record with the same
-/// welds (seed 2) it is 200–230 m/s², but the matched filters' statistic stays above its own
-/// threshold for metres after an impact and joins the welds into 2 events (the second placed
-/// at 9.5 m): open too.
+/// Open (issue 15): the scan finds 0–1 of these 3 welds (roughness seeds 1–5: 0, 1, 0, 0, 0
+/// events, measured after candidate stretches were split per impact). The 9 m record has no
+/// quiet stretch to read a threshold from: its 18 blocks are the solver's first metre or so,
+/// where the response to the roughness builds up (block peaks 16–58 m/s² against 90–170
+/// further on), and three ring-downs 2.5 m apart that each stay above the roughness for
+/// 1.5–2 m at 300 km/h. Setting the loud blocks aside (`scan::floor::quiet_threshold`) does
+/// not help where the lowest blocks are the start-up: the threshold stays at 360–620 m/s²
+/// (seeds 1–3), above the welds' block peaks of 130–370; no floor read from this record's
+/// own blocks is both quiet and of the roughness the welds ring in. In a 50 m record with
+/// the same welds the threshold is 200–230 m/s² and the split (`scan::split`) now parts the
+/// stretch that chained the welds: seeds 1–5 give 2, 2, 2, 2 and 3 events, the +0.3 mm weld
+/// at 2.0 m and the −0.25 mm one at 7.0 m found apart (seeds 1, 3, 4, 5), but the +0.15 mm weld
+/// at 4.5 m rings no louder than the first's tail and the roughness between them (the
+/// profile stays above half its peak), so it stays in the first's event (found for seed 5
+/// only, judged concave); with seed 2 no event lies at the 7.0 m weld (the classifier
+/// called the scan's candidate there smooth when it was measured) and a roughness event at
+/// 9.47 m is kept: open too.
 #[test]
-#[ignore = "open: 0–1 of 3 welds found in a 9 m record: no quiet stretch in it (issue 15)"]
+#[ignore = "open: 0–1 of 3 welds found in a 9 m record: no quiet stretch in it; 2–3 in a 50 m one (issue 15)"]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
     let welds = dir.path().join("welds.csv");
