@@ -49,10 +49,12 @@ pub const BEFORE_M: f64 = 1.8;
 /// Track after an event's onset in its window, m: where `generate` ends a training run
 /// (`END_AFTER_WELD_M`).
 pub const AFTER_M: f64 = 1.0;
-/// Candidates closer than this are one event, m: the part of an event's window after its
-/// onset. The wheel–rail ring-down of one impact (the P2 resonance, 50–100 Hz, damped within
-/// a few periods: about 30 ms) spans under 1 m of track at 110 km/h and less above; a second
-/// weld within it would lie inside the first's window anyway.
+/// Candidates closer than this are one stretch, and peaks of a stretch closer than this one
+/// impact ([`split`]), m: the part of an event's window after its onset, so a second weld
+/// within it lies inside the first's window anyway. The wheel–rail ring-down of one impact
+/// (the P2 resonance, 50–100 Hz, damped within a few periods: about 30 ms) spans about 1 m of
+/// track at 110 km/h and more above (2.5 m at 300 km/h); there the split's dip rule, not this
+/// distance, tells a second impact from the first's tail.
 pub const MERGE_M: f64 = AFTER_M;
 /// Track held either side of the core, m: the floor's half span, an event's window and a
 /// merge distance, so every candidate of the core sees the same blocks and window as in the
