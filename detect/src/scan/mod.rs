@@ -9,7 +9,9 @@
 //! record (the strongest filter's response, in background standard deviations) is a third
 //! channel with its own floor and threshold: it finds the welds that ring no harder than the
 //! roughness. A stretch where any channel passes its threshold is a candidate, candidates
-//! closer than [`MERGE_M`] are one event ([`candidates`]).
+//! closer than [`MERGE_M`] are one stretch ([`candidates`]), and a stretch holding more than
+//! one impact is split into one event per impact ([`split`]: two welds 2.5 m apart whose
+//! ring-downs touch are two events).
 //!
 //! Each event is then judged on its own window, cut the same way whatever the record's
 //! length: [`BEFORE_M`] of track before its onset and [`AFTER_M`] after it, the geometry of
@@ -27,6 +29,7 @@
 
 pub mod candidates;
 pub mod floor;
+pub mod split;
 pub mod track;
 
 use weldcheck_record::{Block, Record, Side};
@@ -46,10 +49,12 @@ pub const BEFORE_M: f64 = 1.8;
 /// Track after an event's onset in its window, m: where `generate` ends a training run
 /// (`END_AFTER_WELD_M`).
 pub const AFTER_M: f64 = 1.0;
-/// Candidates closer than this are one event, m: the part of an event's window after its
-/// onset. The wheel–rail ring-down of one impact (the P2 resonance, 50–100 Hz, damped within
-/// a few periods: about 30 ms) spans under 1 m of track at 110 km/h and less above; a second
-/// weld within it would lie inside the first's window anyway.
+/// Candidates closer than this are one stretch, and peaks of a stretch closer than this one
+/// impact ([`split`]), m: the part of an event's window after its onset, so a second weld
+/// within it lies inside the first's window anyway. The wheel–rail ring-down of one impact
+/// (the P2 resonance, 50–100 Hz, damped within a few periods: about 30 ms) spans about 1 m of
+/// track at 110 km/h and more above (2.5 m at 300 km/h); there the split's dip rule, not this
+/// distance, tells a second impact from the first's tail.
 pub const MERGE_M: f64 = AFTER_M;
 /// Track held either side of the core, m: the floor's half span, an event's window and a
 /// merge distance, so every candidate of the core sees the same blocks and window as in the
@@ -282,7 +287,8 @@ impl<'a> Scanner<'a> {
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
-        for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half) {
+        let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
+        for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
             if !(lo..hi).contains(&c.onset) {
                 continue;
             }
