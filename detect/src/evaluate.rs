@@ -83,6 +83,7 @@ fn feature(name: &str) -> usize {
 /// The breakdown as text: rows = bins, columns = records, right (class and side), defective
 /// records called smooth (missed), other wrong labels (for smooth rows: false alarms).
 pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) -> String {
+    let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
     let mut out = String::new();
     let rows: Vec<(&Sample, &Prediction, &RecordInfo)> =
         truth.iter().zip(preds).zip(info).map(|((s, p), i)| (s, p, i)).collect();
@@ -181,6 +182,7 @@ pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) ->
 /// The goal metrics over smooth records and the defective records whose every defective side
 /// has a slope of at least `min_slope` mm/m.
 pub fn score_above(truth: &[Sample], preds: &[Prediction], min_slope: f64) -> (CvReport, usize) {
+    let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
     let keep: Vec<usize> = (0..truth.len()).filter(|&i| severity_mm_per_m(&truth[i]).is_none_or(|v| v >= min_slope)).collect();
     let t: Vec<Sample> = keep.iter().map(|&i| truth[i].clone()).collect();
     let p: Vec<Prediction> = keep.iter().map(|&i| preds[i].clone()).collect();

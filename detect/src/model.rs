@@ -105,6 +105,24 @@ impl Sample {
     pub fn truth(&self) -> Truth {
         Truth { label: self.label, delta_mm: self.delta_mm, lambda_m: self.lambda_m }
     }
+
+    /// The sample as its record shows it, what a prediction is scored against: on a
+    /// one-channel record the label is the recorded rail's weld ([`Label::as_recorded`]) and the
+    /// other rail has no δ. The model learns the whole truth (the other rail's weld rings through
+    /// the axle) and [`Model::predict`] folds its answer the same way.
+    pub fn as_recorded(&self) -> Sample {
+        let recorded = recorded_rails(&self.values);
+        let mut s = self.clone();
+        if recorded[0] != recorded[1] {
+            s.label = self.label.as_recorded(recorded);
+            for k in 0..2 {
+                if !recorded[k] {
+                    s.delta_mm[k] = 0.0;
+                }
+            }
+        }
+        s
+    }
 }
 
 /// A labelled set as linfa holds it: one row of features per record (NaN = missing, in
@@ -299,7 +317,7 @@ fn index_of(name: &str) -> usize {
 
 /// The rails whose ABA a feature vector was measured on ([left, right]): a side's `p2p_n` is
 /// measured whenever its channel exists.
-fn recorded_rails(values: &[f64]) -> [bool; 2] {
+pub fn recorded_rails(values: &[f64]) -> [bool; 2] {
     static AT: std::sync::OnceLock<[usize; 2]> = std::sync::OnceLock::new();
     let at = AT.get_or_init(|| [index_of("left.p2p_n"), index_of("right.p2p_n")]);
     at.map(|i| values.get(i).is_some_and(|v| v.is_finite()))
@@ -780,6 +798,7 @@ fn label_scores(truth: &Array1<usize>, predicted: &Array1<usize>) -> Result<(Con
 
 /// Scores predictions against truth.
 pub fn score(truth: &[Sample], predicted: &[Prediction]) -> CvReport {
+    let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
     let all = Label::all();
     let pairs: Vec<(usize, usize)> =
         truth.iter().zip(predicted).filter_map(|(s, p)| Some((s.label.index()?, p.label.index()?))).collect();
@@ -974,6 +993,26 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A one-channel record is scored on its own rail's weld: a convex pair seen on the left
+    /// is right when called one-sided-convex/left, and the right rail's δ is not counted.
+    #[test]
+    fn a_one_channel_sample_is_scored_on_the_rail_it_has() {
+        let names = feature_names();
+        let mut values = vec![f64::NAN; names.len()];
+        values[index_of("left.p2p_n")] = 1.0;
+        let truth = Sample { values, label: Label::all()[1], delta_mm: [0.3, 0.2], lambda_m: [0.1; 2] };
+        let shown = truth.as_recorded();
+        assert_eq!(shown.label.name(), "one-sided-convex/left");
+        assert_eq!(shown.delta_mm, [0.3, 0.0]);
+        let called = Prediction { label: shown.label, probabilities: vec![0.0; 9], delta_mm: [0.3, 0.0], lambda_m: [0.1; 2] };
+        let r = score(&[truth.clone()], &[called]);
+        assert_eq!((r.accuracy, r.delta_rms_rel), (1.0, 0.0));
+        // Two channels: scored on the whole label.
+        let mut both = truth;
+        both.values[index_of("right.p2p_n")] = 1.0;
+        assert_eq!(both.as_recorded().label, Label::all()[1]);
     }
 
     /// The figures from linfa's confusion matrix are the counts by hand, with linfa's order of

@@ -296,14 +296,6 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
             .map(|t| (t - rec.time_s[0]) * speed_kmh / 3.6);
         MatchedInput { trace, speed_kmh, impact_m, weld_m }
     });
-    // A one-channel record is labelled with what it shows: the unrecorded rail's weld, if any,
-    // is not its truth to learn (Label::as_recorded).
-    sample.label = sample.label.as_recorded(f.channels);
-    for k in 0..2 {
-        if !f.channels[k] {
-            sample.delta_mm[k] = 0.0;
-        }
-    }
     sample.values = f.values;
     Ok(Loaded { file, sample, info, matched })
 }
