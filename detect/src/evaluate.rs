@@ -70,6 +70,15 @@ fn line(out: &mut String, name: &str, t: &Tally, smooth_row: bool) {
     let _ = writeln!(out, "  {name:>22} {:>5} {:>10} {:>12} {:>10}", t.n, pct(t.right), called_smooth, pct(t.other_wrong));
 }
 
+type Row<'a> = (&'a Sample, &'a Prediction, &'a RecordInfo);
+
+/// A bin's two rows, its smooth records and its defective ones.
+fn smooth_and_defective(out: &mut String, name: &str, rows: &[Row], inside: impl Fn(&Row) -> bool) {
+    let of = |smooth: bool| tally(rows.iter().filter(|r| inside(r) && (r.0.label.class == Class::Smooth) == smooth).map(|r| (r.0, r.1)));
+    line(out, &format!("{name} smooth"), &of(true), true);
+    line(out, &format!("{name} defective"), &of(false), false);
+}
+
 fn header(out: &mut String, title: &str) {
     let _ = writeln!(out, "{title}");
     let _ = writeln!(out, "  {:>22} {:>5} {:>10} {:>12} {:>10}", "bin", "n", "right", "called smooth", "other wrong");
@@ -85,7 +94,7 @@ fn feature(name: &str) -> usize {
 pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) -> String {
     let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
     let mut out = String::new();
-    let rows: Vec<(&Sample, &Prediction, &RecordInfo)> =
+    let rows: Vec<Row> =
         truth.iter().zip(preds).zip(info).map(|((s, p), i)| (s, p, i)).collect();
     // Severity.
     header(&mut out, "by the weakest defective side's slope |δ|/λ (mm/m):");
@@ -139,24 +148,13 @@ pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) ->
     for (title, get, edges) in bands {
         header(&mut out, title);
         for w in edges.windows(2) {
-            let inside = |r: &&(&Sample, &Prediction, &RecordInfo)| {
-                let v = get(r.2);
-                v >= w[0] && v < w[1]
-            };
-            let sm = tally(rows.iter().filter(inside).filter(|r| r.0.label.class == Class::Smooth).map(|r| (r.0, r.1)));
-            let de = tally(rows.iter().filter(inside).filter(|r| r.0.label.class != Class::Smooth).map(|r| (r.0, r.1)));
-            line(&mut out, &format!("{:.1}–{:.1} smooth", w[0], w[1] - 0.01), &sm, true);
-            line(&mut out, &format!("{:.1}–{:.1} defective", w[0], w[1] - 0.01), &de, false);
+            smooth_and_defective(&mut out, &format!("{:.1}–{:.1}", w[0], w[1] - 0.01), &rows, |r| (w[0]..w[1]).contains(&get(r.2)));
         }
     }
     // Triggered clips by length: the draws' 5–40 ms, log-uniform.
     header(&mut out, "triggered clips by length (ms):");
     for w in [5.0, 10.0, 20.0, 40.01].windows(2) {
-        let inside = |r: &&(&Sample, &Prediction, &RecordInfo)| (w[0]..w[1]).contains(&(1e3 * r.2.clip_s));
-        let sm = tally(rows.iter().filter(inside).filter(|r| r.0.label.class == Class::Smooth).map(|r| (r.0, r.1)));
-        let de = tally(rows.iter().filter(inside).filter(|r| r.0.label.class != Class::Smooth).map(|r| (r.0, r.1)));
-        line(&mut out, &format!("{:.0}–{:.0} smooth", w[0], w[1]), &sm, true);
-        line(&mut out, &format!("{:.0}–{:.0} defective", w[0], w[1]), &de, false);
+        smooth_and_defective(&mut out, &format!("{:.0}–{:.0}", w[0], w[1]), &rows, |r| (w[0]..w[1]).contains(&(1e3 * r.2.clip_s)));
     }
     // What the record is: one channel or two (a one-channel record is scored on the rail it
     // has), a triggered clip or a whole pass, an elastic or a rigid wheelset.
@@ -169,11 +167,7 @@ pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) ->
     for (title, is, names) in kinds {
         header(&mut out, title);
         for (value, name) in [false, true].into_iter().zip(names) {
-            let inside = |r: &&(&Sample, &Prediction, &RecordInfo)| is(r.2) == value;
-            let sm = tally(rows.iter().filter(inside).filter(|r| r.0.label.class == Class::Smooth).map(|r| (r.0, r.1)));
-            let de = tally(rows.iter().filter(inside).filter(|r| r.0.label.class != Class::Smooth).map(|r| (r.0, r.1)));
-            line(&mut out, &format!("{name} smooth"), &sm, true);
-            line(&mut out, &format!("{name} defective"), &de, false);
+            smooth_and_defective(&mut out, name, &rows, |r| is(r.2) == value);
         }
     }
     out
