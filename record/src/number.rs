@@ -64,29 +64,17 @@ fn leading(text: &[u8]) -> Option<(f64, i32, usize)> {
     let start = i;
     let mut mantissa: u64 = 0;
     let mut point = None;
-    // Past MAX_DIGITS digits the wrapped mantissa is thrown away below. Digits are read eight
-    // bytes at a time where eight remain ([`leading_digits`]); the arithmetic is the digit
-    // loop's modulo 2⁶⁴ (m·10^k + the k digits' value), so the same mantissa.
-    loop {
-        if let Some(chunk) = text.get(i..i + 8) {
-            let (k, value) = leading_digits(u64::from_le_bytes(chunk.try_into().expect("eight bytes")));
-            mantissa = mantissa.wrapping_mul(POW10_U64[k]).wrapping_add(value);
-            i += k;
-            if k == 8 {
-                continue;
-            }
-        } else if i < text.len() && text[i].wrapping_sub(b'0') < 10 {
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(text[i] - b'0'));
-            i += 1;
-            continue;
-        }
-        // text[i] is not a digit, or the text has ended.
-        if i < text.len() && text[i] == b'.' && point.is_none() {
+    while i < text.len() {
+        let digit = text[i].wrapping_sub(b'0');
+        if digit < 10 {
+            // Past MAX_DIGITS digits the wrapped mantissa is thrown away below.
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        } else if text[i] == b'.' && point.is_none() {
             point = Some(i);
-            i += 1;
         } else {
             break;
         }
+        i += 1;
     }
     let count = i - start - usize::from(point.is_some());
     if count == 0 || count > MAX_DIGITS {
@@ -103,31 +91,6 @@ fn leading(text: &[u8]) -> Option<(f64, i32, usize)> {
     // one several) and a double, exactly.
     let v = mantissa as i64 as f64 / POW10[decimals];
     Some((if negative { -v } else { v }, -(decimals as i32), i))
-}
-
-/// 10^k for k = 0..=8, the scale of k more digits.
-const POW10_U64: [u64; 9] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
-
-/// Of eight bytes (the first in the lowest byte, as `u64::from_le_bytes` reads them): how many
-/// of the first are ASCII digits, k (0..=8), and the number those k digits write.
-fn leading_digits(bytes: u64) -> (usize, u64) {
-    const ONES: u64 = 0x0101_0101_0101_0101;
-    // Each byte minus '0' where it is a digit (0..=9); any other byte has a bit above the low
-    // nibble in x or in x + 6. A carry out of a byte comes only from a non-digit byte, so it
-    // can change only bytes after the first non-digit.
-    let x = bytes ^ (0x30 * ONES);
-    let non_digit = (x | x.wrapping_add(0x06 * ONES)) & (0xF0 * ONES);
-    let k = (non_digit.trailing_zeros() / 8) as usize;
-    if k == 0 {
-        return (0, 0);
-    }
-    // The k digits moved to the top bytes, zeros (leading zeros) below them; then pairs,
-    // fours and the eight combined (each step's sums fit their lanes: 99, 9999, 99 999 999).
-    let v = x << (8 * (8 - k));
-    let v = (v.wrapping_mul(10) + (v >> 8)) & 0x00FF_00FF_00FF_00FF;
-    let v = (v.wrapping_mul(100) + (v >> 16)) & 0x0000_FFFF_0000_FFFF;
-    let v = (v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF;
-    (k, v)
 }
 
 #[cfg(test)]
@@ -168,16 +131,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn eight_bytes_read_up_to_their_first_non_digit() {
-        for (text, k, value) in [(&b"12345678"[..], 8, 12_345_678u64), (&b"00000001"[..], 8, 1), (&b"99999999"[..], 8, 99_999_999), (&b"4.699882"[..], 1, 4), (&b"0912,-5."[..], 4, 912), (&b"-1234567"[..], 0, 0), (&b"1234567/"[..], 7, 1_234_567), (&b"123456:8"[..], 6, 123_456), (&b"\xff2345678"[..], 0, 0), (&b"1\xfa345678"[..], 1, 1)] {
-            assert_eq!(leading_digits(u64::from_le_bytes(text.try_into().unwrap())), (k, value), "{}", String::from_utf8_lossy(text));
-        }
-    }
-
     proptest! {
-        /// Rows of several fields, short and long (the eight-byte reads cross commas, points
-        /// and signs): each field as the general path reads it.
+        /// Rows of several fields, short and long (the digit loop crosses commas, points and
+        /// signs): each field as the general path reads it.
         #[test]
         fn rows_agree_with_the_general_path_field_by_field(fields in proptest::collection::vec("[ +\\-]?[0-9]{0,11}[.]?[0-9]{0,11}[ ]?", 1..6)) {
             let text = fields.join(",");
