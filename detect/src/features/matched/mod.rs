@@ -167,6 +167,55 @@ fn dots<const L: usize>(a: &[f64], w: &[f64]) -> [f64; L] {
     out
 }
 
+/// [`dots`]`::<4>` in AVX2 vectors, the same bits: each position's two vectors of partial
+/// sums as `dot` keeps them, then turned (a 4 × 4 transpose per half) so that their final sum
+/// and the tail run across the four positions side by side instead of lane by lane.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn dots4_avx2(a: &[f64], w: &[f64]) -> [f64; 4] {
+    use std::arch::x86_64::*;
+    let n = w.len();
+    assert!(a.len() >= n + 3, "a window per position");
+    let full = n - n % 8;
+    let (pa, pw) = (a.as_ptr(), w.as_ptr());
+    // SAFETY: every read is within a[..n + 3] and w[..n] (checked above); AVX2 is the caller's.
+    unsafe {
+        let (mut lo, mut hi) = ([_mm256_setzero_pd(); 4], [_mm256_setzero_pd(); 4]);
+        let mut c = 0;
+        while c < full {
+            let (ylo, yhi) = (_mm256_loadu_pd(pw.add(c)), _mm256_loadu_pd(pw.add(c + 4)));
+            for p in 0..4 {
+                lo[p] = _mm256_add_pd(lo[p], _mm256_mul_pd(_mm256_loadu_pd(pa.add(p + c)), ylo));
+                hi[p] = _mm256_add_pd(hi[p], _mm256_mul_pd(_mm256_loadu_pd(pa.add(p + c + 4)), yhi));
+            }
+            c += 8;
+        }
+        // v[k]: partial sum k of the four positions.
+        let transpose = |r: [__m256d; 4]| {
+            let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
+            let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
+            [_mm256_permute2f128_pd::<0x20>(t0, t2), _mm256_permute2f128_pd::<0x20>(t1, t3), _mm256_permute2f128_pd::<0x31>(t0, t2), _mm256_permute2f128_pd::<0x31>(t1, t3)]
+        };
+        let (vlo, vhi) = (transpose(lo), transpose(hi));
+        // `Sum` for f64 folds from its empty sum (−0.0), in order, as `dot`'s sums do.
+        let empty = _mm256_set1_pd(std::iter::empty::<f64>().sum());
+        let mut out = empty;
+        for v in vlo.iter().chain(&vhi) {
+            out = _mm256_add_pd(out, *v);
+        }
+        let mut tail = empty;
+        for j in full..n {
+            tail = _mm256_add_pd(tail, _mm256_mul_pd(_mm256_loadu_pd(pa.add(j)), _mm256_set1_pd(*pw.add(j))));
+        }
+        let mut r = [0.0; 4];
+        _mm256_storeu_pd(r.as_mut_ptr(), _mm256_add_pd(out, tail));
+        r
+    }
+}
+
 /// The band of `v` among `edges` (a value outside them falls in the nearest band).
 fn band(edges: &[f64], v: f64) -> usize {
     edges[1..edges.len() - 1].iter().filter(|&&e| v >= e).count()

@@ -2,6 +2,8 @@
 //! the event, and each rail's filters read against the other rail's.
 
 use super::{Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
+#[cfg(target_arch = "x86_64")]
+use super::dots4_avx2;
 
 impl FilterBank {
     /// The filters' responses over the track within [`SCAN_M`] of the impact (track
@@ -181,7 +183,7 @@ fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usi
             out.push(z);
             continue;
         }
-        filter_responses::<4>(own, other, &f.weights, lo, &mut z);
+        filter_responses::<4>(own, other, &f.weights, lo, &mut z, dots::<4>);
         out.push(z);
     }
     out
@@ -190,20 +192,21 @@ fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usi
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn responses_avx2(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
-    // Four positions: one vector of four doubles per partial sum.
-    filter_responses::<4>(own, other, weights, lo, z);
+    // Four positions at a time, in vectors of four doubles.
+    // SAFETY: AVX2 is the caller's.
+    filter_responses::<4>(own, other, weights, lo, z, |a, w| unsafe { dots4_avx2(a, w) });
 }
 
 /// One filter's responses (`weights`: the own box's, then the other's) at grid positions `lo`,
-/// `lo + 1`, … into `z`, `L` positions at a time.
+/// `lo + 1`, … into `z`, `L` positions at a time (`dots`: [`dots`]`::<L>`, or its AVX2 form).
 #[inline(always)]
-fn filter_responses<const L: usize>(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
+fn filter_responses<const L: usize>(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64], dots: impl Fn(&[f64], &[f64]) -> [f64; L]) {
     let (b, n) = (before_len(), window_len());
     let (wo, wt) = weights.split_at(n);
     let mut k = 0;
     while k + L <= z.len() {
         let s = lo + k - b;
-        let (zo, zt) = (dots::<L>(&own[s..s + n + L - 1], wo), dots::<L>(&other[s..s + n + L - 1], wt));
+        let (zo, zt) = (dots(&own[s..s + n + L - 1], wo), dots(&other[s..s + n + L - 1], wt));
         for p in 0..L {
             z[k + p] = zo[p] + zt[p];
         }

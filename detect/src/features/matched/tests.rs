@@ -236,3 +236,34 @@ fn the_joint_fit_takes_out_the_other_rails_weld_of_any_length() {
     }
     assert!((heights / 2.0 - 1.0).abs() < 0.1, "{heights}");
 }
+
+/// `dots` (and its AVX2 form) gives each position `dot`'s bits: taps of very different sizes and signs (any other
+/// order of the additions rounds differently), every tail length, windows shorter than eight.
+#[test]
+fn dots_are_dot_at_each_position_bit_for_bit() {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let value = |rng: &mut ChaCha8Rng| rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-8..8));
+    for n in [1, 3, 7, 8, 9, 15, 16, 17, 100, 101] {
+        let w: Vec<f64> = (0..n).map(|_| value(&mut rng)).collect();
+        let a: Vec<f64> = (0..n + 3).map(|_| value(&mut rng)).collect();
+        let four = dots::<4>(&a, &w);
+        for p in 0..4 {
+            assert_eq!(four[p].to_bits(), dot(&a[p..p + n], &w).to_bits(), "n {n} position {p}");
+        }
+        assert_eq!(dots::<1>(&a, &w)[0].to_bits(), dot(&a[..n], &w).to_bits(), "n {n}");
+        #[cfg(target_arch = "x86_64")]
+        if weldcheck_solver::simd::has_avx2() {
+            // SAFETY: the processor supports AVX2 (checked at run time).
+            let vector = unsafe { dots4_avx2(&a, &w) };
+            assert_eq!(vector.map(f64::to_bits), four.map(f64::to_bits), "n {n}");
+        }
+    }
+    // And the orders differ: summed in one chain, some of these windows round otherwise.
+    let differs = (0..50).any(|_| {
+        let w: Vec<f64> = (0..100).map(|_| value(&mut rng)).collect();
+        let a: Vec<f64> = (0..100).map(|_| value(&mut rng)).collect();
+        dot(&a, &w).to_bits() != a.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>().to_bits()
+    });
+    assert!(differs, "the test's values tell summation orders apart");
+}
