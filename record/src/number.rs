@@ -132,9 +132,29 @@ mod tests {
     }
 
     proptest! {
+        /// Rows of several fields, short and long (the digit loop crosses commas, points and
+        /// signs): each field as the general path reads it.
+        #[test]
+        fn rows_agree_with_the_general_path_field_by_field(fields in proptest::collection::vec("[ +\\-]?[0-9]{0,11}[.]?[0-9]{0,11}[ ]?", 1..6)) {
+            let text = fields.join(",");
+            let mut values = Vec::new();
+            let each: Option<Vec<(u64, Option<i32>)>> = fields.iter().map(|f| fast(f)).collect();
+            match plain_row(text.as_bytes(), &mut values, 0) {
+                Some(power) => {
+                    let each = each.expect("every field plain when the row is");
+                    prop_assert_eq!(values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), each.iter().map(|e| e.0).collect::<Vec<_>>());
+                    prop_assert_eq!(Some(power), each[0].1);
+                    for f in &fields {
+                        prop_assert_eq!(fast(f), general(f), "{:?}", f);
+                    }
+                }
+                None => prop_assert!(each.is_none(), "{:?}", text),
+            }
+        }
+
         /// Whatever `plain` takes, the general path takes too, with the same bits and power.
         #[test]
-        fn plain_agrees_with_the_general_path(field in "[ \t\"+\\-0-9.eEinfa]{0,18}") {
+        fn plain_agrees_with_the_general_path(field in "[ \t\"+\\-0-9.eEinfa]{0,24}") {
             if fast(&field).is_some() {
                 prop_assert_eq!(fast(&field), general(&field), "{:?}", field);
             }
