@@ -176,8 +176,8 @@ pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) ->
 /// The goal metrics over smooth records and the defective records whose every defective side
 /// has a slope of at least `min_slope` mm/m.
 pub fn score_above(truth: &[Sample], preds: &[Prediction], min_slope: f64) -> (CvReport, usize) {
-    let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
-    let keep: Vec<usize> = (0..truth.len()).filter(|&i| severity_mm_per_m(&truth[i]).is_none_or(|v| v >= min_slope)).collect();
+    // The slope of what the record shows; `score` folds the samples it is given itself.
+    let keep: Vec<usize> = (0..truth.len()).filter(|&i| severity_mm_per_m(&truth[i].as_recorded()).is_none_or(|v| v >= min_slope)).collect();
     let t: Vec<Sample> = keep.iter().map(|&i| truth[i].clone()).collect();
     let p: Vec<Prediction> = keep.iter().map(|&i| preds[i].clone()).collect();
     (score(&t, &p), keep.len())
