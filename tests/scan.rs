@@ -189,6 +189,43 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
     assert_eq!(a["class"], b["class"]);
 }
 
+/// A verdict relies on a rail's sign only where the model is sure of it: over six roughness
+/// draws of a 20 m run with one long, low concave weld on the left rail (−0.15 mm, λ 0.3 m), every
+/// judged event names it concave, and one the model names convex (seed 2, with the shipped
+/// model) is `not-assessable` for `sign-uncertain`, exit 3, and `assess` does not read a force on
+/// it.
+#[test]
+fn a_verdict_relies_only_on_a_sign_the_model_is_sure_of() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n12.0,left,-0.15,0.3\n").unwrap();
+    let mut uncertain = 0;
+    for seed in ["1", "2", "3", "4", "5", "6"] {
+        let run = simulated(dir.path(), &format!("run_{seed}.csv"), &["--welds", path_str(&welds), "--run-length", "20", "--roughness", "--seed", seed]);
+        let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
+        let ev = events(&out.stdout);
+        assert_eq!(ev.len(), 1, "seed {seed}: {}", out.stdout);
+        let e = &ev[0];
+        let reasons: Vec<&str> = e["reasons"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+        if e["status"] == "judged" {
+            assert!(num(e, "left_delta_mm") < 0.0, "seed {seed}: judged with the wrong sign: {e}");
+            assert_eq!(out.code, 0, "seed {seed}");
+            continue;
+        }
+        assert_eq!(reasons, ["sign-uncertain"], "seed {seed}: {e}");
+        assert_eq!(out.code, 3, "seed {seed}");
+        let notes: Vec<&str> =
+            e["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "sign-uncertain").filter_map(|n| n["message"].as_str()).collect();
+        assert!(!notes.is_empty() && notes.iter().all(|m| m.contains("below 0.95")), "{notes:?}");
+        let assessed = events(&weldcheck(&["assess", path_str(&run), "--json"]).expect_code(3).stdout);
+        assert_eq!(assessed[0]["status"], "not-assessable", "{}", assessed[0]);
+        assert!(assessed[0]["reasons"].as_array().unwrap().iter().any(|r| r == "detector-not-assessable"), "{}", assessed[0]);
+        uncertain += 1;
+    }
+    // The draw the model gets wrong is among them (seed 2 names it convex).
+    assert!(uncertain >= 1);
+}
+
 #[test]
 fn a_one_weld_clip_is_judged_whole_as_before() {
     let rec = weldcheck_record::read_record(&repo_root().join(EXAMPLE), &Default::default()).unwrap();

@@ -183,10 +183,84 @@ pub fn score_above(truth: &[Sample], preds: &[Prediction], min_slope: f64) -> (C
     (score(&t, &p), keep.len())
 }
 
+/// How the sign check does on a labelled set (`verdict::SIGN_CONFIDENCE`): over every rail a
+/// defective prediction names (the label the record can show), how many the check leaves
+/// not assessable, and how many have the wrong sign (against the truth as recorded, a smooth
+/// rail counting as wrong) of all and of those it lets through.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SignCheck {
+    pub rails: usize,
+    pub uncertain: usize,
+    pub wrong: usize,
+    pub wrong_relied_on: usize,
+}
+
+/// The [`SignCheck`] of predictions against their truth.
+pub fn sign_check(truth: &[Sample], preds: &[Prediction]) -> SignCheck {
+    let mut c = SignCheck::default();
+    for (s, p) in truth.iter().zip(preds) {
+        let true_signs = s.as_recorded().label.signs();
+        for k in 0..2 {
+            let Some(q) = p.sign_probability(k) else { continue };
+            let wrong = true_signs[k] != p.label.signs()[k];
+            let uncertain = q < crate::verdict::SIGN_CONFIDENCE;
+            c.rails += 1;
+            c.uncertain += usize::from(uncertain);
+            c.wrong += usize::from(wrong);
+            c.wrong_relied_on += usize::from(wrong && !uncertain);
+        }
+    }
+    c
+}
+
+impl SignCheck {
+    /// The check's lines of a report.
+    pub fn text(&self) -> String {
+        let pct = |n: usize, d: usize| if d == 0 { "-".to_string() } else { format!("{:.2} %", 100.0 * n as f64 / d as f64) };
+        let relied = self.rails - self.uncertain;
+        format!(
+            "sign check (a rail's sign relied on where the model gives it ≥ {}):\n  rails named defective: {}; sign uncertain (not assessable): {} ({})\n  wrong sign: {} of all ({}), {} of those relied on ({})\n",
+            crate::verdict::SIGN_CONFIDENCE,
+            self.rails,
+            self.uncertain,
+            pct(self.uncertain, self.rails),
+            self.wrong,
+            pct(self.wrong, self.rails),
+            self.wrong_relied_on,
+            pct(self.wrong_relied_on, relied),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::label::{DefectSide, Label};
+
+    /// The sign check counts each named rail once, a wrong sign (or a smooth rail named) as
+    /// wrong, and what it lets through apart.
+    #[test]
+    fn the_sign_check_counts_rails_flagged_and_wrong() {
+        let all = Label::all();
+        let at = |l: Label| all.iter().position(|x| *x == l).unwrap();
+        let convex = Label { class: Class::Convex, side: DefectSide::Both };
+        let left = Label { class: Class::OneSidedConvex, side: DefectSide::Left };
+        let values = vec![1.0; feature_names().len()];
+        let sample = |label: Label, d: [f64; 2]| Sample { values: values.clone(), label, delta_mm: d, lambda_m: [0.1; 2] };
+        let pred = |label: Label, q: &[(Label, f64)]| {
+            let mut probabilities = vec![0.0; all.len()];
+            q.iter().for_each(|(l, p)| probabilities[at(*l)] = *p);
+            Prediction { label, probabilities, delta_mm: [0.0; 2], lambda_m: [f64::NAN; 2] }
+        };
+        // A sure convex pair that is one; a convex pair, unsure, that is a left weld only (its
+        // right rail is wrong and flagged); a sure convex pair that is a left weld only (its
+        // right rail wrong and relied on).
+        let truth = [sample(convex, [0.3, 0.3]), sample(left, [0.3, 0.0]), sample(left, [0.3, 0.0])];
+        let preds = [pred(convex, &[(convex, 1.0)]), pred(convex, &[(convex, 0.6), (left, 0.4)]), pred(convex, &[(convex, 0.99), (left, 0.01)])];
+        let c = sign_check(&truth, &preds);
+        assert_eq!(c, SignCheck { rails: 6, uncertain: 1, wrong: 2, wrong_relied_on: 1 });
+        assert!(c.text().contains("wrong sign: 2 of all (33.33 %), 1 of those relied on (20.00 %)"), "{}", c.text());
+    }
 
     /// A bin without records shows `-`, not `NaN %`; a full one its shares.
     #[test]

@@ -244,6 +244,17 @@ pub struct Prediction {
     pub lambda_m: [f64; 2],
 }
 
+impl Prediction {
+    /// The model's probability that rail `side` (0 left, 1 right) has the sign its label gives
+    /// it: the sum over every label with that sign on that rail (a convex pair, a one-sided
+    /// convex weld there and a mixed pair convex there all say "convex"). None where the label
+    /// leaves the rail smooth.
+    pub fn sign_probability(&self, side: usize) -> Option<f64> {
+        let sign = self.label.signs()[side];
+        (sign != 0.0).then(|| Label::all().iter().zip(&self.probabilities).filter(|(l, _)| l.signs()[side] == sign).map(|(_, p)| p).sum())
+    }
+}
+
 /// A trained model; [`Model::to_json`] and [`Model::from_json`] give its file.
 #[derive(Clone, Debug)]
 pub struct Model {

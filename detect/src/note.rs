@@ -31,9 +31,9 @@ pub enum NoteCode {
     /// The sample rate is above the highest the detector was trained on: not assessable,
     /// confidence lowered.
     SampleRateHigh,
-    /// The class's sign on a rail contradicts the record's first ABA excursion there: not
-    /// assessable.
-    SignDisagrees,
+    /// The model gives a rail's sign less than `verdict::SIGN_CONFIDENCE` of its probability:
+    /// not assessable.
+    SignUncertain,
     /// Fewer ABA channels than the detector was trained on (or the calibration covers): not
     /// assessable; the missing rail gets no δ.
     ChannelsFewer,

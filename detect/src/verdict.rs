@@ -12,7 +12,7 @@ use weldcheck_record::Record;
 use crate::error::DetectError;
 use crate::impact::{Impact, ImpactOptions};
 use crate::label::Label;
-use crate::model::Model;
+use crate::model::{Model, Prediction};
 use crate::note::{Note, NoteCode};
 
 /// The shipped model (`data/synthetic/classifier.json`), built in so the binary works anywhere.
@@ -186,29 +186,23 @@ impl Verdict {
     }
 }
 
-/// The rails whose class sign the record's own first excursion contradicts. A bump lifts the
-/// wheel as it climbs onto it, a dip drops it: the first sample of the impact window reaching
-/// 30 % of its largest |ABA| (the features' onset rule, `left.first_sign`) is upward on a convex
-/// weld and downward on a concave one. The check is independent of the classifier, so a class
-/// whose sign the signal contradicts is not relied on. A mixed class is not checked: through
-/// the axle, the convex rail's bump lifts the other box too, so its first excursion need not
-/// show its own rail's dip.
-fn sign_disagreements(values: &[f64], class_signs: [f64; 2]) -> Vec<Note> {
-    if class_signs[0] * class_signs[1] < 0.0 {
-        return vec![];
-    }
-    let names = crate::features::feature_names();
-    let first = |rail: &str| names.iter().position(|n| *n == format!("{rail}.first_sign")).map_or(f64::NAN, |i| values[i]);
+/// The least probability the model must give a rail's sign for the verdict to rely on it: the
+/// sign picks the relation `assess` reads the force on (convex or concave), so a sign the model
+/// itself holds at less than 19 to 1 is not known. (How often this flags a rail, and how often
+/// the sign is wrong on the rails it passes, `weldcheck evaluate` prints.)
+pub const SIGN_CONFIDENCE: f64 = 0.95;
+
+/// The rails whose sign the model is not sure of (see [`SIGN_CONFIDENCE`]), each a
+/// `sign-uncertain` reason; only the rails the record has ABA for.
+fn sign_uncertain(p: &Prediction, present: [bool; 2]) -> Vec<Note> {
     let mut notes = vec![];
     for (k, rail) in ["left", "right"].into_iter().enumerate() {
-        let (class, seen) = (class_signs[k], first(rail));
-        if class != 0.0 && seen.is_finite() && seen != 0.0 && seen.signum() != class.signum() {
-            let word = |s: f64| if s > 0.0 { "convex (upward first)" } else { "concave (downward first)" };
-            notes.push(Note::new(
-                NoteCode::SignDisagrees,
-                format!("{rail} rail: the class says {} but the first ABA excursion is {}: the sign is not known", word(class), word(seen)),
-            ));
-        }
+        let Some(q) = p.sign_probability(k).filter(|q| present[k] && *q < SIGN_CONFIDENCE) else { continue };
+        let word = if p.label.signs()[k] > 0.0 { "convex" } else { "concave" };
+        notes.push(Note::new(
+            NoteCode::SignUncertain,
+            format!("{rail} rail: the model gives its {word} sign a probability of {q:.3}, below {SIGN_CONFIDENCE}: the sign is not known"),
+        ));
     }
     notes
 }
@@ -229,13 +223,13 @@ pub fn judge(record: &Record, model: &Model) -> Result<Verdict, DetectError> {
         ));
     }
     let signs = p.label.signs();
+    let present = [record.aba_left.is_some(), record.aba_right.is_some()];
     let mut reasons = reasons;
-    reasons.extend(sign_disagreements(&f.values, signs));
+    reasons.extend(sign_uncertain(&p, present));
     let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
     let mut codes: Vec<NoteCode> = reasons.iter().map(|n| n.code).collect();
     codes.dedup();
     notes.extend(reasons);
-    let present = [record.aba_left.is_some(), record.aba_right.is_some()];
     let delta = |k: usize| present[k].then(|| if signs[k] == 0.0 { 0.0 } else { p.delta_mm[k] }).filter(|v| v.is_finite());
     let lambda = |k: usize| (present[k] && signs[k] != 0.0).then_some(p.lambda_m[k]).filter(|v| v.is_finite());
     let idx = p.label.index().unwrap_or(0);
@@ -261,6 +255,7 @@ pub fn judge(record: &Record, model: &Model) -> Result<Verdict, DetectError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::label::{Class, DefectSide};
 
     /// A quiet two-channel record at `fs` Hz and `speed` km/h.
     fn record(fs: f64, speed: Option<f64>, channels: usize) -> Record {
@@ -316,18 +311,50 @@ mod tests {
         assert_eq!(factor, 0.25 * 0.5 * 0.5);
     }
 
+    /// A prediction of `label` with these probabilities (by [`Label::all`] order).
+    fn prediction(label: Label, probabilities: Vec<f64>) -> Prediction {
+        Prediction { label, probabilities, delta_mm: [0.0; 2], lambda_m: [f64::NAN; 2] }
+    }
+
     #[test]
-    fn a_class_sign_the_first_excursion_contradicts_is_flagged_except_mixed() {
-        let names = crate::features::feature_names();
-        let mut values = vec![f64::NAN; names.len()];
-        let at = |rail: &str| names.iter().position(|n| *n == format!("{rail}.first_sign")).unwrap();
-        values[at("left")] = -1.0;
-        values[at("right")] = -1.0;
-        let codes = |signs| sign_disagreements(&values, signs).iter().map(|n| n.code).collect::<Vec<_>>();
-        assert_eq!(codes([1.0, 1.0]), [NoteCode::SignDisagrees, NoteCode::SignDisagrees]);
-        assert!(codes([-1.0, -1.0]).is_empty());
-        assert_eq!(codes([0.0, 1.0]), [NoteCode::SignDisagrees]);
-        assert!(codes([0.0, 0.0]).is_empty());
-        assert!(codes([1.0, -1.0]).is_empty(), "mixed: not checked");
+    fn a_rail_whose_sign_the_model_is_unsure_of_is_not_assessable() {
+        let all = Label::all();
+        let at = |class: Class, side: DefectSide| all.iter().position(|l| *l == Label { class, side }).unwrap();
+        let convex = all[at(Class::Convex, DefectSide::Both)];
+        let mut q = vec![0.0; all.len()];
+        // Convex on both rails 0.6; a left one-sided convex weld 0.3 (convex on the left only);
+        // concave on both 0.1. Left: convex 0.9; right: convex 0.6.
+        q[at(Class::Convex, DefectSide::Both)] = 0.6;
+        q[at(Class::OneSidedConvex, DefectSide::Left)] = 0.3;
+        q[at(Class::Concave, DefectSide::Both)] = 0.1;
+        let p = prediction(convex, q.clone());
+        assert!((p.sign_probability(0).unwrap() - 0.9).abs() < 1e-12);
+        assert!((p.sign_probability(1).unwrap() - 0.6).abs() < 1e-12);
+        let codes = |p: &Prediction, present| sign_uncertain(p, present).iter().map(|n| n.code).collect::<Vec<_>>();
+        assert_eq!(codes(&p, [true, true]), [NoteCode::SignUncertain, NoteCode::SignUncertain]);
+        // A rail without ABA is not judged, so not flagged.
+        assert_eq!(codes(&p, [true, false]), [NoteCode::SignUncertain]);
+        // Sure of both signs: nothing. A mixed pair's rails are checked each on its own sign.
+        let mut sure = vec![0.0; all.len()];
+        sure[at(Class::Convex, DefectSide::Both)] = 0.97;
+        sure[at(Class::OneSidedConvex, DefectSide::Right)] = 0.03;
+        assert!(codes(&prediction(convex, sure), [true, true]).is_empty());
+        let mixed = all[at(Class::Mixed, DefectSide::Left)];
+        let mut m = vec![0.0; all.len()];
+        m[at(Class::Mixed, DefectSide::Left)] = 0.9;
+        m[at(Class::Convex, DefectSide::Both)] = 0.1;
+        let p = prediction(mixed, m);
+        // The convex pair's 0.1 backs the mixed pair's convex rail only.
+        for k in 0..2 {
+            let want = if mixed.signs()[k] > 0.0 { 1.0 } else { 0.9 };
+            assert!((p.sign_probability(k).unwrap() - want).abs() < 1e-12, "rail {k}");
+        }
+        // So only the concave rail (0.9) is in doubt.
+        let notes = sign_uncertain(&p, [true, true]);
+        let concave_rail = if mixed.signs()[0] < 0.0 { "left" } else { "right" };
+        assert!(notes.len() == 1 && notes[0].message.starts_with(concave_rail), "{notes:?}");
+        // A smooth rail has no sign to doubt.
+        let one = all[at(Class::OneSidedConvex, DefectSide::Left)];
+        assert_eq!(prediction(one, q).sign_probability(1), None);
     }
 }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use weldcheck_detect::TrainedDomain;
 use weldcheck_detect::model::{CvReport, Trainer, choose_smooth_threshold, out_of_fold, score};
-use weldcheck_detect::evaluate::{DETECTABLE_SLOPE_MM_PER_M, breakdown, score_above};
+use weldcheck_detect::evaluate::{DETECTABLE_SLOPE_MM_PER_M, breakdown, score_above, sign_check};
 use weldcheck_detect::training::{Loaded, apply_filters, fit_filters, load_set_full};
 use weldcheck_detect::{ImpactOptions, Model, TrainOptions};
 use weldcheck_record::write_atomic;
@@ -85,6 +85,7 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
         &format!("{what}, smooth records and welds with every defective side's |δ|/λ ≥ {DETECTABLE_SLOPE_MM_PER_M} mm/m ({n} of {} records):", test.len()),
         &above,
     );
+    print!("{}", sign_check(&test, &preds).text());
     print!("{}", breakdown(&test, &preds, &info));
     Ok(())
 }
