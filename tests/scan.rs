@@ -226,6 +226,39 @@ fn a_verdict_relies_only_on_a_sign_the_model_is_sure_of() {
     assert!(uncertain >= 1);
 }
 
+/// A weld the scan found in a rough run is not said to have "no impact": the window's own test
+/// (an impact 6 times its median envelope, which in a run is the roughness) fails on it, as the
+/// library shows, but its features are cut within 0.3 m of the scan's onset, so `detect` adds no
+/// `no-impact` note; judged whole, the same window would get one.
+#[test]
+fn a_scanned_weld_cut_at_its_onset_gets_no_no_impact_note() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n12.0,left,0.15,0.2\n").unwrap();
+    let run = simulated(dir.path(), "run.csv", &["--welds", path_str(&welds), "--run-length", "20", "--roughness", "--seed", "1", "--speed", "344"]);
+    let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_code(0);
+    let ev = events(&out.stdout);
+    assert_eq!(ev.len(), 1, "{}", out.stdout);
+    let cut_m = (num(&ev[0], "impact_time_s") - num(&ev[0], "time_s")) * 344.0 / 3.6;
+    assert!(cut_m.abs() <= 0.3, "{}", ev[0]);
+    assert!(ev[0]["notes"].as_array().unwrap().iter().all(|n| n["code"] != "no-impact"), "{}", ev[0]);
+    // The library: the window's impact test fails, and judged whole the window gets the note.
+    let rec = weldcheck_record::read_record(&run, &Default::default()).unwrap();
+    let model = weldcheck_detect::verdict::shipped_model().unwrap();
+    let (scanned, _, _) = weldcheck_detect::scan::scan_record(&rec, &Default::default(), model.matched_filters.as_ref()).unwrap();
+    assert_eq!(scanned.len(), 1);
+    let whole = weldcheck_detect::judge(&scanned[0].window, &model).unwrap();
+    assert!(!whole.impact_found && whole.notes.iter().any(|n| n.code == weldcheck_detect::NoteCode::NoImpact));
+    let window = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s).unwrap();
+    assert!(window.notes.iter().all(|n| n.code != weldcheck_detect::NoteCode::NoImpact), "{:?}", window.notes);
+    assert_eq!((window.label, window.impact_time_s), (whole.label, whole.impact_time_s));
+    // Had the scan put the onset 0.6 m earlier, the cut would lie 0.6 m after it: noted.
+    let early = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s - 0.6 / (344.0 / 3.6)).unwrap();
+    let note = early.notes.iter().find(|n| n.code == weldcheck_detect::NoteCode::NoImpact).expect("a no-impact note");
+    let after_m = (window.impact_time_s - scanned[0].time_s) * 344.0 / 3.6 + 0.6;
+    assert!(note.message.contains(&format!("{after_m:.2} m after the scan's onset")), "{}", note.message);
+}
+
 #[test]
 fn a_one_weld_clip_is_judged_whole_as_before() {
     let rec = weldcheck_record::read_record(&repo_root().join(EXAMPLE), &Default::default()).unwrap();
@@ -286,7 +319,7 @@ fn pixels(path: &Path, rgb: [u8; 3]) -> usize {
 
 #[test]
 fn png_of_a_long_record_is_its_run_map_with_every_event_in_its_status_colour() {
-    // The run map's status colours (report/src/style.rs): exceeds red, ok green, no verdict grey.
+    // The run map's status colours (report/src/style.rs): exceeds red, ok green, detected grey.
     const RED: [u8; 3] = [200, 0, 0];
     const GREEN: [u8; 3] = [0, 150, 100];
     const GREY: [u8; 3] = [140, 140, 140];
@@ -297,7 +330,7 @@ fn png_of_a_long_record_is_its_run_map_with_every_event_in_its_status_colour() {
     // Three events exceed and one is within the limit: markers, dashed guides and panel frames.
     assert!(pixels(&assessed, RED) > 500, "{} red pixels", pixels(&assessed, RED));
     assert!(pixels(&assessed, GREEN) > 100, "{} green pixels", pixels(&assessed, GREEN));
-    // detect gives no force: every event is marked as without a verdict.
+    // detect gives no force: every (judged) event is marked as detected.
     let detected = dir.path().join("detected.png");
     weldcheck(&["detect", path_str(&four), "--png", path_str(&detected)]).expect_code(0);
     assert!(pixels(&detected, GREY) > 500, "{} grey pixels", pixels(&detected, GREY));

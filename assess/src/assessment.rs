@@ -228,6 +228,15 @@ pub fn assess_record(record: &Record, model: &Model, cal: &Calibration, opts: &A
     assess_verdict(record, verdict, cal, opts)
 }
 
+/// [`assess_record`] on a scanned event's window, which the scan located at `onset_s` (the
+/// detector's verdict from [`weldcheck_detect::judge_window`]).
+pub fn assess_window(window: &Record, model: &Model, cal: &Calibration, opts: &AssessOptions, onset_s: f64) -> Result<RecordAssessment, AssessError> {
+    let file = window.name();
+    check_speed(window)?;
+    let verdict = weldcheck_detect::judge_window(window, model, onset_s).map_err(|source| AssessError::Detect { file, source })?;
+    assess_verdict(window, verdict, cal, opts)
+}
+
 /// The record's speed, km/h: an input error when absent or not a positive number.
 fn check_speed(record: &Record) -> Result<f64, AssessError> {
     let file = record.name();

@@ -22,7 +22,7 @@ pub mod root;
 pub mod stats;
 pub mod study;
 
-pub use assessment::{AssessOptions, RecordAssessment, SideAssessment, WheelLoad, WheelLoadSource, assess_record, assess_verdict, wheel_load};
+pub use assessment::{AssessOptions, RecordAssessment, SideAssessment, WheelLoad, WheelLoadSource, assess_record, assess_verdict, assess_window, wheel_load};
 pub use calibration::{CalibrateOptions, Calibration, calibrate};
 pub use error::{AssessError, CalibrationFileError, FitError};
 

@@ -25,4 +25,4 @@ pub mod trees;
 pub mod verdict;
 
 pub use model::{Model, Prediction, Sample, TrainOptions};
-pub use verdict::{Judgement, TrainedDomain, Verdict, judge};
+pub use verdict::{Judgement, TrainedDomain, Verdict, judge, judge_window};

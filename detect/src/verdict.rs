@@ -212,15 +212,56 @@ fn sign_uncertain(p: &Prediction, present: [bool; 2]) -> Vec<Note> {
 /// # Errors
 /// What feature extraction refuses (no ABA, too short, non-finite values).
 pub fn judge(record: &Record, model: &Model) -> Result<Verdict, DetectError> {
+    judge_cut(record, model, None)
+}
+
+/// How far from the scan's onset a scanned event's features may be cut before a note says so,
+/// m: the ±0.3 m a located event must lie within of its weld.
+pub const CUT_FROM_ONSET_M: f64 = 0.3;
+
+/// Judges a scanned event on its window (`scan::ScanEvent::window`), which the scan located at
+/// `onset_s` against the record's quiet stretches: as [`judge`], except for the window's own
+/// impact test. In a rough run the window's median envelope is the roughness the event rings
+/// in, so the test that a clip's impact must stand 6 times above it often fails on a real weld
+/// and the features are cut at the window's loudest moment, as they would be for a clip. That
+/// gets a `no-impact` note only where the loudest moment lies more than [`CUT_FROM_ONSET_M`]
+/// from the onset: there the class may be another impact's.
+///
+/// # Errors
+/// As [`judge`].
+pub fn judge_window(window: &Record, model: &Model, onset_s: f64) -> Result<Verdict, DetectError> {
+    judge_cut(window, model, Some(onset_s))
+}
+
+/// The one chain, with the scan's onset for a window.
+fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
     let f = crate::features::extract_with(record, &ImpactOptions::default(), model.matched_filters.as_ref())?;
     let p = model.predict(&f.values);
     let (reasons, factor) = TrainedDomain::of(model).check(record);
     let mut notes = f.notes.clone();
     if !f.impact_found {
-        notes.push(Note::new(
-            NoteCode::NoImpact,
-            format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor): features cut at the loudest moment", f.impact.score),
-        ));
+        let why = format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor)", f.impact.score);
+        match onset_s {
+            None => notes.push(Note::new(NoteCode::NoImpact, format!("{why}: features cut at the loudest moment"))),
+            Some(onset) => {
+                let dt_s = f.impact.time_s - onset;
+                let off = match record.speed_kmh {
+                    Some(v) if v > 0.0 => (dt_s * v / 3.6).abs() > CUT_FROM_ONSET_M,
+                    _ => true,
+                };
+                if off {
+                    let place = match record.speed_kmh {
+                        Some(v) if v > 0.0 => format!("{:.2} m", dt_s.abs() * v / 3.6),
+                        _ => format!("{:.1} ms", 1e3 * dt_s.abs()),
+                    };
+                    let side = if dt_s < 0.0 { "before" } else { "after" };
+                    notes.push(Note::new(
+                        NoteCode::NoImpact,
+                        format!("{why} in the event's window: features cut at its loudest moment, {place} {side} the scan's onset, so the class may be another impact's"),
+                    ));
+                }
+            }
+        }
     }
     let signs = p.label.signs();
     let present = [record.aba_left.is_some(), record.aba_right.is_some()];

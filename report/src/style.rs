@@ -54,13 +54,13 @@ pub(crate) const NO_DATA: RGBColor = RGBColor(225, 225, 225);
 /// Status colours of an assessed weld event, a traffic light a maintenance planner reads without
 /// a key: red where the force limit is exceeded (the limit lines' red), amber where the toolkit
 /// could not judge (someone has to look), green where the weld is within the limit, grey where
-/// no verdict was asked for (a detect-only scan).
+/// no force verdict was asked for (a detect-only scan: a weld detected and judged).
 pub(crate) const STATUS_EXCEEDS: RGBColor = LIMIT;
 pub(crate) const STATUS_NOT_ASSESSABLE: RGBColor = RGBColor(225, 150, 0);
 pub(crate) const STATUS_OK: RGBColor = RGBColor(0, 150, 100);
 pub(crate) const STATUS_NONE: RGBColor = RGBColor(140, 140, 140);
 
-/// The colour an event of `status` is marked in (`None`: no verdict, a detect-only event).
+/// The colour an event of `status` is marked in (`None`: detected, a detect-only event judged).
 pub(crate) fn status_colour(status: Option<Status>) -> RGBColor {
     match status {
         Some(Status::Exceeds) => STATUS_EXCEEDS,
@@ -76,7 +76,7 @@ pub(crate) fn status_name(status: Option<Status>) -> &'static str {
         Some(Status::Exceeds) => "exceeds",
         Some(Status::NotAssessable) => "not assessable",
         Some(Status::Ok) => "ok",
-        None => "no verdict",
+        None => "detected",
     }
 }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use weldcheck_assess::assessment::{Status, WheelLoadSource};
-use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, shipped_calibration};
+use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, assess_window, shipped_calibration};
 use weldcheck_detect::Model;
 use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 
@@ -193,7 +193,10 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         &ScanOptions::default(),
         model.matched_filters.as_ref(),
         |e| {
-            let a = assess_record(&e.record, model, cal, opts)?;
+            let a = match e.scan_onset_s() {
+                Some(onset_s) => assess_window(&e.record, model, cal, opts, onset_s)?,
+                None => assess_record(&e.record, model, cal, opts)?,
+            };
             let time_s = e.time_s(a.impact_time_s);
             Ok(Assessed { event: 0, time_s, position_m: e.position_at(time_s), sample_rate_hz: e.record.sample_rate_hz(), assessment: a })
         },

@@ -105,7 +105,24 @@ pub struct Detected {
 /// Judges one record (or one event's window) with a model.
 pub fn judge(rec: &Record, model: &Model) -> Result<Detected, CliError> {
     let verdict = weldcheck_detect::judge(rec, model).map_err(|e| CliError::file(rec.name(), e))?;
-    Ok(Detected {
+    Ok(detected(rec, verdict))
+}
+
+/// Judges one event: a scanned event on its window ([`weldcheck_detect::judge_window`]), a
+/// record judged whole as [`judge`]; placed where the scan located it.
+pub fn judge_event(e: &EventInput, model: &Model) -> Result<Detected, CliError> {
+    let mut d = match e.scan_onset_s() {
+        Some(onset_s) => detected(&e.record, weldcheck_detect::judge_window(&e.record, model, onset_s).map_err(|err| CliError::file(e.record.name(), err))?),
+        None => judge(&e.record, model)?,
+    };
+    d.time_s = e.time_s(d.verdict.impact_time_s);
+    d.position_m = e.position_at(d.time_s);
+    Ok(d)
+}
+
+/// A verdict on `rec` as `detect` gives it (numbered and placed by the caller).
+fn detected(rec: &Record, verdict: weldcheck_detect::Verdict) -> Detected {
+    Detected {
         file: rec.name(),
         event: 0,
         time_s: verdict.impact_time_s,
@@ -114,15 +131,7 @@ pub fn judge(rec: &Record, model: &Model) -> Result<Detected, CliError> {
         sample_rate_hz: rec.sample_rate_hz(),
         verdict,
         features_used: None,
-    })
-}
-
-/// Judges one event.
-fn judge_event(e: &EventInput, model: &Model) -> Result<Detected, CliError> {
-    let mut d = judge(&e.record, model)?;
-    d.time_s = e.time_s(d.verdict.impact_time_s);
-    d.position_m = e.position_at(d.time_s);
-    Ok(d)
+    }
 }
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`.
@@ -152,7 +161,8 @@ fn map_event(d: &Detected) -> crate::commands::run_map::MapEvent {
         time_s: d.time_s,
         position_m: d.position_m,
         side: v.side.clone(),
-        status: None,
+        // No force: a judged event is marked "detected"; one the detector cannot judge as not assessable.
+        status: (v.status == Judgement::NotAssessable).then_some(weldcheck_assess::assessment::Status::NotAssessable),
         severity,
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, None),
     }

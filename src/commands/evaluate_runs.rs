@@ -13,7 +13,7 @@ use weldcheck_detect::Model;
 use weldcheck_detect::label::{Class, DefectSide};
 use weldcheck_detect::scan::ScanOptions;
 
-use crate::commands::detect::{Detected, judge};
+use crate::commands::detect::{Detected, judge_event};
 use crate::commands::events::{self, judge_events};
 use crate::error::CliError;
 
@@ -231,12 +231,7 @@ pub fn run_events(row: &RunRow, model: &Model, opts: &ScanOptions) -> Result<Vec
         input,
         opts,
         model.matched_filters.as_ref(),
-        |e| {
-            let mut d = judge(&e.record, model)?;
-            d.time_s = e.time_s(d.verdict.impact_time_s);
-    d.position_m = e.position_at(d.time_s);
-            Ok(d)
-        },
+        |e| judge_event(e, model),
         |d| d.verdict.impact_time_s,
         |d| d.verdict.label.class != Class::Smooth,
     )?;

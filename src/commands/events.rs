@@ -61,6 +61,11 @@ impl EventInput {
         EventInput { onset_s: Some(e.time_s), record: e.window, distance_m: known.then_some(e.window_distance_m) }
     }
 
+    /// A scanned event's onset, s (where the scan located it); None for a record judged whole.
+    pub fn scan_onset_s(&self) -> Option<f64> {
+        self.onset_s
+    }
+
     /// Where the event lies, s: a scanned event's onset (as the scan located it on the
     /// record's envelopes and matched filters), else the judged impact time `impact_s`.
     pub fn time_s(&self, impact_s: f64) -> f64 {

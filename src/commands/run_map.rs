@@ -22,7 +22,8 @@ pub struct MapEvent {
     pub position_m: Option<f64>,
     /// The verdict's side: `left`, `right`, `both` (anything else: both).
     pub side: String,
-    /// `None` for `detect` (no force, no status).
+    /// `None` for a judged `detect` event (no force, no status); `NotAssessable` for one the
+    /// detector cannot judge.
     pub status: Option<Status>,
     /// Max force (kN) for `assess`, the larger |δ| (mm) for `detect`.
     pub severity: Option<f64>,

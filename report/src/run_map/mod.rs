@@ -185,7 +185,7 @@ fn status_rank(status: Option<Status>) -> u8 {
 }
 
 /// The indices of the `count` worst events, worst first: by status (exceeds, not assessable,
-/// ok, no verdict), then by severity (larger first, none last), then along the track.
+/// ok, detected), then by severity (larger first, none last), then along the track.
 pub fn worst_events(events: &[RunEvent], count: usize) -> Vec<usize> {
     let mut order: Vec<usize> = (0..events.len()).collect();
     order.sort_by(|&a, &b| {
