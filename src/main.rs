@@ -20,6 +20,7 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    keep_freed_work_arrays();
     let cli = match commands::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {
@@ -47,5 +48,21 @@ fn main() -> ExitCode {
             eprintln!("weldcheck: error: {err}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// glibc's allocator hands a large block (above its mmap threshold, which it raises as blocks
+/// are freed) to the kernel when it is freed and returns the heap's free top above its trim
+/// threshold: a stream's held stretches reallocate their work arrays (band-passed ABA,
+/// envelopes, the matched trace; 0.1–4 MB each) stretch after stretch, and each came back as
+/// fresh zeroed pages. Fixing the thresholds at the allocator's own 32 MiB ceiling for mmap and
+/// 128 MiB for trimming keeps those arrays in the heap, for fewer page faults and a little more
+/// resident memory (BENCHMARKS.md). Larger blocks (a whole record) are still mapped and returned.
+fn keep_freed_work_arrays() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets the allocator's parameters; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 128 << 20);
     }
 }
