@@ -244,16 +244,11 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         match onset_s {
             None => notes.push(Note::new(NoteCode::NoImpact, format!("{why}: features cut at the loudest moment"))),
             Some(onset) => {
+                // Without a speed the cut's distance is unknown: noted, in ms.
                 let dt_s = f.impact.time_s - onset;
-                let off = match record.speed_kmh {
-                    Some(v) if v > 0.0 => (dt_s * v / 3.6).abs() > CUT_FROM_ONSET_M,
-                    _ => true,
-                };
-                if off {
-                    let place = match record.speed_kmh {
-                        Some(v) if v > 0.0 => format!("{:.2} m", dt_s.abs() * v / 3.6),
-                        _ => format!("{:.1} ms", 1e3 * dt_s.abs()),
-                    };
+                let off_m = record.speed_kmh.filter(|v| *v > 0.0).map(|v| (dt_s * v / 3.6).abs());
+                if off_m.is_none_or(|m| m > CUT_FROM_ONSET_M) {
+                    let place = off_m.map_or_else(|| format!("{:.1} ms", 1e3 * dt_s.abs()), |m| format!("{m:.2} m"));
                     let side = if dt_s < 0.0 { "before" } else { "after" };
                     notes.push(Note::new(
                         NoteCode::NoImpact,
