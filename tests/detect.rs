@@ -191,11 +191,13 @@ fn a_bad_row_after_blank_and_comment_lines_is_named_by_its_own_line() {
 }
 
 /// Open (issue 16): the detector retrained on the second draws (down to 2 kHz and 60 km/h)
-/// names 9 of the 11 events its scan finds in the field recordings a defect with confidence
-/// ≥ 0.5. They carry no weld labels; `assess` calls every one of them not assessable (1987 Hz
-/// is below the calibration's lowest rate, 2048 Hz), so no verdict says ok or exceeds.
+/// names 11 of the 13 events its scan finds in the six "normal" field recordings a defect with
+/// confidence ≥ 0.5 (none in the six corrugated ones), 8 of them judged and 3 not assessable
+/// for an uncertain sign (measured with each event split per impact). They carry no weld
+/// labels; `assess` calls every one of them not assessable (1987 Hz is below the calibration's
+/// lowest rate, 2048 Hz), so no verdict says ok or exceeds.
 #[test]
-#[ignore = "open: 9 of 11 field events named a confident defect by the retrained detector (issue 16)"]
+#[ignore = "open: 11 of 13 field events named a confident defect by the retrained detector (issue 16)"]
 fn field_recordings_are_not_confident_defects() {
     let Some(dir) = field_dir() else {
         eprintln!("no ../shared/field beside this checkout: skipped");
