@@ -222,19 +222,25 @@ impl RecordAssessment {
 /// The whole chain on one record: the detector's verdict ([`weldcheck_detect::judge`]), then
 /// the force and allowable speed ([`assess_verdict`]). The record must carry its speed.
 pub fn assess_record(record: &Record, model: &Model, cal: &Calibration, opts: &AssessOptions) -> Result<RecordAssessment, AssessError> {
-    let file = record.name();
-    check_speed(record)?;
-    let verdict = weldcheck_detect::judge(record, model).map_err(|source| AssessError::Detect { file, source })?;
-    assess_verdict(record, verdict, cal, opts)
+    assess_judged(record, cal, opts, |r| weldcheck_detect::judge(r, model))
 }
 
 /// [`assess_record`] on a scanned event's window, which the scan located at `onset_s` (the
 /// detector's verdict from [`weldcheck_detect::judge_window`]).
 pub fn assess_window(window: &Record, model: &Model, cal: &Calibration, opts: &AssessOptions, onset_s: f64) -> Result<RecordAssessment, AssessError> {
-    let file = window.name();
-    check_speed(window)?;
-    let verdict = weldcheck_detect::judge_window(window, model, onset_s).map_err(|source| AssessError::Detect { file, source })?;
-    assess_verdict(window, verdict, cal, opts)
+    assess_judged(window, cal, opts, |r| weldcheck_detect::judge_window(r, model, onset_s))
+}
+
+/// The chain with the detector's verdict from `judge`, once the record's speed is checked.
+fn assess_judged(
+    record: &Record,
+    cal: &Calibration,
+    opts: &AssessOptions,
+    judge: impl FnOnce(&Record) -> Result<Verdict, weldcheck_detect::DetectError>,
+) -> Result<RecordAssessment, AssessError> {
+    check_speed(record)?;
+    let verdict = judge(record).map_err(|source| AssessError::Detect { file: record.name(), source })?;
+    assess_verdict(record, verdict, cal, opts)
 }
 
 /// The record's speed, km/h: an input error when absent or not a positive number.

@@ -62,10 +62,15 @@ fn tally<'a>(rows: impl Iterator<Item = (&'a Sample, &'a Prediction)>) -> Tally 
     t
 }
 
+/// `n` of `d` in per cent with `decimals` decimals; `-` when `d` is 0.
+fn share(n: usize, d: usize, decimals: usize) -> String {
+    if d == 0 { "-".to_string() } else { format!("{:.*} %", decimals, 100.0 * n as f64 / d as f64) }
+}
+
 /// One bin's row: its records and the shares of them; `-` for a share of an empty bin (and for
 /// smooth records called smooth, which is right).
 fn line(out: &mut String, name: &str, t: &Tally, smooth_row: bool) {
-    let pct = |k: usize| if t.n == 0 { "-".to_string() } else { format!("{:.1} %", 100.0 * k as f64 / t.n as f64) };
+    let pct = |k: usize| share(k, t.n, 1);
     let called_smooth = if smooth_row { "-".to_string() } else { pct(t.called_smooth) };
     let _ = writeln!(out, "  {name:>22} {:>5} {:>10} {:>12} {:>10}", t.n, pct(t.right), called_smooth, pct(t.other_wrong));
 }
@@ -199,7 +204,7 @@ pub struct SignCheck {
 pub fn sign_check(truth: &[Sample], preds: &[Prediction]) -> SignCheck {
     let mut c = SignCheck::default();
     for (s, p) in truth.iter().zip(preds) {
-        let true_signs = s.as_recorded().label.signs();
+        let true_signs = s.label.as_recorded(crate::model::recorded_rails(&s.values)).signs();
         for k in 0..2 {
             let Some(q) = p.sign_probability(k) else { continue };
             let wrong = true_signs[k] != p.label.signs()[k];
@@ -216,7 +221,7 @@ pub fn sign_check(truth: &[Sample], preds: &[Prediction]) -> SignCheck {
 impl SignCheck {
     /// The check's lines of a report.
     pub fn text(&self) -> String {
-        let pct = |n: usize, d: usize| if d == 0 { "-".to_string() } else { format!("{:.2} %", 100.0 * n as f64 / d as f64) };
+        let pct = |n: usize, d: usize| share(n, d, 2);
         let relied = self.rails - self.uncertain;
         format!(
             "sign check (a rail's sign relied on where the model gives it ≥ {}):\n  rails named defective: {}; sign uncertain (not assessable): {} ({})\n  wrong sign: {} of all ({}), {} of those relied on ({})\n",

@@ -102,19 +102,14 @@ pub struct Detected {
     pub features_used: Option<Vec<String>>,
 }
 
-/// Judges one record (or one event's window) with a model.
-pub fn judge(rec: &Record, model: &Model) -> Result<Detected, CliError> {
-    let verdict = weldcheck_detect::judge(rec, model).map_err(|e| CliError::file(rec.name(), e))?;
-    Ok(detected(rec, verdict))
-}
-
 /// Judges one event: a scanned event on its window ([`weldcheck_detect::judge_window`]), a
-/// record judged whole as [`judge`]; placed where the scan located it.
+/// record judged whole ([`weldcheck_detect::judge`]); placed where the scan located it.
 pub fn judge_event(e: &EventInput, model: &Model) -> Result<Detected, CliError> {
-    let mut d = match e.scan_onset_s() {
-        Some(onset_s) => detected(&e.record, weldcheck_detect::judge_window(&e.record, model, onset_s).map_err(|err| CliError::file(e.record.name(), err))?),
-        None => judge(&e.record, model)?,
+    let verdict = match e.scan_onset_s() {
+        Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
+        None => weldcheck_detect::judge(&e.record, model),
     };
+    let mut d = detected(&e.record, verdict.map_err(|err| CliError::file(e.record.name(), err))?);
     d.time_s = e.time_s(d.verdict.impact_time_s);
     d.position_m = e.position_at(d.time_s);
     Ok(d)
