@@ -911,14 +911,16 @@ pub struct SmoothThreshold {
 
 /// The largest smooth threshold whose out-of-fold smooth false-alarm rate is at most `target`
 /// (the least defective records given up for it), or, when none reaches it, the one with the
-/// fewest; None when no record is smooth.
+/// fewest; None when no record is smooth. A record is smooth or defective as recorded (a
+/// one-channel record by the rail it has, as [`Model::predict`] folds its probabilities).
 pub fn choose_smooth_threshold(samples: &[Sample], oof: &[Prediction], target: f64) -> Option<SmoothThreshold> {
     let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index()?;
+    let is_smooth: Vec<bool> = samples.iter().map(|s| s.label.as_recorded(recorded_rails(&s.values)).class == Class::Smooth).collect();
     let rates = |t: Option<f64>| {
         let called = |p: &Prediction| p.label.class == Class::Smooth || t.is_some_and(|t| p.probabilities[smooth] >= t);
         let (mut ns, mut fa, mut nd, mut miss) = (0usize, 0usize, 0usize, 0usize);
-        for (s, p) in samples.iter().zip(oof) {
-            if s.label.class == Class::Smooth {
+        for (&smooth_record, p) in is_smooth.iter().zip(oof) {
+            if smooth_record {
                 ns += 1;
                 fa += usize::from(!called(p));
             } else {
@@ -933,10 +935,10 @@ pub fn choose_smooth_threshold(samples: &[Sample], oof: &[Prediction], target: f
         return None;
     }
     // Candidate thresholds: the smooth probabilities of the smooth records (highest first).
-    let mut cand: Vec<f64> = samples
+    let mut cand: Vec<f64> = is_smooth
         .iter()
         .zip(oof)
-        .filter(|(s, _)| s.label.class == Class::Smooth)
+        .filter(|(s, _)| **s)
         .map(|(_, p)| p.probabilities[smooth])
         .filter(|v| *v > 0.0)
         .collect();
@@ -1061,5 +1063,46 @@ mod tests {
         let r = score(&[], &[]);
         assert!(r.confusion.is_none() && r.accuracy == 0.0 && r.balanced_accuracy == 0.0 && r.smooth_false_alarm == 0.0);
         assert!(!r.confusion_text().contains("NaN"));
+    }
+
+    /// The smooth threshold counts a record smooth as recorded: a left-only record of a right
+    /// rail's weld is smooth, and the model naming its left rail defective is a false alarm.
+    #[test]
+    fn the_smooth_threshold_counts_a_one_channel_record_by_the_rail_it_has() {
+        let names = feature_names();
+        let p2p = |side: &str| names.iter().position(|n| *n == format!("{side}.p2p_n")).unwrap();
+        let values = |rails: [bool; 2]| {
+            let mut v = vec![f64::NAN; names.len()];
+            for (k, side) in ["left", "right"].into_iter().enumerate() {
+                if rails[k] {
+                    v[p2p(side)] = 1.0;
+                }
+            }
+            v
+        };
+        let (smooth, convex, right_weld) = (0, 1, 4);
+        let record = |label: usize, rails: [bool; 2]| Sample { values: values(rails), ..sample(label) };
+        let said = |p_smooth: f64| {
+            let mut p = prediction(if p_smooth >= 0.5 { smooth } else { convex });
+            p.probabilities[smooth] = p_smooth;
+            p.probabilities[convex] = 1.0 - p_smooth;
+            p
+        };
+        let both = [true, true];
+        let mut samples: Vec<Sample> = [smooth; 4].map(|l| record(l, both)).to_vec();
+        let mut oof: Vec<Prediction> = [0.9, 0.5, 0.2, 0.05].map(said).to_vec();
+        // The left-only record of a right weld, its left rail called convex.
+        samples.push(record(right_weld, [true, false]));
+        oof.push(said(0.01));
+        samples.extend([convex; 4].map(|l| record(l, both)));
+        oof.extend([0.3, 0.1, 0.02, 0.01].map(said));
+        // No false alarm allowed: down to the left-only record's 0.01 (by the full label, a
+        // defective record, 0.05 would do).
+        let t = choose_smooth_threshold(&samples, &oof, 0.0).unwrap();
+        assert_eq!(t.threshold, 0.01);
+        assert!((t.false_alarm.0 - 3.0 / 5.0).abs() < 1e-12 && t.false_alarm.1 == 0.0, "{t:?}");
+        assert!(t.missed.0 == 0.0 && t.missed.1 == 1.0, "{t:?}");
+        // One false alarm in five allowed: 0.05.
+        assert_eq!(choose_smooth_threshold(&samples, &oof, 0.2).unwrap().threshold, 0.05);
     }
 }

@@ -14,7 +14,8 @@ pub enum NoteCode {
     BandsAboveNyquist,
     /// A rail's ABA channel is absent: its features and the cross-side ones are missing.
     ChannelMissing,
-    /// The matched filters could not run (need both channels, a speed and 1.2 m of track).
+    /// The matched filters could not run (need a speed, 1.2 m of track and filters for the
+    /// record's channels: a model made before the one-box filters has none for one channel).
     MatchedFiltersMissing,
     /// The record spans less track than some features need (a triggered clip): those features
     /// are missing.

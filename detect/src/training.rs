@@ -12,7 +12,7 @@ use weldcheck_set::{Found, SetInfo, ShardInfo, check_complete, read_set_info};
 
 use crate::error::DetectError;
 use crate::evaluate::RecordInfo;
-use crate::features::matched::{Example, FilterBank, Trace};
+use crate::features::matched::{Example, FilterBank, Matched, Trace};
 use crate::features::{extract, matched_input, set_matched};
 use crate::impact::ImpactOptions;
 use crate::label::{Class, DefectSide, Label};
@@ -321,7 +321,7 @@ pub fn fit_filters(loaded: &[Loaded]) -> Result<FilterBank, DetectError> {
 pub fn apply_filters(loaded: &mut [Loaded], bank: &FilterBank) {
     loaded.par_iter_mut().for_each(|l| {
         if let Some(m) = &l.matched {
-            set_matched(&mut l.sample.values, &bank.features(&m.trace, m.speed_kmh, m.impact_m));
+            set_matched(&mut l.sample.values, &bank.features(&m.trace, m.speed_kmh, m.impact_m).unwrap_or(Matched::NAN));
         }
     });
 }

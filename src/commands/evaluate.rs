@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     runs: Option<PathBuf>,
     /// With --runs: the speeds, km/h, whose runs are also summed on their own (default
-    /// 160–400, inside the shipped model's trained 160–420 km/h).
+    /// 160–400, the high-speed band the run figures are quoted for).
     #[arg(long, value_name = "LO:HI", default_value = "160:400", requires = "runs")]
     speeds: String,
     /// With --runs: the scan's threshold, in robust spreads of the quiet blocks' envelope

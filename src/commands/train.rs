@@ -146,12 +146,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // class means over thousands of welds, so its folds see almost nothing of themselves
     // through them; the held-out set's score has no such overlap.
     let filters = fit_filters(&loaded)?;
-    let (made, welds) = (filters.filters.len(), filters.filters.iter().map(|f| f.welds).sum::<usize>());
-    println!(
-        "matched filters: {made} from {welds} one-sided welds, background from {} stretches (Ledoit–Wolf shrinkage {})",
-        filters.background_windows.iter().sum::<usize>(),
-        filters.shrinkage.iter().map(|s| s.map_or("none (no background)".into(), |s| format!("{s:.4}"))).collect::<Vec<_>>().join(", ")
-    );
+    let sets = [("two-box", Some(&filters.two_box)), ("one-box (one-channel records)", filters.one_box.as_ref())];
+    for (name, set) in sets.into_iter().filter_map(|(n, s)| Some((n, s?))) {
+        let (made, welds) = (set.filters.len(), set.filters.iter().map(|f| f.welds).sum::<usize>());
+        println!(
+            "matched filters, {name}: {made} from {welds} one-sided welds, background from {} stretches (Ledoit–Wolf shrinkage {})",
+            set.background_windows.iter().sum::<usize>(),
+            set.shrinkage.iter().map(|s| s.map_or("none (no background)".into(), |s| format!("{s:.4}"))).collect::<Vec<_>>().join(", ")
+        );
+    }
     apply_filters(&mut loaded, &filters);
     // What the model may be trusted on: the speeds, sample rates and channels it saw.
     let domain = TrainedDomain::of_records(loaded.iter().map(|l| (l.info.speed_kmh, l.info.sample_rate_hz, l.info.channels)));

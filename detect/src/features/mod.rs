@@ -62,7 +62,7 @@ pub fn set_matched(values: &mut [f64], m: &matched::Matched) {
 }
 
 /// What the matched filters read from a record: its track-grid trace, the speed and the
-/// impact's track position (m from the first sample). None without both channels or a speed.
+/// impact's track position (m from the first sample). None without ABA or a speed.
 pub fn matched_input(record: &Record, features: &Features) -> Option<(matched::Trace, f64, f64)> {
     let speed = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0)?;
     let impact_m = (features.impact.time_s - record.time_s[0]) * speed / 3.6;
@@ -99,16 +99,20 @@ impl Features {
 }
 
 /// Extracts the feature vector of a record, the matched filters' features with `bank` (the
-/// model's; NaN without one, or where the record has no speed or one channel only).
+/// model's; NaN without one, where the record has no speed, or where the bank has no filters
+/// for its channels and speed).
 ///
 /// # Errors
 /// What [`crate::find_impacts`] refuses (no ABA, too short, non-finite values, bad options).
 pub fn extract_with(record: &Record, opts: &ImpactOptions, bank: Option<&matched::FilterBank>) -> Result<Features, DetectError> {
     let mut f = extract(record, opts)?;
     if let Some(bank) = bank {
-        match matched_input(record, &f) {
-            Some((tr, speed, impact_m)) => set_matched(&mut f.values, &bank.features(&tr, speed, impact_m)),
-            None => f.notes.push(Note::new(NoteCode::MatchedFiltersMissing, "matched filters: need both channels, a speed and 1.2 m of track; missing")),
+        match matched_input(record, &f).and_then(|(tr, speed, impact_m)| bank.features(&tr, speed, impact_m)) {
+            Some(m) => set_matched(&mut f.values, &m),
+            None => f.notes.push(Note::new(
+                NoteCode::MatchedFiltersMissing,
+                "matched filters: need a speed, 1.2 m of track and filters for the record's channels; missing",
+            )),
         }
     }
     Ok(f)

@@ -160,11 +160,11 @@ pub fn is_one_window(record: &Record) -> bool {
 }
 
 /// The matched filters' detection statistic ([`FilterBank::strongest_response`]) at each
-/// held sample: the held stretch put on the track grid at its mean speed. None without both
-/// channels or a speed.
+/// held sample: the held stretch put on the track grid at its mean speed. None without ABA, a
+/// speed, or filters for the record's channels.
 fn matched_statistic(bank: &FilterBank, tr: &mut Track) -> Option<Vec<f64>> {
     let v = tr.speed_kmh.iter().sum::<f64>() / tr.len() as f64;
-    if !(v.is_finite() && v > 0.0 && tr.aba[0].is_some() && tr.aba[1].is_some()) {
+    if !(v.is_finite() && v > 0.0 && (tr.aba[0].is_some() || tr.aba[1].is_some())) {
         return None;
     }
     // The held samples lent to a record for the trace (moved, not copied) and moved back.

@@ -32,10 +32,12 @@ pub enum FilterBankError {
     Normalisation { field: String, value: f64 },
     #[error("filters[{filter}].response_per_mm = {}: expected a positive finite number", Num(*value))]
     Response { filter: usize, value: f64 },
+    #[error("one_box.{0}")]
+    OneBox(Box<FilterBankError>),
 }
 
 /// One matched filter: a weld of one sign and length band, at one speed band, on the first
-/// box's rail.
+/// (or only) box's rail.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Filter {
     pub speed_band: usize,
@@ -43,12 +45,13 @@ pub struct Filter {
     pub lambda_band: usize,
     /// Training welds it was averaged over.
     pub welds: usize,
-    /// Weights over the window, the weld side's box then the other's, scaled so that
-    /// wᵀΣw = 1 (the output is in background standard deviations).
+    /// Weights over the window, the weld side's box then the other's (a one-box filter: the
+    /// box alone), scaled so that wᵀΣw = 1 (the output is in background standard deviations).
     pub weights: Vec<f64>,
     /// Background correlation of this filter's output with each filter of its speed band
     /// (bank order) read for the *other* rail: ρ = wᵀΣw′, w′ that filter with the boxes
-    /// swapped. It lets a weld's response be told from the other rail's weld's.
+    /// swapped. It lets a weld's response be told from the other rail's weld's. Empty for a
+    /// one-box filter.
     pub cross_rail: Vec<f64>,
     /// Background correlation with each filter of its speed band on the *same* rail, wᵀΣw″
     /// (bank order; 1 with itself): the Gram matrix of the other rail's filters, which the
@@ -68,6 +71,19 @@ pub struct FilterBank {
     pub grid_step_m: f64,
     pub before_m: f64,
     pub after_m: f64,
+    /// The filters that read both boxes (their fields stand at the bank's top level in the
+    /// file, as before there were one-box filters).
+    #[serde(flatten)]
+    pub two_box: FilterSet,
+    /// The filters that read one box, for one-channel records (None — absent in the file —
+    /// in a model made before them: such a model reads no matched filters on one channel).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub one_box: Option<FilterSet>,
+}
+
+/// Filters of one layout (both boxes, or one), with the background they were whitened by.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterSet {
     /// Ledoit–Wolf shrinkage of each speed band's background covariance (None — `null` in
     /// the file — for a band with fewer than 2 background stretches, which has no filters),
     /// and how many background stretches it was measured on.
@@ -76,24 +92,64 @@ pub struct FilterBank {
     pub filters: Vec<Filter>,
 }
 
+/// How many boxes a set's filters read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boxes {
+    /// The weld side's box then the other's.
+    Two,
+    /// The record's only box (a one-channel record's), in units of its own level.
+    One,
+}
+
+impl Boxes {
+    /// Weights a filter of this layout has.
+    pub fn weights(self) -> usize {
+        match self {
+            Boxes::Two => 2 * window_len(),
+            Boxes::One => window_len(),
+        }
+    }
+}
+
 impl FilterBank {
     /// Checks a bank read from a file (or just fitted) against this build's grid and window,
     /// and every value in it: lengths, band indexes, finite numbers, correlations within ±1.
     pub fn check(&self) -> Result<(), FilterBankError> {
-        self.check_layout()?;
-        for (k, f) in self.filters.iter().enumerate() {
-            self.check_filter(k, f)?;
-        }
-        Ok(())
-    }
-
-    /// The grid, the per-band lists and each filter's bands (the correlations' lengths follow
-    /// from them).
-    fn check_layout(&self) -> Result<(), FilterBankError> {
         use FilterBankError as E;
         if self.grid_step_m != GRID_STEP_M || self.before_m != BEFORE_M || self.after_m != AFTER_M {
             return Err(E::Grid { grid_step_m: self.grid_step_m, before_m: self.before_m, after_m: self.after_m });
         }
+        self.two_box.check(Boxes::Two)?;
+        if let Some(one) = &self.one_box {
+            one.check(Boxes::One).map_err(|e| E::OneBox(Box::new(e)))?;
+        }
+        Ok(())
+    }
+
+    /// The set whose filters read a trace with these channels ([left, right]).
+    pub fn set_for(&self, channels: [bool; 2]) -> Option<(&FilterSet, Boxes)> {
+        match channels {
+            [true, true] => Some((&self.two_box, Boxes::Two)),
+            [false, false] => None,
+            _ => self.one_box.as_ref().map(|s| (s, Boxes::One)),
+        }
+    }
+}
+
+impl FilterSet {
+    /// Checks every value of a set whose filters read `boxes`.
+    pub fn check(&self, boxes: Boxes) -> Result<(), FilterBankError> {
+        self.check_layout()?;
+        for (k, f) in self.filters.iter().enumerate() {
+            self.check_filter(k, f, boxes)?;
+        }
+        Ok(())
+    }
+
+    /// The per-band lists and each filter's bands (the correlations' lengths follow from
+    /// them).
+    fn check_layout(&self) -> Result<(), FilterBankError> {
+        use FilterBankError as E;
         let bands = SPEED_EDGES_KMH.len() - 1;
         if self.shrinkage.len() != bands {
             return Err(E::Length { field: "shrinkage".into(), len: self.shrinkage.len(), expected: bands });
@@ -121,9 +177,9 @@ impl FilterBank {
     }
 
     /// One filter's values: weights, correlations with its band's filters, its response.
-    fn check_filter(&self, k: usize, f: &Filter) -> Result<(), FilterBankError> {
+    fn check_filter(&self, k: usize, f: &Filter, boxes: Boxes) -> Result<(), FilterBankError> {
         use FilterBankError as E;
-        let p = 2 * window_len();
+        let p = boxes.weights();
         let field = |name: &str| format!("filters[{k}].{name}");
         if f.welds == 0 {
             return Err(E::Welds { filter: k });
@@ -137,9 +193,11 @@ impl FilterBank {
             return Err(E::Weights { filter: k });
         }
         let in_band: Vec<usize> = (0..self.filters.len()).filter(|&j| self.filters[j].speed_band == f.speed_band).collect();
-        for (name, rho, open) in [("cross_rail", &f.cross_rail, true), ("same_rail", &f.same_rail, false)] {
-            if rho.len() != in_band.len() {
-                return Err(E::Length { field: field(name), len: rho.len(), expected: in_band.len() });
+        // A one-box filter has no other rail to be correlated with.
+        let cross = if boxes == Boxes::Two { in_band.len() } else { 0 };
+        for (name, rho, open, expected) in [("cross_rail", &f.cross_rail, true, cross), ("same_rail", &f.same_rail, false, in_band.len())] {
+            if rho.len() != expected {
+                return Err(E::Length { field: field(name), len: rho.len(), expected });
             }
             // A correlation of the filter with a different one is inside ±1 (1 only with
             // itself, allowing for rounding).

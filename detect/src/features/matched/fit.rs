@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{BACKGROUND_PER_RECORD, FIT_CHUNK, Filter, FilterBank, LAMBDA_EDGES_M, SPEED_EDGES_KMH, Trace, band, before_len, window_len};
+use super::{BACKGROUND_PER_RECORD, Boxes, FIT_CHUNK, Filter, FilterBank, FilterSet, LAMBDA_EDGES_M, SPEED_EDGES_KMH, Trace, band, before_len, window_len};
 use crate::error::DetectError;
 
 /// One training record as the filters need it.
@@ -60,7 +60,7 @@ impl Moments {
 /// by the record's place in the set (reproducible), each read as is and mirrored.
 fn background_indices(trace: &Trace, index: usize) -> Vec<usize> {
     let (b, n) = (before_len(), window_len());
-    let len = trace.sides[0].len();
+    let len = trace.len();
     if len < n {
         return Vec::new();
     }
@@ -103,10 +103,32 @@ fn key(sb: usize, convex: bool, lb: usize) -> usize {
 
 impl FilterBank {
     /// Fits the filters on training records: background from the smooth ones, responses
-    /// from those with a weld on one rail only and a known weld position.
+    /// from those with a weld on one rail only and a known weld position; the two-box filters
+    /// from the records with both channels, the one-box ones from every box of every record
+    /// (a box rings the same whether or not the other was recorded).
     pub fn fit(examples: &[Example]) -> Result<FilterBank, DetectError> {
-        let moments = background_moments(examples);
-        let responses = weld_responses(examples);
+        let two_box = FilterSet::fit(examples, Boxes::Two)?;
+        let one_box = FilterSet::fit(examples, Boxes::One)?;
+        if two_box.filters.is_empty() && one_box.filters.is_empty() {
+            return Err(DetectError::Training(
+                "no matched filter could be made: the set needs smooth records and records with a weld on one rail (and their weld_time_s)".into(),
+            ));
+        }
+        Ok(FilterBank {
+            grid_step_m: super::GRID_STEP_M,
+            before_m: super::BEFORE_M,
+            after_m: super::AFTER_M,
+            two_box,
+            one_box: (!one_box.filters.is_empty()).then_some(one_box),
+        })
+    }
+}
+
+impl FilterSet {
+    /// The filters of one layout, per speed band that has a background.
+    fn fit(examples: &[Example], boxes: Boxes) -> Result<FilterSet, DetectError> {
+        let moments = background_moments(examples, boxes);
+        let responses = weld_responses(examples, boxes);
         let mut filters = Vec::new();
         let mut shrinkage = Vec::new();
         for (sb, m) in moments.iter().enumerate() {
@@ -118,31 +140,36 @@ impl FilterBank {
             let (c, s) = ledoit_wolf(m);
             shrinkage.push(Some(s));
             let mut band_filters = whitened_filters(sb, &c, &responses)?;
-            correlate(&mut band_filters, &c);
+            correlate(&mut band_filters, &c, boxes);
             filters.append(&mut band_filters);
         }
-        if filters.is_empty() {
-            return Err(DetectError::Training(
-                "no matched filter could be made: the set needs smooth records and records with a weld on one rail (and their weld_time_s)".into(),
-            ));
-        }
-        Ok(FilterBank {
-            grid_step_m: super::GRID_STEP_M,
-            before_m: super::BEFORE_M,
-            after_m: super::AFTER_M,
-            shrinkage,
-            background_windows: moments.iter().map(|m| m.n).collect(),
-            filters,
-        })
+        Ok(FilterSet { shrinkage, background_windows: moments.iter().map(|m| m.n).collect(), filters })
+    }
+}
+
+/// The window a filter of `boxes` reads at grid index `i` for a weld on `side`, into `out`;
+/// false where the trace cannot give it.
+fn window(trace: &Trace, boxes: Boxes, i: usize, side: usize, out: &mut Vec<f64>) -> bool {
+    match boxes {
+        Boxes::Two => trace.window(i, side, out),
+        Boxes::One => trace.one_box_window(i, side, out),
+    }
+}
+
+/// The level a filter of `boxes` reads a weld on `side` in, m/s² (the unit of [`window`]).
+fn window_level(trace: &Trace, boxes: Boxes, side: usize) -> f64 {
+    match boxes {
+        Boxes::Two => trace.level(),
+        Boxes::One => trace.level_mps2[side],
     }
 }
 
 /// The background's moments per speed band, from the smooth records' stretches: two passes,
 /// since the fourth moments are taken about the mean of the first.
-fn background_moments(examples: &[Example]) -> Vec<Moments> {
-    let mut moments = moments_pass(examples, None);
+fn background_moments(examples: &[Example], boxes: Boxes) -> Vec<Moments> {
+    let mut moments = moments_pass(examples, boxes, None);
     let means: Vec<Vec<f64>> = moments.iter().map(|m| m.sum.iter().map(|s| s / m.n.max(1) as f64).collect()).collect();
-    for (m, f) in moments.iter_mut().zip(moments_pass(examples, Some(&means))) {
+    for (m, f) in moments.iter_mut().zip(moments_pass(examples, boxes, Some(&means))) {
         m.fourth = f.fourth;
     }
     moments
@@ -152,8 +179,8 @@ fn background_moments(examples: &[Example]) -> Vec<Moments> {
 /// products per speed band, with it their fourth moments about it. Sums over fixed chunks of
 /// the set, merged in order: the same bits on any number of threads (a thread-scheduled
 /// reduction would round differently from run to run).
-fn moments_pass(examples: &[Example], mean: Option<&[Vec<f64>]>) -> Vec<Moments> {
-    let p = 2 * window_len();
+fn moments_pass(examples: &[Example], boxes: Boxes, mean: Option<&[Vec<f64>]>) -> Vec<Moments> {
+    let p = boxes.weights();
     let bands = SPEED_EDGES_KMH.len() - 1;
     examples
         .par_chunks(FIT_CHUNK)
@@ -165,7 +192,7 @@ fn moments_pass(examples: &[Example], mean: Option<&[Vec<f64>]>) -> Vec<Moments>
                 let sb = band(&SPEED_EDGES_KMH, e.speed_kmh);
                 for i in background_indices(e.trace, c * FIT_CHUNK + j) {
                     for side in 0..2 {
-                        if e.trace.window(i, side, &mut w) {
+                        if window(e.trace, boxes, i, side, &mut w) {
                             match mean {
                                 None => acc[sb].add(&w),
                                 Some(m) => {
@@ -187,8 +214,8 @@ fn moments_pass(examples: &[Example], mean: Option<&[Vec<f64>]>) -> Vec<Moments>
 /// The welds' responses per (speed band, sign, length band) ([`key`]), weld side first, from
 /// the records with a weld on one rail and a known weld position (in fixed chunks, merged in
 /// order, as [`moments_pass`]).
-fn weld_responses(examples: &[Example]) -> Responses {
-    let p = 2 * window_len();
+fn weld_responses(examples: &[Example], boxes: Boxes) -> Responses {
+    let p = boxes.weights();
     let keys = (SPEED_EDGES_KMH.len() - 1) * 2 * LAMBDA_BANDS;
     examples
         .par_chunks(FIT_CHUNK)
@@ -200,12 +227,12 @@ fn weld_responses(examples: &[Example]) -> Responses {
                 let (true, Some(x)) = (one_side, e.weld_m) else { continue };
                 let side = if e.delta_mm[0] != 0.0 { 0 } else { 1 };
                 if let Some(i) = e.trace.index_of(x) {
-                    if e.trace.window(i, side, &mut w) {
+                    if window(e.trace, boxes, i, side, &mut w) {
                         let d = e.delta_mm[side];
                         let k = key(band(&SPEED_EDGES_KMH, e.speed_kmh), d > 0.0, band(&LAMBDA_EDGES_M, e.lambda_m[side]));
                         acc[k].0 += 1;
                         acc[k].1.iter_mut().zip(&w).for_each(|(a, b)| *a += b / d.abs());
-                        let level = e.trace.level();
+                        let level = window_level(e.trace, boxes, side);
                         acc[k].2.iter_mut().zip(&w).for_each(|(a, b)| *a += b * level / d.abs());
                     }
                 }
@@ -256,19 +283,22 @@ fn whitened_filters(sb: usize, c: &nalgebra::DMatrix<f64>, responses: &Responses
 }
 
 /// The background correlations (under covariance `c`) of each filter of one speed band with
-/// each of them read for the other rail (boxes swapped) and for the same rail.
-fn correlate(filters: &mut [Filter], c: &nalgebra::DMatrix<f64>) {
+/// each of them read for the other rail (boxes swapped; none for one-box filters) and for the
+/// same rail.
+fn correlate(filters: &mut [Filter], c: &nalgebra::DMatrix<f64>, boxes: Boxes) {
     let p = c.nrows();
     let half = window_len();
-    let swapped: Vec<nalgebra::DVector<f64>> = filters
-        .iter()
-        .map(|g| nalgebra::DVector::from_iterator(p, g.weights[half..].iter().chain(&g.weights[..half]).copied()))
-        .collect();
-    let sigma_w: Vec<nalgebra::DVector<f64>> = swapped.iter().map(|g| c * g).collect();
+    let sigma_swapped: Vec<nalgebra::DVector<f64>> = match boxes {
+        Boxes::Two => filters
+            .iter()
+            .map(|g| c * nalgebra::DVector::from_iterator(p, g.weights[half..].iter().chain(&g.weights[..half]).copied()))
+            .collect(),
+        Boxes::One => Vec::new(),
+    };
     let sigma_own: Vec<nalgebra::DVector<f64>> = filters.iter().map(|g| c * nalgebra::DVector::from_column_slice(&g.weights)).collect();
     for f in filters.iter_mut() {
         let w = nalgebra::DVector::from_column_slice(&f.weights);
-        f.cross_rail = sigma_w.iter().map(|sg| w.dot(sg)).collect();
+        f.cross_rail = sigma_swapped.iter().map(|sg| w.dot(sg)).collect();
         f.same_rail = sigma_own.iter().map(|sg| w.dot(sg)).collect();
     }
 }

@@ -35,7 +35,7 @@ mod scan;
 mod tests;
 mod trace;
 
-pub use bank::{Filter, FilterBank, FilterBankError};
+pub use bank::{Boxes, Filter, FilterBank, FilterBankError, FilterSet};
 pub use fit::Example;
 pub use trace::{Trace, trace};
 

@@ -1,22 +1,35 @@
 //! Reading a record with the bank: the filters' responses over the scan around the impact,
 //! the event, and each rail's filters read against the other rail's.
 
-use super::{Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
+use super::{Boxes, Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
 #[cfg(target_arch = "x86_64")]
 use super::dots4_avx2;
 
 impl FilterBank {
     /// The filters' responses over the track within [`SCAN_M`] of the impact (track
-    /// position `impact_m` from the record's first sample), for the record's speed band.
-    pub fn features(&self, trace: &Trace, speed_kmh: f64, impact_m: f64) -> Matched {
-        let Some(scan) = Scan::new(self, trace, speed_kmh, impact_m) else { return Matched::NAN };
-        let gram_pinv = scan.gram_pinv();
+    /// position `impact_m` from the record's first sample), for the record's speed band: the
+    /// two-box filters on a record with both channels, the one-box ones on the side a
+    /// one-channel record has (the other side's features NaN). None where no filter reads the
+    /// trace (none for its channels or speed band, or too little track).
+    pub fn features(&self, trace: &Trace, speed_kmh: f64, impact_m: f64) -> Option<Matched> {
+        let (set, boxes) = self.set_for(trace.channels())?;
+        let filters = set.filters.iter().filter(|f| f.speed_band == band(&SPEED_EDGES_KMH, speed_kmh)).collect();
+        let scan = Scan::new(filters, boxes, trace, impact_m)?;
         let mut out = Matched::NAN;
-        for side in 0..2 {
-            out.side[side] = scan.side(side, gram_pinv.as_ref(), trace);
+        match boxes {
+            Boxes::Two => {
+                let gram_pinv = scan.gram_pinv();
+                for side in 0..2 {
+                    out.side[side] = scan.side(side, gram_pinv.as_ref(), trace);
+                }
+            }
+            Boxes::One => {
+                let side = usize::from(!trace.channels()[0]);
+                out.side[side] = scan.one_box_side(side, trace);
+            }
         }
         out.from_impact_m = trace.start_m + (scan.lo + scan.event) as f64 * GRID_STEP_M - impact_m;
-        out
+        Some(out)
     }
 }
 
@@ -24,7 +37,7 @@ impl FilterBank {
 struct Scan<'a> {
     filters: Vec<&'a Filter>,
     /// z[side][filter][position − lo]: each filter's response read for a weld on that side,
-    /// in background standard deviations.
+    /// in background standard deviations (no filters for a side the trace lacks).
     z: Vec<Vec<Vec<f64>>>,
     /// Grid index of the scan's first position.
     lo: usize,
@@ -33,13 +46,12 @@ struct Scan<'a> {
 }
 
 impl<'a> Scan<'a> {
-    /// The scan of the track within [`SCAN_M`] of `impact_m` where a whole window fits; None
-    /// where it is empty or the band has no filters.
-    fn new(bank: &'a FilterBank, trace: &Trace, speed_kmh: f64, impact_m: f64) -> Option<Scan<'a>> {
-        let sb = band(&SPEED_EDGES_KMH, speed_kmh);
-        let filters: Vec<&Filter> = bank.filters.iter().filter(|f| f.speed_band == sb).collect();
+    /// The scan by one speed band's `filters` (of layout `boxes`) of the track within
+    /// [`SCAN_M`] of `impact_m` where a whole window fits; None where it is empty or the band
+    /// has no filters.
+    fn new(filters: Vec<&'a Filter>, boxes: Boxes, trace: &Trace, impact_m: f64) -> Option<Scan<'a>> {
         let (b, n) = (before_len(), window_len());
-        let len = trace.sides[0].len();
+        let len = trace.len();
         if filters.is_empty() || len < n {
             return None;
         }
@@ -50,7 +62,9 @@ impl<'a> Scan<'a> {
         if lo > hi {
             return None;
         }
-        let z: Vec<Vec<Vec<f64>>> = (0..2).map(|side| responses(trace, side, &filters, lo, hi)).collect();
+        let channels = trace.channels();
+        let z: Vec<Vec<Vec<f64>>> =
+            (0..2).map(|side| if channels[side] { responses(trace, side, &filters, boxes, lo, hi) } else { Vec::new() }).collect();
         let mut event = (0, f64::NEG_INFINITY);
         for zs in z.iter().flatten() {
             for (i, &v) in zs.iter().enumerate() {
@@ -168,11 +182,50 @@ impl<'a> Scan<'a> {
     }
 }
 
+impl Scan<'_> {
+    /// What the one-box filters say about the rail of a one-channel record: with no other
+    /// rail's response to take out, the partial and joint responses are the responses at the
+    /// event, and the height is the strongest of them times the level over its response to
+    /// 1 mm.
+    fn one_box_side(&self, side: usize, trace: &Trace) -> MatchedSide {
+        let e = self.event;
+        let best = self.strongest_over_scan(side);
+        let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
+        let (at_convex, at_concave) = (self.best_at_event(side, true), self.best_at_event(side, false));
+        let height_mm = self
+            .filters
+            .iter()
+            .zip(&self.z[side])
+            .max_by(|a, b| a.1[e].total_cmp(&b.1[e]))
+            .map_or(f64::NAN, |(f, zs)| {
+                let h = zs[e] * trace.level() / f.response_per_mm;
+                if f.convex { h } else { -h }
+            });
+        MatchedSide {
+            mf_convex_z: best[0].0,
+            mf_concave_z: best[1].0,
+            mf_convex_at_event: at_convex,
+            mf_concave_at_event: at_concave,
+            mf_convex_partial: at_convex,
+            mf_concave_partial: at_concave,
+            mf_lambda_m: lambda,
+            mf_convex_joint: at_convex,
+            mf_concave_joint: at_concave,
+            mf_height_mm: height_mm,
+            mf_level_mps2: trace.level_mps2[side],
+        }
+    }
+}
+
 /// Each filter's response, read for a weld on `side`, at grid positions `lo..=hi`: per
-/// position the two boxes' dot products, four positions at a time, compiled for AVX2 where the
+/// position the box's (two boxes': a two-box filter's) dot products, four positions at a time, compiled for AVX2 where the
 /// processor has it (the same arithmetic, no fused multiply–add, so the same bits).
-fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usize) -> Vec<Vec<f64>> {
-    let (own, other) = (&trace.sides[side][..], &trace.sides[1 - side][..]);
+fn responses(trace: &Trace, side: usize, filters: &[&Filter], boxes: Boxes, lo: usize, hi: usize) -> Vec<Vec<f64>> {
+    let own = &trace.sides[side][..];
+    let other = match boxes {
+        Boxes::Two => Some(&trace.sides[1 - side][..]),
+        Boxes::One => None,
+    };
     let mut out = Vec::with_capacity(filters.len());
     for f in filters {
         let mut z = vec![0.0; hi + 1 - lo];
@@ -191,22 +244,24 @@ fn responses(trace: &Trace, side: usize, filters: &[&Filter], lo: usize, hi: usi
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn responses_avx2(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64]) {
+unsafe fn responses_avx2(own: &[f64], other: Option<&[f64]>, weights: &[f64], lo: usize, z: &mut [f64]) {
     // Four positions at a time, in vectors of four doubles.
     // SAFETY: AVX2 is the caller's.
     filter_responses::<4>(own, other, weights, lo, z, |a, w| unsafe { dots4_avx2(a, w) });
 }
 
-/// One filter's responses (`weights`: the own box's, then the other's) at grid positions `lo`,
-/// `lo + 1`, … into `z`, `L` positions at a time (`dots`: [`dots`]`::<L>`, or its AVX2 form).
+/// One filter's responses (`weights`: the own box's, then the other's where `other` is given)
+/// at grid positions `lo`, `lo + 1`, … into `z`, `L` positions at a time (`dots`:
+/// [`dots`]`::<L>`, or its AVX2 form).
 #[inline(always)]
-fn filter_responses<const L: usize>(own: &[f64], other: &[f64], weights: &[f64], lo: usize, z: &mut [f64], dots: impl Fn(&[f64], &[f64]) -> [f64; L]) {
+fn filter_responses<const L: usize>(own: &[f64], other: Option<&[f64]>, weights: &[f64], lo: usize, z: &mut [f64], dots: impl Fn(&[f64], &[f64]) -> [f64; L]) {
     let (b, n) = (before_len(), window_len());
     let (wo, wt) = weights.split_at(n);
     let mut k = 0;
     while k + L <= z.len() {
         let s = lo + k - b;
-        let (zo, zt) = (dots(&own[s..s + n + L - 1], wo), dots(&other[s..s + n + L - 1], wt));
+        let zo = dots(&own[s..s + n + L - 1], wo);
+        let zt = other.map_or([0.0; L], |other| dots(&other[s..s + n + L - 1], wt));
         for p in 0..L {
             z[k + p] = zo[p] + zt[p];
         }
@@ -214,28 +269,31 @@ fn filter_responses<const L: usize>(own: &[f64], other: &[f64], weights: &[f64],
     }
     for k in k..z.len() {
         let s = lo + k - b;
-        z[k] = dot(&own[s..s + n], wo) + dot(&other[s..s + n], wt);
+        z[k] = dot(&own[s..s + n], wo) + other.map_or(0.0, |other| dot(&other[s..s + n], wt));
     }
 }
 
 impl FilterBank {
     /// The filters' detection statistic along a whole trace: at each grid point, the
     /// strongest response of the speed band's filters read for a weld on either rail, in
-    /// background standard deviations (NaN where a window does not fit). None where the band
-    /// has no filters. What the scan thresholds, beside the ABA envelope, to find the welds
-    /// that ring no harder than the roughness.
+    /// background standard deviations (NaN where a window does not fit); a one-channel
+    /// trace's by the one-box filters on its side. None where the band has no filters. What
+    /// the scan thresholds, beside the ABA envelope, to find the welds that ring no harder than
+    /// the roughness.
     pub fn strongest_response(&self, trace: &Trace, speed_kmh: f64) -> Option<Vec<f64>> {
+        let channels = trace.channels();
+        let (set, boxes) = self.set_for(channels)?;
         let sb = band(&SPEED_EDGES_KMH, speed_kmh);
-        let filters: Vec<&Filter> = self.filters.iter().filter(|f| f.speed_band == sb).collect();
+        let filters: Vec<&Filter> = set.filters.iter().filter(|f| f.speed_band == sb).collect();
         let (b, n) = (before_len(), window_len());
-        let len = trace.sides[0].len();
+        let len = trace.len();
         if filters.is_empty() || len < n {
             return None;
         }
         let (lo, hi) = (b, len - n + b);
         let mut out = vec![f64::NAN; len];
-        for side in 0..2 {
-            for zs in responses(trace, side, &filters, lo, hi) {
+        for side in (0..2).filter(|&s| channels[s]) {
+            for zs in responses(trace, side, &filters, boxes, lo, hi) {
                 for (o, z) in out[lo..=hi].iter_mut().zip(zs) {
                     if !(*o >= z) {
                         *o = z;

@@ -35,11 +35,19 @@ fn trace_is_on_the_track_grid_and_scaled_to_its_level() {
     let crossings = s.windows(2).filter(|w| w[0] * w[1] < 0.0).count() as f64;
     let span = s.len() as f64 * GRID_STEP_M;
     assert!((span / crossings - 0.104).abs() < 0.01, "{}", span / crossings);
-    // Without a speed or a channel, no trace.
+    // Without a speed or ABA, no trace.
     assert!(trace(&rec, None, None).is_none());
+    assert!(trace(&Record::new(rec.time_s.clone()), Some(300.0), None).is_none());
+    // One channel: its box alone, in its own level's unit (the two-channel trace's left box
+    // times the geometric mean over the left level, √5).
     let mut one = Record::new(rec.time_s.clone());
     one.aba_left = rec.aba_left.clone();
-    assert!(trace(&one, Some(300.0), None).is_none());
+    let alone = trace(&one, Some(300.0), None).expect("one-channel trace");
+    assert_eq!(alone.channels(), [true, false]);
+    assert!(alone.sides[1].is_empty() && alone.level_mps2[1].is_nan() && alone.level() == alone.level_mps2[0]);
+    assert_eq!(alone.len(), tr.len());
+    let ratio = tr.sides[0][50] * 5f64.sqrt() / alone.sides[0][50];
+    assert!((ratio - 1.0).abs() < 1e-9, "{ratio}");
     // Around a point, only the stretch the scan needs: a 3.33 m record is read whole, the
     // same trace; of a long one 2 × 3.1 m.
     let part = trace(&rec, Some(300.0), Some(1.0)).expect("trace");
@@ -127,12 +135,12 @@ fn a_fitted_filter_finds_a_burst_below_the_background_level() {
     let bank = FilterBank::fit(&examples).expect("fit");
     assert!(bank.check().is_ok());
     // Convex only (no concave training welds), one length band, one speed band.
-    assert_eq!(bank.filters.len(), 1);
-    assert!(bank.filters[0].convex && bank.filters[0].welds == 200);
+    assert_eq!(bank.two_box.filters.len(), 1);
+    assert!(bank.two_box.filters[0].convex && bank.two_box.filters[0].welds == 200);
     // A burst half the noise's peak level (1.5 σ against about 3 σ) on the right rail,
     // 0.3 m from where the impact was said to be: found there.
     let tr = make([0.0, 1.5], noise(), noise());
-    let m = bank.features(&tr, speed, weld_t * v - 0.3);
+    let m = bank.features(&tr, speed, weld_t * v - 0.3).expect("features");
     assert!(m.side[1].mf_convex_z > 4.0, "{:?}", m);
     assert!(m.side[1].mf_convex_z > m.side[0].mf_convex_z + 2.0, "{:?}", m);
     assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
@@ -141,14 +149,14 @@ fn a_fitted_filter_finds_a_burst_below_the_background_level() {
     // weld's response negatively; with it taken out, what is left on the left is
     // background, while the right keeps most of its own (ρ is near −0.8 here, √(1 − ρ²) near 0.6).
     let strong_trace = make([0.0, 3.0], noise(), noise());
-    let strong = bank.features(&strong_trace, speed, weld_t * v);
+    let strong = bank.features(&strong_trace, speed, weld_t * v).expect("features");
     assert!(strong.side[0].mf_convex_at_event < -4.0, "{strong:?}");
     assert!(strong.side[0].mf_convex_partial.abs() < 3.0, "{strong:?}");
     assert!(strong.side[1].mf_convex_partial > 4.0 && strong.side[1].mf_convex_partial < strong.side[1].mf_convex_at_event, "{strong:?}");
     // With one filter a band the joint fit is that same removal; the height it reads is
     // the burst's on average (one record's is noisy: the joint fit pays 1/√(1 − ρ²)).
     assert!((strong.side[0].mf_convex_joint - strong.side[0].mf_convex_partial).abs() < 1e-9 * strong.side[0].mf_convex_partial.abs(), "{strong:?}");
-    let mean_height = (0..20).map(|_| bank.features(&make([0.0, 3.0], noise(), noise()), speed, weld_t * v).side[1].mf_height_mm).sum::<f64>() / 20.0;
+    let mean_height = (0..20).map(|_| bank.features(&make([0.0, 3.0], noise(), noise()), speed, weld_t * v).expect("features").side[1].mf_height_mm).sum::<f64>() / 20.0;
     assert!((mean_height / 3.0 - 1.0).abs() < 0.1, "{mean_height}");
     // The wheelset is symmetric: the same record with the boxes swapped reads swapped.
     let swapped = Trace {
@@ -156,14 +164,82 @@ fn a_fitted_filter_finds_a_burst_below_the_background_level() {
         sides: [strong_trace.sides[1].clone(), strong_trace.sides[0].clone()],
         level_mps2: [strong_trace.level_mps2[1], strong_trace.level_mps2[0]],
     };
-    let back = bank.features(&swapped, speed, weld_t * v);
+    let back = bank.features(&swapped, speed, weld_t * v).expect("features");
     let bits = |a: &MatchedSide| a.values().into_iter().map(f64::to_bits).collect::<Vec<_>>();
     assert_eq!(bits(&back.side[0]), bits(&strong.side[1]));
     assert_eq!(bits(&back.side[1]), bits(&strong.side[0]));
     assert_eq!(back.from_impact_m, strong.from_impact_m);
     // Background alone: of the order of the scan's extreme of unit-variance noise.
-    let quiet = bank.features(&make([0.0, 0.0], noise(), noise()), speed, weld_t * v);
+    let quiet = bank.features(&make([0.0, 0.0], noise(), noise()), speed, weld_t * v).expect("features");
     assert!(quiet.side[1].mf_convex_z < 4.0, "{:?}", quiet);
+}
+
+/// The one-box filters, fitted on each box of two-channel records, read a one-channel record
+/// on the box it has: a burst below the background level is found where it is, its height read
+/// without bias, and the side without ABA has no features. A bank made before them (none)
+/// reads nothing on one channel.
+#[test]
+fn one_box_filters_read_a_one_channel_record_on_its_box() {
+    let (fs, speed) = (12_800.0, 300.0);
+    let v = speed / 3.6;
+    let (seconds, weld_t) = (0.036, 0.018);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut noise = move || -> Vec<f64> {
+        let mut v = vec![0.0; (seconds * fs) as usize];
+        crate::synth::add_noise(&mut v, 1.0, &mut rng);
+        v
+    };
+    let burst = |t: f64, amp: f64| amp * (-((t - weld_t) / 0.0012).powi(2)).exp() * (std::f64::consts::TAU * 700.0 * t).sin();
+    // `keep`: the channels the record has.
+    let make = |delta: [f64; 2], nl: Vec<f64>, nr: Vec<f64>, keep: [bool; 2]| {
+        let t: Vec<f64> = (0..nl.len()).map(|i| i as f64 / fs).collect();
+        let l: Vec<f64> = t.iter().zip(&nl).map(|(&t, n)| n + burst(t, delta[0]) - 0.5 * burst(t, delta[1])).collect();
+        let r: Vec<f64> = t.iter().zip(&nr).map(|(&t, n)| n + burst(t, delta[1]) - 0.5 * burst(t, delta[0])).collect();
+        let mut rec = Record::new(t);
+        rec.aba_left = keep[0].then_some(l);
+        rec.aba_right = keep[1].then_some(r);
+        trace(&rec, Some(speed), None).expect("trace")
+    };
+    let traces: Vec<_> = (0..300)
+        .map(|k| {
+            let delta = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]][k % 3];
+            (make(delta, noise(), noise(), [true, true]), delta)
+        })
+        .collect();
+    let examples: Vec<Example> = traces
+        .iter()
+        .map(|(tr, d)| Example { trace: tr, speed_kmh: speed, delta_mm: *d, lambda_m: [0.1, 0.1], weld_m: Some(weld_t * v) })
+        .collect();
+    let bank = FilterBank::fit(&examples).expect("fit");
+    assert!(bank.check().is_ok());
+    let one = bank.one_box.as_ref().expect("one-box filters");
+    // Both rails' welds make the one filter (a box is a box), over one box's window.
+    assert_eq!(one.filters.len(), 1);
+    assert!(one.filters[0].welds == 200 && one.filters[0].weights.len() == window_len() && one.filters[0].cross_rail.is_empty());
+    // Both sides of the 100 smooth records' 4 stretches.
+    assert_eq!(one.background_windows.iter().sum::<usize>(), 800);
+    // A right-only record, a burst below the noise's peak (2 against about 3 σ) 0.3 m from the
+    // impact said (one box has less to go on than two: the other box's answer is missing).
+    let m = bank.features(&make([0.0, 2.0], noise(), noise(), [false, true]), speed, weld_t * v - 0.3).expect("features");
+    assert!(m.side[1].mf_convex_z > 4.0, "{m:?}");
+    assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
+    assert!(m.side[0].values().iter().all(|v| v.is_nan()), "{m:?}");
+    // Nothing to take out: the partial and joint responses are those at the event.
+    assert!(m.side[1].mf_convex_partial == m.side[1].mf_convex_at_event && m.side[1].mf_convex_joint == m.side[1].mf_convex_at_event);
+    let mean_height = (0..20)
+        .map(|_| bank.features(&make([3.0, 0.0], noise(), noise(), [true, false]), speed, weld_t * v).expect("features").side[0].mf_height_mm)
+        .sum::<f64>()
+        / 20.0;
+    assert!((mean_height / 3.0 - 1.0).abs() < 0.1, "{mean_height}");
+    let quiet = bank.features(&make([0.0, 0.0], noise(), noise(), [true, false]), speed, weld_t * v).expect("features");
+    assert!(quiet.side[0].mf_convex_z < 4.0, "{quiet:?}");
+    // Along a whole one-channel trace, the statistic peaks at the weld.
+    let tr = make([0.0, 3.0], noise(), noise(), [false, true]);
+    let z = bank.strongest_response(&tr, speed).expect("statistic");
+    let peak = (0..z.len()).filter(|&i| z[i].is_finite()).max_by(|&a, &b| z[a].total_cmp(&z[b])).expect("a peak");
+    assert!((tr.start_m + peak as f64 * GRID_STEP_M - weld_t * v).abs() < 0.03, "{peak}");
+    let old = FilterBank { one_box: None, ..bank.clone() };
+    assert!(old.features(&tr, speed, weld_t * v).is_none() && old.strongest_response(&tr, speed).is_none());
 }
 
 /// Two weld lengths, two filters: a strong weld on the right rail whose response is
@@ -215,14 +291,14 @@ fn the_joint_fit_takes_out_the_other_rails_weld_of_any_length() {
         .map(|(tr, d, l)| Example { trace: tr, speed_kmh: speed, delta_mm: *d, lambda_m: [*l; 2], weld_m: Some(weld_t * v) })
         .collect();
     let bank = FilterBank::fit(&examples).expect("fit");
-    assert_eq!(bank.filters.len(), 2);
+    assert_eq!(bank.two_box.filters.len(), 2);
     assert!(bank.check().is_ok());
-    let f = &bank.filters[0];
+    let f = &bank.two_box.filters[0];
     assert!((f.same_rail[0] - 1.0).abs() < 1e-9 && f.same_rail[1].abs() < 1.0);
     // A strong right weld of neither length, nothing on the left: the joint fit leaves the
     // left box background in every one of 20 records.
     for _ in 0..20 {
-        let m = bank.features(&make([0.0, 6.0], [0.5; 2], noise(), noise()), speed, weld_t * v);
+        let m = bank.features(&make([0.0, 6.0], [0.5; 2], noise(), noise()), speed, weld_t * v).expect("features");
         assert!(m.side[1].mf_convex_joint > 8.0, "{m:?}");
         assert!(m.side[0].mf_convex_joint < 3.5, "{m:?}");
     }
@@ -230,7 +306,7 @@ fn the_joint_fit_takes_out_the_other_rails_weld_of_any_length() {
     // 20 records: the estimate is linear in the record and the response is a template's).
     let mut heights = 0.0;
     for _ in 0..20 {
-        let m = bank.features(&make([2.0, 6.0], [0.0, 0.5], noise(), noise()), speed, weld_t * v);
+        let m = bank.features(&make([2.0, 6.0], [0.0, 0.5], noise(), noise()), speed, weld_t * v).expect("features");
         assert!(m.side[0].mf_convex_joint > 3.0, "{m:?}");
         heights += m.side[0].mf_height_mm / 20.0;
     }
