@@ -100,6 +100,9 @@ fn a_left_only_record_gets_no_right_rail_delta() {
     assert!(d["right_delta_mm"].is_null() && d["right_lambda_m"].is_null(), "{d}");
     assert!(d["left_delta_mm"].is_number(), "{d}");
     assert!(!reasons(&d).contains(&"channels-fewer".to_string()), "{d}");
+    // Read by the one-box matched filters: none missing.
+    let codes: Vec<&str> = d["notes"].as_array().unwrap().iter().filter_map(|n| n["code"].as_str()).collect();
+    assert!(codes.contains(&"channel-missing") && !codes.contains(&"matched-filters-missing"), "{d}");
     // The example's convex pair, seen on the left rail alone: the left rail's convex weld.
     assert_eq!((d["class"].as_str(), d["side"].as_str()), (Some("one-sided-convex"), Some("left")), "{d}");
     let right = edited_example(dir.path(), "right_only.csv", |l| {

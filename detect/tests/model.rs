@@ -38,7 +38,7 @@ fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused
     use weldcheck_detect::features::matched::{LAMBDA_EDGES_M, SPEED_EDGES_KMH, window_len};
     let text = include_str!("../../data/synthetic/classifier.json");
     let m = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
-    let bank = m.matched_filters.as_ref().expect("shipped model has matched filters");
+    let bank = &m.matched_filters.as_ref().expect("shipped model has matched filters").two_box;
     // One filter per speed band, sign and length band, each from tens of welds (24000
     // training records over twelve speed bands; the README says what more records would buy).
     assert_eq!(bank.filters.len(), (SPEED_EDGES_KMH.len() - 1) * 2 * (LAMBDA_EDGES_M.len() - 1));
@@ -67,9 +67,44 @@ fn the_shipped_model_carries_its_matched_filters_and_a_damaged_filter_is_refused
     let mut weights = vec![1.0; 200];
     weights[7] = 1e200;
     refused("weights", serde_json::json!(weights), "matched_filters.filters[3].weights: expected finite numbers");
-    let mut own = m.matched_filters.as_ref().unwrap().filters[3].same_rail.clone();
+    let mut own = bank.filters[3].same_rail.clone();
     own[3] = 0.5;
     refused("same_rail", serde_json::json!(own), "matched_filters.filters[3].same_rail[3] = 0.5: expected 1");
+}
+
+/// The shipped model's one-box filters (for one-channel records): one per speed band, sign and
+/// length band, over one box's window, with no other rail to be correlated with; a damaged one
+/// is refused by its path; a model made before them (no `one_box`) still loads and reads a
+/// one-channel record without them, saying so.
+#[test]
+fn the_shipped_model_reads_one_channel_records_with_one_box_filters() {
+    use weldcheck_detect::features::matched::{LAMBDA_EDGES_M, SPEED_EDGES_KMH, window_len};
+    use weldcheck_detect::{ImpactOptions, NoteCode, extract_with};
+    let text = include_str!("../../data/synthetic/classifier.json");
+    let m = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
+    let one = m.matched_filters.as_ref().unwrap().one_box.as_ref().expect("one-box filters");
+    assert_eq!(one.filters.len(), (SPEED_EDGES_KMH.len() - 1) * 2 * (LAMBDA_EDGES_M.len() - 1));
+    assert!(one.filters.iter().all(|f| f.welds >= 25 && f.weights.len() == window_len() && f.cross_rail.is_empty()));
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    v["matched_filters"]["one_box"]["filters"][3]["weights"] = serde_json::json!([1.0, 2.0]);
+    let e = Model::from_json(&v.to_string(), std::path::Path::new("bad.json")).unwrap_err().to_string();
+    assert!(e.contains("matched_filters.one_box.filters[3].weights has 2 values: expected 100"), "{e}");
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    v["matched_filters"].as_object_mut().unwrap().remove("one_box");
+    let old = Model::from_json(&v.to_string(), std::path::Path::new("old.json")).expect("a model without one-box filters loads");
+    // A proud left weld at 250 km/h, its right channel dropped.
+    let mut p = weldcheck_solver::RunParams::default();
+    p.speed_kmh = 250.0;
+    p.left.weld_mm = 0.2;
+    let mut rec = weldcheck_solver::simulate(&p.validate().unwrap()).unwrap().to_record();
+    rec.aba_right = None;
+    let names = weldcheck_detect::feature_names();
+    let z = names.iter().position(|n| n == "left.mf_convex_z").unwrap();
+    let missing = |f: &weldcheck_detect::Features| f.notes.iter().any(|n| n.code == NoteCode::MatchedFiltersMissing);
+    let new = extract_with(&rec, &ImpactOptions::default(), m.matched_filters.as_ref()).unwrap();
+    assert!(new.values[z] > 6.0 && !missing(&new), "{}", new.values[z]);
+    let before = extract_with(&rec, &ImpactOptions::default(), old.matched_filters.as_ref()).unwrap();
+    assert!(before.values[z].is_nan() && missing(&before));
 }
 
 /// The shipped model's text with `edit` applied, loaded as `bad.json`: its error.
