@@ -91,6 +91,16 @@ fn ledoit_wolf_shrinks_little_with_many_samples_and_fully_for_white_noise_of_equ
     assert!(s > 0.5, "{s}");
 }
 
+/// Draws of `n` samples of unit-variance white noise, from a generator seeded by `seed`.
+fn white_noise(seed: u64, n: usize) -> impl FnMut() -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    move || {
+        let mut v = vec![0.0; n];
+        crate::synth::add_noise(&mut v, 1.0, &mut rng);
+        v
+    }
+}
+
 /// A weld response (a 2.5 ms burst on the weld side, half as much and inverted on the
 /// other) in white background: the fitted filter finds it, of the right sign, where it is.
 #[test]
@@ -99,12 +109,7 @@ fn a_fitted_filter_finds_a_burst_below_the_background_level() {
     let v = speed / 3.6;
     let seconds = 0.036; // 3 m of track
     let weld_t = 0.018;
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let mut noise = move || -> Vec<f64> {
-        let mut v = vec![0.0; (seconds * fs) as usize];
-        crate::synth::add_noise(&mut v, 1.0, &mut rng);
-        v
-    };
+    let mut noise = white_noise(3, (seconds * fs) as usize);
     let burst = |t: f64, amp: f64| amp * (-((t - weld_t) / 0.0012).powi(2)).exp() * (std::f64::consts::TAU * 700.0 * t).sin();
     let make = |delta: [f64; 2], nl: Vec<f64>, nr: Vec<f64>| {
         let t: Vec<f64> = (0..nl.len()).map(|i| i as f64 / fs).collect();
@@ -183,12 +188,7 @@ fn one_box_filters_read_a_one_channel_record_on_its_box() {
     let (fs, speed) = (12_800.0, 300.0);
     let v = speed / 3.6;
     let (seconds, weld_t) = (0.036, 0.018);
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut noise = move || -> Vec<f64> {
-        let mut v = vec![0.0; (seconds * fs) as usize];
-        crate::synth::add_noise(&mut v, 1.0, &mut rng);
-        v
-    };
+    let mut noise = white_noise(11, (seconds * fs) as usize);
     let burst = |t: f64, amp: f64| amp * (-((t - weld_t) / 0.0012).powi(2)).exp() * (std::f64::consts::TAU * 700.0 * t).sin();
     // `keep`: the channels the record has.
     let make = |delta: [f64; 2], nl: Vec<f64>, nr: Vec<f64>, keep: [bool; 2]| {
@@ -250,12 +250,7 @@ fn the_joint_fit_takes_out_the_other_rails_weld_of_any_length() {
     let (fs, speed) = (12_800.0, 300.0);
     let v = speed / 3.6;
     let (seconds, weld_t) = (0.036, 0.018);
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut noise = move || -> Vec<f64> {
-        let mut v = vec![0.0; (seconds * fs) as usize];
-        crate::synth::add_noise(&mut v, 1.0, &mut rng);
-        v
-    };
+    let mut noise = white_noise(5, (seconds * fs) as usize);
     // Short welds ring fast and briefly, long ones slowly; the other box answers with a
     // different shape (a lag) so the cross-rail coupling is not a plain copy.
     let short = |t: f64| (-((t - weld_t) / 0.0008).powi(2)).exp() * (std::f64::consts::TAU * 900.0 * t).sin();
