@@ -192,9 +192,9 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
 
 /// The same over three welds at three speeds. Open: the shipped model gives −4…+38 % (a
 /// −0.2 mm weld at 400 km/h reads −0.155 mm in the clip, −0.215 mm in the record), the model
-/// before −5…+18 %. The likely cause: the clip's features read its first metres, where the
-/// solver's start from static equilibrium has not settled (a clean clip's trace level moves with
-/// its lead-in, data/synthetic/README.md), and a long record's window reads none of that.
+/// before −5…+18 %. The estimate is as jittery within one clip: with its last 1–20 samples
+/// dropped the same −0.2 mm weld reads −0.156…−0.196 mm (the axle-box path's event moves off
+/// the weld), and a clip cut from the record reads −0.196 mm (data/synthetic/README.md).
 #[test]
 #[ignore = "open: δ differs −4…+38 % between a 2.8 m clip and a 25 m record over 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
