@@ -165,7 +165,7 @@ impl<'a> Scan<'a> {
             .max_by(|a, b| a.1.0.total_cmp(&b.1.0))
             .map_or(f64::NAN, |(f, j)| if f.convex { j.1 } else { -j.1 });
         let best = self.strongest_over_scan(side);
-        let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
+        let lambda = strongest_lambda(best);
         MatchedSide {
             mf_convex_z: best[0].0,
             mf_concave_z: best[1].0,
@@ -180,9 +180,7 @@ impl<'a> Scan<'a> {
             mf_level_mps2: trace.level_mps2[side],
         }
     }
-}
 
-impl Scan<'_> {
     /// What the one-box filters say about the rail of a one-channel record: with no other
     /// rail's response to take out, the partial and joint responses are the responses at the
     /// event, and the height is the strongest of them times the level over its response to
@@ -190,7 +188,7 @@ impl Scan<'_> {
     fn one_box_side(&self, side: usize, trace: &Trace) -> MatchedSide {
         let e = self.event;
         let best = self.strongest_over_scan(side);
-        let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
+        let lambda = strongest_lambda(best);
         let (at_convex, at_concave) = (self.best_at_event(side, true), self.best_at_event(side, false));
         let height_mm = self
             .filters
@@ -217,9 +215,16 @@ impl Scan<'_> {
     }
 }
 
+/// The length band's centre, m, of the stronger sign's strongest filter over the scan
+/// ([`Scan::strongest_over_scan`]'s per-sign pairs).
+fn strongest_lambda(best: [(f64, f64); 2]) -> f64 {
+    if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 }
+}
+
 /// Each filter's response, read for a weld on `side`, at grid positions `lo..=hi`: per
-/// position the box's (two boxes': a two-box filter's) dot products, four positions at a time, compiled for AVX2 where the
-/// processor has it (the same arithmetic, no fused multiply–add, so the same bits).
+/// position the box's (a two-box filter's: both boxes') dot products, four positions at a time,
+/// compiled for AVX2 where the processor has it (the same arithmetic, no fused multiply–add, so
+/// the same bits).
 fn responses(trace: &Trace, side: usize, filters: &[&Filter], boxes: Boxes, lo: usize, hi: usize) -> Vec<Vec<f64>> {
     let own = &trace.sides[side][..];
     let other = match boxes {
