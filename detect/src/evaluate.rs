@@ -204,7 +204,7 @@ pub struct SignCheck {
 pub fn sign_check(truth: &[Sample], preds: &[Prediction]) -> SignCheck {
     let mut c = SignCheck::default();
     for (s, p) in truth.iter().zip(preds) {
-        let true_signs = s.label.as_recorded(crate::model::recorded_rails(&s.values)).signs();
+        let true_signs = s.recorded_label().signs();
         for k in 0..2 {
             let Some(q) = p.sign_probability(k) else { continue };
             let wrong = true_signs[k] != p.label.signs()[k];

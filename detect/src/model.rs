@@ -106,6 +106,12 @@ impl Sample {
         Truth { label: self.label, delta_mm: self.delta_mm, lambda_m: self.lambda_m }
     }
 
+    /// The label as the sample's record shows it ([`Label::as_recorded`] on the rails it has
+    /// ABA for), without copying the sample.
+    pub fn recorded_label(&self) -> Label {
+        self.label.as_recorded(recorded_rails(&self.values))
+    }
+
     /// The sample as its record shows it, what a prediction is scored against: on a
     /// one-channel record the label is the recorded rail's weld ([`Label::as_recorded`]) and the
     /// other rail has no δ. The model learns the whole truth (the other rail's weld rings through
@@ -114,7 +120,7 @@ impl Sample {
         let recorded = recorded_rails(&self.values);
         let mut s = self.clone();
         if recorded[0] != recorded[1] {
-            s.label = self.label.as_recorded(recorded);
+            s.label = self.recorded_label();
             for k in 0..2 {
                 if !recorded[k] {
                     s.delta_mm[k] = 0.0;
@@ -915,7 +921,7 @@ pub struct SmoothThreshold {
 /// one-channel record by the rail it has, as [`Model::predict`] folds its probabilities).
 pub fn choose_smooth_threshold(samples: &[Sample], oof: &[Prediction], target: f64) -> Option<SmoothThreshold> {
     let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index()?;
-    let is_smooth: Vec<bool> = samples.iter().map(|s| s.label.as_recorded(recorded_rails(&s.values)).class == Class::Smooth).collect();
+    let is_smooth: Vec<bool> = samples.iter().map(|s| s.recorded_label().class == Class::Smooth).collect();
     let rates = |t: Option<f64>| {
         let called = |p: &Prediction| p.label.class == Class::Smooth || t.is_some_and(|t| p.probabilities[smooth] >= t);
         let (mut ns, mut fa, mut nd, mut miss) = (0usize, 0usize, 0usize, 0usize);

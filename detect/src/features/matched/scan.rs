@@ -15,18 +15,11 @@ impl FilterBank {
         let (set, boxes) = self.set_for(trace.channels())?;
         let filters = set.filters.iter().filter(|f| f.speed_band == band(&SPEED_EDGES_KMH, speed_kmh)).collect();
         let scan = Scan::new(filters, boxes, trace, impact_m)?;
+        let gram_pinv = if boxes == Boxes::Two { scan.gram_pinv() } else { None };
         let mut out = Matched::NAN;
-        match boxes {
-            Boxes::Two => {
-                let gram_pinv = scan.gram_pinv();
-                for side in 0..2 {
-                    out.side[side] = scan.side(side, gram_pinv.as_ref(), trace);
-                }
-            }
-            Boxes::One => {
-                let side = usize::from(!trace.channels()[0]);
-                out.side[side] = scan.one_box_side(side, trace);
-            }
+        let channels = trace.channels();
+        for side in (0..2).filter(|&s| channels[s]) {
+            out.side[side] = scan.side(side, gram_pinv.as_ref(), trace);
         }
         out.from_impact_m = trace.start_m + (scan.lo + scan.event) as f64 * GRID_STEP_M - impact_m;
         Some(out)
@@ -36,6 +29,8 @@ impl FilterBank {
 /// One speed band's filters read over the scan of a record.
 struct Scan<'a> {
     filters: Vec<&'a Filter>,
+    /// What the filters read: both boxes, or a one-channel record's one.
+    boxes: Boxes,
     /// z[side][filter][position − lo]: each filter's response read for a weld on that side,
     /// in background standard deviations (no filters for a side the trace lacks).
     z: Vec<Vec<Vec<f64>>>,
@@ -73,7 +68,7 @@ impl<'a> Scan<'a> {
                 }
             }
         }
-        Some(Scan { filters, z, lo, event: event.0 })
+        Some(Scan { filters, boxes, z, lo, event: event.0 })
     }
 
     /// The strongest response at the event of the side's filters of one sign.
@@ -149,9 +144,24 @@ impl<'a> Scan<'a> {
         best
     }
 
-    /// What the filters say about one side's rail.
+    /// Per filter, the response at the event and the height it says, mm: a one-box filter's
+    /// own, with no other rail's response to take out (its fit is the response itself).
+    fn alone(&self, side: usize, level: f64) -> Vec<(f64, f64)> {
+        let e = self.event;
+        self.filters.iter().zip(&self.z[side]).map(|(f, zs)| (zs[e], zs[e] * level / f.response_per_mm)).collect()
+    }
+
+    /// What the filters say about one side's rail. A one-box filter has no other rail to be
+    /// read against, so its partial and joint responses are its responses at the event.
     fn side(&self, side: usize, gram_pinv: Option<&nalgebra::DMatrix<f64>>, trace: &Trace) -> MatchedSide {
-        let fits = self.joint(side, gram_pinv, trace.level());
+        let fits = match self.boxes {
+            Boxes::Two => self.joint(side, gram_pinv, trace.level()),
+            Boxes::One => self.alone(side, trace.level()),
+        };
+        let partial = |convex: bool| match self.boxes {
+            Boxes::Two => self.partial(side, convex),
+            Boxes::One => self.best_at_event(side, convex),
+        };
         let best_joint = |convex: bool| {
             self.filters.iter().zip(&fits).filter(|(f, _)| f.convex == convex).map(|(_, j)| j.0).fold(f64::NAN, f64::max)
         };
@@ -165,14 +175,14 @@ impl<'a> Scan<'a> {
             .max_by(|a, b| a.1.0.total_cmp(&b.1.0))
             .map_or(f64::NAN, |(f, j)| if f.convex { j.1 } else { -j.1 });
         let best = self.strongest_over_scan(side);
-        let lambda = strongest_lambda(best);
+        let lambda = if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 };
         MatchedSide {
             mf_convex_z: best[0].0,
             mf_concave_z: best[1].0,
             mf_convex_at_event: self.best_at_event(side, true),
             mf_concave_at_event: self.best_at_event(side, false),
-            mf_convex_partial: self.partial(side, true),
-            mf_concave_partial: self.partial(side, false),
+            mf_convex_partial: partial(true),
+            mf_concave_partial: partial(false),
             mf_lambda_m: lambda,
             mf_convex_joint: best_joint(true),
             mf_concave_joint: best_joint(false),
@@ -180,45 +190,6 @@ impl<'a> Scan<'a> {
             mf_level_mps2: trace.level_mps2[side],
         }
     }
-
-    /// What the one-box filters say about the rail of a one-channel record: with no other
-    /// rail's response to take out, the partial and joint responses are the responses at the
-    /// event, and the height is the strongest of them times the level over its response to
-    /// 1 mm.
-    fn one_box_side(&self, side: usize, trace: &Trace) -> MatchedSide {
-        let e = self.event;
-        let best = self.strongest_over_scan(side);
-        let lambda = strongest_lambda(best);
-        let (at_convex, at_concave) = (self.best_at_event(side, true), self.best_at_event(side, false));
-        let height_mm = self
-            .filters
-            .iter()
-            .zip(&self.z[side])
-            .max_by(|a, b| a.1[e].total_cmp(&b.1[e]))
-            .map_or(f64::NAN, |(f, zs)| {
-                let h = zs[e] * trace.level() / f.response_per_mm;
-                if f.convex { h } else { -h }
-            });
-        MatchedSide {
-            mf_convex_z: best[0].0,
-            mf_concave_z: best[1].0,
-            mf_convex_at_event: at_convex,
-            mf_concave_at_event: at_concave,
-            mf_convex_partial: at_convex,
-            mf_concave_partial: at_concave,
-            mf_lambda_m: lambda,
-            mf_convex_joint: at_convex,
-            mf_concave_joint: at_concave,
-            mf_height_mm: height_mm,
-            mf_level_mps2: trace.level_mps2[side],
-        }
-    }
-}
-
-/// The length band's centre, m, of the stronger sign's strongest filter over the scan
-/// ([`Scan::strongest_over_scan`]'s per-sign pairs).
-fn strongest_lambda(best: [(f64, f64); 2]) -> f64 {
-    if best[0].0 >= best[1].0 || best[1].0.is_nan() { best[0].1 } else { best[1].1 }
 }
 
 /// Each filter's response, read for a weld on `side`, at grid positions `lo..=hi`: per
