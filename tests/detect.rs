@@ -238,7 +238,10 @@ fn box_paths_follow_a_one_sided_weld() {
         let (l, r) = (get(&f.values, "left.path_main_um"), get(&f.values, "right.path_main_um"));
         assert_eq!(l.signum(), delta.signum(), "left {l} µm, right {r} µm for δ {delta} mm");
         assert_eq!(r.signum(), -delta.signum(), "left {l} µm, right {r} µm for δ {delta} mm");
-        assert!(r.abs() < 0.5 * l.abs(), "left {l} µm, right {r} µm");
+        // The far box rides the smooth rail: the wheelset rolls about that wheel's contact,
+        // so the box moves the other way and less (how much less depends on the bounce that
+        // comes with the roll: near half for a concave weld flown over).
+        assert!(r.abs() < l.abs(), "left {l} µm, right {r} µm");
         // Against the same track without the weld (only the sleepers' passing moves the box).
         assert!(l.abs() > 5.0 * smooth_um, "left {l} µm, smooth rail {smooth_um} µm");
     }

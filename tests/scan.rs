@@ -183,20 +183,17 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
     assert!((num(&b, "position_m") - 22.1).abs() < 0.3, "{b}");
     for key in ["left_delta_mm", "right_delta_mm"] {
         let (x, y) = (num(&a, key), num(&b, key));
-        // Issue 15 asks for 2 %: this weld gives 0.3 % (the model before 2.4 %), but not every
-        // weld does (the sweep below).
+        // Issue 15 asks for 2 %; not every weld meets it yet (the sweep below).
         assert!((y / x - 1.0).abs() < 0.02, "{key}: clip {x}, 25 m record {y}");
     }
     assert_eq!(a["class"], b["class"]);
 }
 
-/// The same over three welds at three speeds. Open: the shipped model gives −4…+38 % (a
-/// −0.2 mm weld at 400 km/h reads −0.155 mm in the clip, −0.215 mm in the record), the model
-/// before −5…+18 %. The estimate is as jittery within one clip: with its last 1–20 samples
-/// dropped the same −0.2 mm weld reads −0.156…−0.196 mm (the axle-box path's event moves off
-/// the weld), and a clip cut from the record reads −0.196 mm (data/synthetic/README.md).
+/// The same over three welds at three speeds. Open: six of the nine are within 2 %, the
+/// others up to 11 % off (data/synthetic/README.md has the sweep, and how far δ moves within
+/// one clip when its last samples are dropped).
 #[test]
-#[ignore = "open: δ differs −4…+38 % between a 2.8 m clip and a 25 m record over 9 welds at 200–400 km/h (issue 15)"]
+#[ignore = "open: δ differs by up to 11 % between a 2.8 m clip and a 25 m record for 3 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
     let dir = scratch();
     let cfg = dir.path().join("clip.toml");

@@ -33,19 +33,26 @@ pub struct Biquad {
     a: [f64; 2],
     /// Gain at 0 Hz: 0 for the high-pass, 1 for the low-pass.
     dc_gain: f64,
+    /// Samples a pass's starting level is averaged over: one period of the cut-off.
+    settle: usize,
 }
 
 impl Biquad {
     pub fn high_pass(sample_rate_hz: f64, cutoff_hz: f64) -> Self {
         let (cos, alpha, a0) = Self::prewarp(sample_rate_hz, cutoff_hz);
         let g = 0.5 * (1.0 + cos) / a0;
-        Biquad { b: [g, -2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 0.0 }
+        Biquad { b: [g, -2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 0.0, settle: Self::period(sample_rate_hz, cutoff_hz) }
     }
 
     pub fn low_pass(sample_rate_hz: f64, cutoff_hz: f64) -> Self {
         let (cos, alpha, a0) = Self::prewarp(sample_rate_hz, cutoff_hz);
         let g = 0.5 * (1.0 - cos) / a0;
-        Biquad { b: [g, 2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 1.0 }
+        Biquad { b: [g, 2.0 * g, g], a: [-2.0 * cos / a0, (1.0 - alpha) / a0], dc_gain: 1.0, settle: Self::period(sample_rate_hz, cutoff_hz) }
+    }
+
+    /// One period of `cutoff_hz` in samples (at least one).
+    fn period(sample_rate_hz: f64, cutoff_hz: f64) -> usize {
+        (sample_rate_hz / cutoff_hz).round().max(1.0) as usize
     }
 
     fn prewarp(sample_rate_hz: f64, cutoff_hz: f64) -> (f64, f64, f64) {
@@ -56,17 +63,34 @@ impl Biquad {
     }
 
     /// Filters `L` channels (one per lane) in place, forward or backward in time. The pass
-    /// starts as if each channel had stood at its first sample forever, so a constant offset
-    /// gives no edge transient. With `integrate_dt` each channel is first integrated (running
-    /// trapezoid from zero, step `dt`), in the same pass.
+    /// starts as if each channel had stood forever at its mean over its first period of the
+    /// cut-off, so a constant offset gives no edge transient, and the edge sample's own
+    /// ringing is not taken for a level (a single sample of a rough record's ABA is tens of
+    /// m/s² off its mean: read as a level, the step it makes, integrated twice, is hundreds of
+    /// µm of path reaching a metre into the record). With `integrate_dt` each channel is first
+    /// integrated (running trapezoid from zero, step `dt`), in the same pass, and the level is
+    /// the integral's.
     pub fn run<const L: usize>(&self, x: &mut [[f64; L]], backward: bool, integrate_dt: Option<f64>) {
         let (b, a) = (self.b, self.a);
         let Some(&first) = (if backward { x.last() } else { x.first() }) else { return };
-        // Histories as if the (integrated) input had stood at its first value forever; the
-        // running integral's first value is first·dt (the trapezoid of a constant).
+        let n = self.settle.min(x.len());
+        let head: Box<dyn Iterator<Item = &[f64; L]>> = if backward { Box::new(x.iter().rev().take(n)) } else { Box::new(x.iter().take(n)) };
+        let mut start = [0.0; L];
+        let (mut prev, mut acc) = (first, [0.0; L]);
+        for v in head {
+            for l in 0..L {
+                start[l] += match integrate_dt {
+                    Some(dt) => {
+                        acc[l] += 0.5 * (prev[l] + v[l]) * dt;
+                        prev[l] = v[l];
+                        acc[l]
+                    }
+                    None => v[l],
+                } / n as f64;
+            }
+        }
         let mut prev = first;
         let mut acc = [0.0; L];
-        let start = integrate_dt.map_or(first, |dt| first.map(|v| 0.5 * (v + v) * dt));
         let (mut x1, mut x2) = (start, start);
         let dc = self.dc_gain;
         let (mut y1, mut y2) = (start.map(|v| v * dc), start.map(|v| v * dc));

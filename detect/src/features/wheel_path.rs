@@ -237,6 +237,36 @@ mod tests {
         }
     }
 
+    /// A clip ends a metre past its weld, and a logger may cut it a sample sooner or later:
+    /// the path over the weld must not hang on which sample is last (the filters' passes back
+    /// from the end start from the record's level there, not from its last sample's ringing).
+    #[test]
+    fn the_path_over_a_weld_does_not_hang_on_the_records_last_sample() {
+        use rand::SeedableRng;
+        let (fs, v) = (25_600.0, 300.0 / 3.6);
+        let n = (2.8 / v * fs) as usize;
+        let (delta, lambda, start_m) = (0.1e-3, 0.2, 1.7);
+        let profile = cosine_weld(fs, v, delta, lambda, start_m / v, n);
+        let mut worst = 0.0f64;
+        for seed in 0..20 {
+            // Roughness and ringing: 20 m/s² of white background, as a rough record has.
+            let mut aba = second_difference(&profile, fs);
+            crate::synth::add_noise(&mut aba, 20.0, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+            let centre = ((start_m + 0.5 * lambda) / v * fs) as usize;
+            let half = (PATH_WINDOW_M / v * fs) as usize;
+            let main = |len: usize| {
+                let z = box_path(&aba[..len], fs, Some(300.0));
+                shape(&z, centre - half, centre + half, centre, v / fs, fs / v).main_um
+            };
+            let whole = main(n);
+            assert!((whole / (delta * 1e6) - 0.75).abs() < 0.25, "{whole} µm for {} µm", delta * 1e6);
+            for drop in 1..=4 {
+                worst = worst.max((main(n - drop) / whole - 1.0).abs());
+            }
+        }
+        assert!(worst < 0.005, "the weld's path moves {:.2} % with 1–4 samples less", 100.0 * worst);
+    }
+
     #[test]
     fn offset_and_drift_do_not_make_a_path() {
         let fs = 10_000.0;
