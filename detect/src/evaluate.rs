@@ -45,14 +45,22 @@ struct Tally {
     right: usize,
     called_smooth: usize,
     other_wrong: usize,
+    /// Squared relative δ errors summed, and their count, over the defective sides of
+    /// |δ| ≥ 0.1 mm of the records whose class and side are right (as the set's δ RMS).
+    delta_err2: f64,
+    delta_sides: usize,
 }
 
 fn tally<'a>(rows: impl Iterator<Item = (&'a Sample, &'a Prediction)>) -> Tally {
-    let mut t = Tally { n: 0, right: 0, called_smooth: 0, other_wrong: 0 };
+    let mut t = Tally { n: 0, right: 0, called_smooth: 0, other_wrong: 0, delta_err2: 0.0, delta_sides: 0 };
     for (s, p) in rows {
         t.n += 1;
         if s.label == p.label {
             t.right += 1;
+            for (d, e) in s.delta_mm.iter().zip(p.delta_mm).filter(|(d, _)| d.abs() >= 0.1) {
+                t.delta_err2 += ((e - d) / d).powi(2);
+                t.delta_sides += 1;
+            }
         } else if p.label.class == Class::Smooth {
             t.called_smooth += 1;
         } else {
@@ -67,12 +75,13 @@ fn share(n: usize, d: usize, decimals: usize) -> String {
     if d == 0 { "-".to_string() } else { format!("{:.*} %", decimals, 100.0 * n as f64 / d as f64) }
 }
 
-/// One bin's row: its records and the shares of them; `-` for a share of an empty bin (and for
-/// smooth records called smooth, which is right).
+/// One bin's row: its records, the shares of them and the δ RMS of the right ones; `-` for a
+/// share of an empty bin (and for smooth records called smooth, which is right, and their δ).
 fn line(out: &mut String, name: &str, t: &Tally, smooth_row: bool) {
     let pct = |k: usize| share(k, t.n, 1);
     let called_smooth = if smooth_row { "-".to_string() } else { pct(t.called_smooth) };
-    let _ = writeln!(out, "  {name:>22} {:>5} {:>10} {:>12} {:>10}", t.n, pct(t.right), called_smooth, pct(t.other_wrong));
+    let delta = if t.delta_sides == 0 { "-".to_string() } else { format!("{:.1} %", 100.0 * (t.delta_err2 / t.delta_sides as f64).sqrt()) };
+    let _ = writeln!(out, "  {name:>22} {:>5} {:>10} {:>12} {:>10} {:>10}", t.n, pct(t.right), called_smooth, pct(t.other_wrong), delta);
 }
 
 type Row<'a> = (&'a Sample, &'a Prediction, &'a RecordInfo);
@@ -86,7 +95,7 @@ fn smooth_and_defective(out: &mut String, name: &str, rows: &[Row], inside: impl
 
 fn header(out: &mut String, title: &str) {
     let _ = writeln!(out, "{title}");
-    let _ = writeln!(out, "  {:>22} {:>5} {:>10} {:>12} {:>10}", "bin", "n", "right", "called smooth", "other wrong");
+    let _ = writeln!(out, "  {:>22} {:>5} {:>10} {:>12} {:>10} {:>10}", "bin", "n", "right", "called smooth", "other wrong", "δ RMS");
 }
 
 /// Index of a feature by name.
@@ -95,7 +104,8 @@ fn feature(name: &str) -> usize {
 }
 
 /// The breakdown as text: rows = bins, columns = records, right (class and side), defective
-/// records called smooth (missed), other wrong labels (for smooth rows: false alarms).
+/// records called smooth (missed), other wrong labels (for smooth rows: false alarms), and the
+/// δ RMS relative error where the class and side are right (sides of |δ| ≥ 0.1 mm).
 pub fn breakdown(truth: &[Sample], preds: &[Prediction], info: &[RecordInfo]) -> String {
     let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
     let mut out = String::new();
@@ -278,15 +288,20 @@ mod tests {
             Sample { values: values.clone(), label: smooth, delta_mm: [0.0; 2], lambda_m: [0.1; 2] },
             Sample { values, label: convex, delta_mm: [0.3; 2], lambda_m: [0.1; 2] },
         ];
-        let predicted = |label| Prediction { label, probabilities: vec![0.0; 9], delta_mm: [0.0; 2], lambda_m: [0.1; 2] };
-        let preds = vec![predicted(smooth), predicted(smooth)];
+        let predicted = |label, d| Prediction { label, probabilities: vec![0.0; 9], delta_mm: [d; 2], lambda_m: [0.1; 2] };
+        let preds = vec![predicted(smooth, 0.0), predicted(smooth, 0.0)];
         let info = vec![RecordInfo { speed_kmh: 200.0, sample_rate_hz: 25_600.0, noise_rms: 1.0, channels: 2, clip_s: f64::NAN, rigid_wheelset: false }; 2];
         let text = breakdown(&truth, &preds, &info);
         assert!(!text.contains("NaN"), "{text}");
         let row = |name: &str| text.lines().find(|l| l.trim_start().starts_with(name)).unwrap_or_else(|| panic!("{name} in {text}")).to_string();
-        assert_eq!(row("30–100").split_whitespace().collect::<Vec<_>>(), ["30–100", "0", "-", "-", "-"]);
+        assert_eq!(row("30–100").split_whitespace().collect::<Vec<_>>(), ["30–100", "0", "-", "-", "-", "-"]);
         // The convex record (slope 3 mm/m) called smooth; the smooth one right.
-        assert_eq!(row("2–4").split_whitespace().collect::<Vec<_>>(), ["2–4", "1", "0.0", "%", "100.0", "%", "0.0", "%"]);
-        assert_eq!(row("smooth").split_whitespace().collect::<Vec<_>>(), ["smooth", "1", "100.0", "%", "-", "0.0", "%"]);
+        assert_eq!(row("2–4").split_whitespace().collect::<Vec<_>>(), ["2–4", "1", "0.0", "%", "100.0", "%", "0.0", "%", "-"]);
+        assert_eq!(row("smooth").split_whitespace().collect::<Vec<_>>(), ["smooth", "1", "100.0", "%", "-", "0.0", "%", "-"]);
+        // Called convex, right, δ 0.36 and 0.24 mm against 0.3: 20 % RMS over its two sides.
+        let preds = vec![predicted(smooth, 0.0), Prediction { delta_mm: [0.36, 0.24], ..predicted(convex, 0.0) }];
+        let text = breakdown(&truth, &preds, &info);
+        let row = |name: &str| text.lines().find(|l| l.trim_start().starts_with(name)).unwrap().to_string();
+        assert_eq!(row("2–4").split_whitespace().collect::<Vec<_>>(), ["2–4", "1", "100.0", "%", "0.0", "%", "0.0", "%", "20.0", "%"]);
     }
 }
