@@ -74,10 +74,10 @@ impl Biquad {
         let (b, a) = (self.b, self.a);
         let Some(&first) = (if backward { x.last() } else { x.first() }) else { return };
         let n = self.settle.min(x.len());
-        let head: Box<dyn Iterator<Item = &[f64; L]>> = if backward { Box::new(x.iter().rev().take(n)) } else { Box::new(x.iter().take(n)) };
         let mut start = [0.0; L];
         let (mut prev, mut acc) = (first, [0.0; L]);
-        for v in head {
+        for k in 0..n {
+            let v = x[if backward { x.len() - 1 - k } else { k }];
             for l in 0..L {
                 start[l] += match integrate_dt {
                     Some(dt) => {
