@@ -189,11 +189,11 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
     assert_eq!(a["class"], b["class"]);
 }
 
-/// The same over three welds at three speeds. Open: six of the nine are within 2 %, the
-/// others up to 11 % off (data/synthetic/README.md has the sweep, and how far δ moves within
+/// The same over three welds at three speeds. Open: three of the nine are within 2 %, the
+/// others up to 15 % off (data/synthetic/README.md has the sweep, and how far δ moves within
 /// one clip when its last samples are dropped).
 #[test]
-#[ignore = "open: δ differs by up to 11 % between a 2.8 m clip and a 25 m record for 3 of 9 welds at 200–400 km/h (issue 15)"]
+#[ignore = "open: δ differs by 2–15 % between a 2.8 m clip and a 25 m record for 6 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
     let dir = scratch();
     let cfg = dir.path().join("clip.toml");

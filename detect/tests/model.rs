@@ -135,7 +135,9 @@ fn every_value_of_a_model_file_is_checked_and_named() {
     says(&|v| v["lambda"]["base"] = json!(-20.0), "lambda.base = -20");
     says(&|v| v["labels"][1] = json!("concave"), "labels[1] = \"concave\": expected \"convex\"");
     says(&|v| { v["classifier"]["rounds"][4].as_array_mut().unwrap().pop(); }, "classifier.rounds[4] has 8 values: expected 9");
-    says(&|v| v["matched_filters"]["shrinkage"][2] = json!(null), "matched_filters.shrinkage[2] = null, from 1656 background stretches");
+    let shipped: serde_json::Value = serde_json::from_str(include_str!("../../data/synthetic/classifier.json")).unwrap();
+    let stretches = &shipped["matched_filters"]["background_windows"][2];
+    says(&|v| v["matched_filters"]["shrinkage"][2] = json!(null), &format!("matched_filters.shrinkage[2] = null, from {stretches} background stretches"));
     says(&|v| v["matched_filters"]["shrinkage"][2] = json!(1.5), "matched_filters.shrinkage[2] = 1.5");
     // A tree's leaf of 1e30 (a finite f32 far beyond any log-odds or log-height step).
     let leaf = |tree: &str| -> String {
