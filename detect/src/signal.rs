@@ -75,34 +75,19 @@ impl Biquad {
         let Some(&first) = (if backward { x.last() } else { x.first() }) else { return };
         let n = self.settle.min(x.len());
         let mut start = [0.0; L];
-        let (mut prev, mut acc) = (first, [0.0; L]);
+        let mut head = PassInput::new(first, integrate_dt);
         for k in 0..n {
-            let v = x[if backward { x.len() - 1 - k } else { k }];
+            let v = head.next(x[if backward { x.len() - 1 - k } else { k }]);
             for l in 0..L {
-                start[l] += match integrate_dt {
-                    Some(dt) => {
-                        acc[l] += 0.5 * (prev[l] + v[l]) * dt;
-                        prev[l] = v[l];
-                        acc[l]
-                    }
-                    None => v[l],
-                } / n as f64;
+                start[l] += v[l] / n as f64;
             }
         }
-        let mut prev = first;
-        let mut acc = [0.0; L];
+        let mut inputs = PassInput::new(first, integrate_dt);
         let (mut x1, mut x2) = (start, start);
         let dc = self.dc_gain;
         let (mut y1, mut y2) = (start.map(|v| v * dc), start.map(|v| v * dc));
         let mut step = |v: &mut [f64; L]| {
-            let mut input = *v;
-            if let Some(dt) = integrate_dt {
-                for l in 0..L {
-                    acc[l] += 0.5 * (prev[l] + input[l]) * dt;
-                    prev[l] = input[l];
-                    input[l] = acc[l];
-                }
-            }
+            let input = inputs.next(*v);
             for l in 0..L {
                 // The feed-forward part and the older feedback term first: only one multiply
                 // and one subtraction wait on the previous output.
@@ -116,6 +101,30 @@ impl Biquad {
             }
         };
         if backward { x.iter_mut().rev().for_each(&mut step) } else { x.iter_mut().for_each(&mut step) }
+    }
+}
+
+/// What a pass filters, sample by sample: each sample as it is, or with `dt` its running
+/// trapezoid integral from zero (as if the channel had stood at its first sample before).
+struct PassInput<const L: usize> {
+    dt: Option<f64>,
+    prev: [f64; L],
+    acc: [f64; L],
+}
+
+impl<const L: usize> PassInput<L> {
+    fn new(first: [f64; L], dt: Option<f64>) -> Self {
+        PassInput { dt, prev: first, acc: [0.0; L] }
+    }
+
+    #[inline(always)]
+    fn next(&mut self, v: [f64; L]) -> [f64; L] {
+        let Some(dt) = self.dt else { return v };
+        for l in 0..L {
+            self.acc[l] += 0.5 * (self.prev[l] + v[l]) * dt;
+            self.prev[l] = v[l];
+        }
+        self.acc
     }
 }
 
