@@ -161,18 +161,24 @@ fn three_welds_in_a_nine_metre_run_are_three_events() {
     }
 }
 
+/// One weld of `height_mm` (λ 0.1 m, both rails) at `speed_kmh` simulated twice: as a clip of
+/// the training records' geometry, 1.8 m before the weld and 1.0 m after (what each event's
+/// window of a long record is cut to), and in a 25 m record with 22 m before the weld.
+fn clip_and_record(dir: &Path, height_mm: &str, speed_kmh: &str) -> (PathBuf, PathBuf) {
+    let cfg = dir.join("clip.toml");
+    std::fs::write(&cfg, "end_after_weld_m = 1.0\n").unwrap();
+    let clip = simulated(dir, "clip.csv", &["--weld", height_mm, "--speed", speed_kmh, "--config", path_str(&cfg)]);
+    let welds = dir.join("welds.csv");
+    // 22.1 m = 34 sleeper bays of 0.65 m: over a sleeper, as the clip's weld is.
+    std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n22.1,both,{height_mm},0.1\n")).unwrap();
+    let long = simulated(dir, "long.csv", &["--welds", path_str(&welds), "--run-length", "25", "--speed", speed_kmh]);
+    (clip, long)
+}
+
 #[test]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
-    // The clip has the training records' geometry: 1.8 m before the weld, 1.0 m after (what each
-    // event's window of a long record is cut to). The long record has 22 m before the weld.
     let dir = scratch();
-    let cfg = dir.path().join("clip.toml");
-    std::fs::write(&cfg, "end_after_weld_m = 1.0\n").unwrap();
-    let clip = simulated(dir.path(), "clip.csv", &["--weld", "0.3", "--config", path_str(&cfg)]);
-    let welds = dir.path().join("welds.csv");
-    // 22.1 m = 34 sleeper bays of 0.65 m: over a sleeper, as the clip's weld is.
-    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n22.1,both,0.3,0.1\n").unwrap();
-    let long = simulated(dir.path(), "long.csv", &["--welds", path_str(&welds), "--run-length", "25"]);
+    let (clip, long) = clip_and_record(dir.path(), "0.3", "300");
     let one = |f: &PathBuf| {
         let run = weldcheck(&["detect", path_str(f), "--json"]).expect_code(0);
         let mut ev = events(&run.stdout);
@@ -196,16 +202,11 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record() {
 #[ignore = "open: δ differs by 2–15 % between a 2.8 m clip and a 25 m record for 6 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
     let dir = scratch();
-    let cfg = dir.path().join("clip.toml");
-    std::fs::write(&cfg, "end_after_weld_m = 1.0\n").unwrap();
     let delta = |f: &PathBuf| num(&events(&weldcheck(&["detect", path_str(f), "--json"]).expect_answered().stdout)[0], "left_delta_mm");
     let mut off = Vec::new();
     for height in ["0.15", "-0.2", "0.3"] {
         for speed in ["200", "300", "400"] {
-            let clip = simulated(dir.path(), "c.csv", &["--weld", height, "--speed", speed, "--config", path_str(&cfg)]);
-            let welds = dir.path().join("w.csv");
-            std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n22.1,both,{height},0.1\n")).unwrap();
-            let long = simulated(dir.path(), "l.csv", &["--welds", path_str(&welds), "--run-length", "25", "--speed", speed]);
+            let (clip, long) = clip_and_record(dir.path(), height, speed);
             let (x, y) = (delta(&clip), delta(&long));
             if (y / x - 1.0).abs() >= 0.02 {
                 off.push(format!("{height} mm at {speed} km/h: clip {x:.4}, record {y:.4}"));

@@ -57,8 +57,8 @@ fn tally<'a>(rows: impl Iterator<Item = (&'a Sample, &'a Prediction)>) -> Tally 
         t.n += 1;
         if s.label == p.label {
             t.right += 1;
-            for (d, e) in s.delta_mm.iter().zip(p.delta_mm).filter(|(d, _)| d.abs() >= 0.1) {
-                t.delta_err2 += ((e - d) / d).powi(2);
+            for e in crate::model::delta_errors2(s, p) {
+                t.delta_err2 += e;
                 t.delta_sides += 1;
             }
         } else if p.label.class == Class::Smooth {

@@ -813,6 +813,12 @@ fn label_scores(truth: &Array1<usize>, predicted: &Array1<usize>) -> Result<(Con
     Ok((cm, accuracy, per_label))
 }
 
+/// The squared relative errors of a prediction's signed δ on each side of the truth with
+/// |δ| ≥ 0.1 mm (a side the prediction calls smooth counts in full): the terms of a set's δ RMS.
+pub(crate) fn delta_errors2<'a>(truth: &'a Sample, p: &'a Prediction) -> impl Iterator<Item = f64> + 'a {
+    truth.delta_mm.iter().zip(p.delta_mm).filter(|(d, _)| d.abs() >= 0.1).map(|(d, e)| ((e - d) / d).powi(2))
+}
+
 /// Scores predictions against truth.
 pub fn score(truth: &[Sample], predicted: &[Prediction]) -> CvReport {
     let truth: Vec<Sample> = truth.iter().map(Sample::as_recorded).collect();
@@ -822,14 +828,10 @@ pub fn score(truth: &[Sample], predicted: &[Prediction]) -> CvReport {
     let mut err2 = Vec::new();
     let mut err2_ok = Vec::new();
     for (s, p) in truth.iter().zip(predicted) {
-        for side in 0..2 {
-            let d = s.delta_mm[side];
-            if d.abs() >= 0.1 {
-                let e = ((p.delta_mm[side] - d) / d).powi(2);
-                err2.push(e);
-                if s.label == p.label {
-                    err2_ok.push(e);
-                }
+        for e in delta_errors2(s, p) {
+            err2.push(e);
+            if s.label == p.label {
+                err2_ok.push(e);
             }
         }
     }

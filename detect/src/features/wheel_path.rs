@@ -247,13 +247,13 @@ mod tests {
         let n = (2.8 / v * fs) as usize;
         let (delta, lambda, start_m) = (0.1e-3, 0.2, 1.7);
         let profile = cosine_weld(fs, v, delta, lambda, start_m / v, n);
+        let centre = ((start_m + 0.5 * lambda) / v * fs) as usize;
+        let half = (PATH_WINDOW_M / v * fs) as usize;
         let mut worst = 0.0f64;
         for seed in 0..20 {
             // Roughness and ringing: 20 m/s² of white background, as a rough record has.
             let mut aba = second_difference(&profile, fs);
             crate::synth::add_noise(&mut aba, 20.0, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
-            let centre = ((start_m + 0.5 * lambda) / v * fs) as usize;
-            let half = (PATH_WINDOW_M / v * fs) as usize;
             let main = |len: usize| {
                 let z = box_path(&aba[..len], fs, Some(300.0));
                 shape(&z, centre - half, centre + half, centre, v / fs, fs / v).main_um
