@@ -11,10 +11,12 @@ use weldcheck_solver::params::{ContactModel, RunParams, SEAT_SPACING_M};
 
 use crate::label::{Class, DefectSide};
 
-/// Version of what a case draws, named in a set's `generator`: bumped whenever a seed's cases
-/// change, so a folder made by earlier draws is not resumed or joined as the same set.
-/// 2: clean records, one channel, clips, 60–450 km/h, 2–52 kHz, wider systems.
-pub const DRAWS_VERSION: u32 = 2;
+/// Version of what a case draws and how it is rolled, named in a set's `generator`: bumped
+/// whenever a seed's records change, so a folder made before is not resumed or joined as the
+/// same set. 2: clean records, one channel, clips, 60–450 km/h, 2–52 kHz, wider systems.
+/// 3: the same cases, each rolled in steady rolling after a run-up, its roughness along the
+/// whole track (`weldcheck generate`'s `pass`).
+pub const DRAWS_VERSION: u32 = 3;
 
 /// The six defect classes in the order case *i* cycles through them (class = i mod 6).
 pub const CLASS_CYCLE: [Class; 6] =
@@ -61,14 +63,9 @@ pub const ISO3095_LIMIT: [(f64, f64); 17] = [
     (0.0125, -7.4), (0.01, -8.0),
 ];
 
-/// Span of the roughness profile around the weld centre, m, and its sample step. It covers the
-/// whole simulated stretch (1.8 m before to 1.0 m after the weld, `weldcheck generate`) with a
-/// margin; the solver reads zero outside a profile, so the profile is tapered to zero at both
-/// ends ([`ROUGHNESS_TAPER_M`]) instead of ending in a step the wheel would hit.
-pub const ROUGHNESS_SPAN_M: (f64, f64) = (-2.0, 1.3);
-/// Length of the raised-cosine taper at each end of the roughness profile, m: the profile is
-/// zero before −1.8 m (where the run starts, in static equilibrium on a flat rail) and after
-/// 1.3 m, and reaches full level over this length.
+/// Length of the raised-cosine taper at the start of a roughness profile, m: the profile is
+/// zero where the wheel starts (in static equilibrium on a flat rail) and reaches full level
+/// over this length.
 pub const ROUGHNESS_TAPER_M: f64 = 0.3;
 pub const ROUGHNESS_STEP_M: f64 = 0.002;
 
@@ -89,9 +86,9 @@ pub struct Case {
     pub fastener_stiffness_n_per_m: f64,
     /// Factor on the reference sprung mass (wheel load), [`LOAD_FACTOR_RANGE`].
     pub load_factor: f64,
-    /// Background roughness per rail: positions (m, from the weld centre) and heights (mm);
+    /// Background roughness per rail, a draw along the track in metres from the weld centre;
     /// None for a clean case (see [`CLEAN_SHARE`]).
-    pub roughness: Option<[(Vec<f64>, Vec<f64>); 2]>,
+    pub roughness: Option<[Roughness; 2]>,
     /// White sensor noise, m/s² rms (0 for a clean case).
     pub noise_rms: f64,
     pub sample_rate_hz: f64,
@@ -253,7 +250,7 @@ pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     let fastener_stiffness_n_per_m = log_uniform(&mut rng, FASTENER_STIFFNESS_RANGE_N_PER_M);
     let load_factor = rng.gen_range(LOAD_FACTOR_RANGE.0..=LOAD_FACTOR_RANGE.1);
     let clean = rng.gen_bool(CLEAN_SHARE);
-    let roughness = (!clean).then(|| [iso3095_profile(&mut rng), iso3095_profile(&mut rng)]);
+    let roughness = (!clean).then(|| [Roughness::draw(&mut rng), Roughness::draw(&mut rng)]);
     let noise_rms = if clean { 0.0 } else { rng.gen_range(0.5..=5.0) };
     let sample_rate_hz = draw_sample_rate_hz(&mut rng);
     let noise_seed = rng.gen_range(0..u64::MAX);
@@ -317,22 +314,36 @@ pub fn draw_sample_rate_hz(rng: &mut ChaCha8Rng) -> f64 {
 /// the detectability study behind the matched filters (data/synthetic/README.md).
 pub const ROUGHNESS_LINES_PER_BAND: usize = 30;
 
-/// A random rail roughness profile whose one-third-octave band levels are those of the ISO
-/// 3095:2013 limit: per band [`ROUGHNESS_LINES_PER_BAND`] random-phase sinusoids of equal
-/// amplitude at wavelengths drawn log-uniformly over the band (centre·2^(−1/6) …
-/// centre·2^(1/6)), together of rms 1 µm·10^(L/20).
-pub fn iso3095_profile(rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
-    let n = ((ROUGHNESS_SPAN_M.1 - ROUGHNESS_SPAN_M.0) / ROUGHNESS_STEP_M).round() as usize + 1;
-    let x: Vec<f64> = (0..n).map(|i| ROUGHNESS_SPAN_M.0 + i as f64 * ROUGHNESS_STEP_M).collect();
-    let mut h = vec![0.0; n];
-    for line in iso3095_lines(rng) {
-        add_sinusoid(&mut h, x[0], ROUGHNESS_STEP_M, line.wavelength_m, line.phase, line.amp_mm);
+/// One rail's background roughness: a random profile whose one-third-octave band levels are
+/// those of the ISO 3095:2013 limit, per band [`ROUGHNESS_LINES_PER_BAND`] random-phase
+/// sinusoids of equal amplitude at wavelengths drawn log-uniformly over the band
+/// (centre·2^(−1/6) … centre·2^(1/6)), together of rms 1 µm·10^(L/20). The draw is of the rail,
+/// not of a sampled stretch: [`Roughness::along`] samples it wherever the wheel rolls.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Roughness {
+    lines: Vec<Line>,
+}
+
+impl Roughness {
+    pub fn draw(rng: &mut ChaCha8Rng) -> Roughness {
+        Roughness { lines: iso3095_lines(rng) }
     }
-    let (a, b) = (-1.8, ROUGHNESS_SPAN_M.1);
-    for (hi, &xi) in h.iter_mut().zip(&x) {
-        *hi *= taper((xi - a).min(b - xi));
+
+    /// Heights, mm, at every [`ROUGHNESS_STEP_M`] from `start_m` (m in the draw's own
+    /// positions: where the wheel starts) to at least `length_m` on, zero at `start_m` (the
+    /// static start is on flat rail) and at full level from [`ROUGHNESS_TAPER_M`] on. Past the
+    /// taper, a profile started earlier holds the same heights at the same positions.
+    pub fn along(&self, start_m: f64, length_m: f64) -> Vec<f64> {
+        let n = (length_m / ROUGHNESS_STEP_M).ceil() as usize + 1;
+        let mut h = vec![0.0; n];
+        for lines in self.lines.chunks(LINES_AT_ONCE) {
+            add_sinusoids(&mut h, start_m, ROUGHNESS_STEP_M, lines);
+        }
+        for (i, hi) in h.iter_mut().enumerate() {
+            *hi *= taper(i as f64 * ROUGHNESS_STEP_M);
+        }
+        h
     }
-    (x, h)
 }
 
 /// One sinusoid of a roughness draw.
@@ -343,7 +354,7 @@ struct Line {
     amp_mm: f64,
 }
 
-/// The sinusoids of one ISO 3095 roughness draw (see [`iso3095_profile`]), band by band.
+/// The sinusoids of one ISO 3095 roughness draw (see [`Roughness`]), band by band.
 fn iso3095_lines(rng: &mut ChaCha8Rng) -> Vec<Line> {
     let mut lines = Vec::with_capacity(ISO3095_LIMIT.len() * ROUGHNESS_LINES_PER_BAND);
     for &(centre, level_db) in &ISO3095_LIMIT {
@@ -371,42 +382,20 @@ fn taper(d: f64) -> f64 {
     }
 }
 
-/// A whole run's roughness: one draw of the same spectrum as [`iso3095_profile`], heights in
-/// mm at every [`ROUGHNESS_STEP_M`] from `start_m` (where the wheel starts: the start of its
-/// run-up, m along the track) to at least `length_m` on, zero at `start_m` (the static start
-/// is on flat rail) and at full level from [`ROUGHNESS_TAPER_M`] on. The draw is of the track,
-/// not of the profile: past the taper, a profile started earlier holds the same heights at
-/// the same positions.
+/// A whole run's roughness: one [`Roughness`] draw sampled from `start_m` (where the wheel
+/// starts: the start of its run-up, m along the track) for `length_m` ([`Roughness::along`]).
 pub fn iso3095_run_profile(rng: &mut ChaCha8Rng, start_m: f64, length_m: f64) -> Vec<f64> {
-    let n = (length_m / ROUGHNESS_STEP_M).ceil() as usize + 1;
-    let mut h = vec![0.0; n];
-    for lines in iso3095_lines(rng).chunks(LINES_AT_ONCE) {
-        add_sinusoids(&mut h, start_m, ROUGHNESS_STEP_M, lines);
-    }
-    for (i, hi) in h.iter_mut().enumerate() {
-        *hi *= taper(i as f64 * ROUGHNESS_STEP_M);
-    }
-    h
-}
-
-/// Adds amp·sin(2πx/wavelength + phase) to `h`, sampled at x = x0 + i·step (m), by rotating
-/// a phasor one step at a time: no sine per sample, and exact to rounding over the profile's
-/// 1651 steps (a rounding error of order 10⁻¹⁶ a step: still 10⁻¹⁰ of the amplitude after a
-/// run's 10⁶).
-fn add_sinusoid(h: &mut [f64], x0_m: f64, step_m: f64, wavelength_m: f64, phase: f64, amp: f64) {
-    let (step_sin, step_cos) = (std::f64::consts::TAU * step_m / wavelength_m).sin_cos();
-    let (mut s, mut c) = (std::f64::consts::TAU * x0_m / wavelength_m + phase).sin_cos();
-    for hi in h.iter_mut() {
-        *hi += amp * s;
-        (s, c) = (s * step_cos + c * step_sin, c * step_cos - s * step_sin);
-    }
+    Roughness::draw(rng).along(start_m, length_m)
 }
 
 /// Sinusoids a run's profile rotates together: their phasor recurrences are independent, so
 /// the processor overlaps them instead of waiting on one (a long run's profile has 10⁶ steps).
 const LINES_AT_ONCE: usize = 8;
 
-/// [`add_sinusoid`] for up to [`LINES_AT_ONCE`] lines at once, from x = `x0_m`.
+/// Adds amp·sin(2πx/wavelength + phase) of up to [`LINES_AT_ONCE`] lines to `h`, sampled at
+/// x = x0 + i·step (m), by rotating a phasor per line one step at a time: no sine per sample,
+/// and exact to rounding (an error of order 10⁻¹⁶ a step: still 10⁻¹⁰ of the amplitude after
+/// a run's 10⁶).
 fn add_sinusoids(h: &mut [f64], x0_m: f64, step_m: f64, lines: &[Line]) {
     let k = lines.len().min(LINES_AT_ONCE);
     let (mut s, mut c, mut ss, mut sc, mut a) = ([0.0; LINES_AT_ONCE], [0.0; LINES_AT_ONCE], [0.0; LINES_AT_ONCE], [1.0; LINES_AT_ONCE], [0.0; LINES_AT_ONCE]);
@@ -529,14 +518,20 @@ mod tests {
         }
     }
 
+    /// A draw over a training record's stretch, 1.8 m before the weld to 1.3 m after:
+    /// positions (m from the weld) and heights (mm).
+    fn clip_profile(rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        let h = Roughness::draw(rng).along(-1.8, 3.1);
+        ((0..h.len()).map(|i| -1.8 + i as f64 * ROUGHNESS_STEP_M).collect(), h)
+    }
+
     #[test]
     fn roughness_has_the_iso_rms() {
         let mut rng = case_rng(3, 0);
-        let (x, h) = iso3095_profile(&mut rng);
-        assert_eq!(x.len(), 1651);
+        let (x, h) = clip_profile(&mut rng);
+        assert_eq!(x.len(), 1551);
         assert_eq!(h[0], 0.0);
-        assert_eq!(*h.last().unwrap(), 0.0);
-        // Full level away from the tapers.
+        // Full level past the taper.
         let mid: Vec<f64> = x.iter().zip(&h).filter(|(x, _)| (-1.4..=0.9).contains(*x)).map(|(_, h)| *h).collect();
         let rms = (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt();
         let expect = ISO3095_LIMIT.iter().map(|(_, l)| (1e-3 * 10f64.powf(l / 20.0)).powi(2)).sum::<f64>().sqrt();
@@ -552,7 +547,7 @@ mod tests {
         let probes: Vec<f64> = (0..25).map(|i| lo + (hi - lo) * (0.1 + 0.8 * i as f64 / 24.0)).collect();
         let mut power = vec![0.0; probes.len()];
         for i in 0..40 {
-            let (x, h) = iso3095_profile(&mut case_rng(11, i));
+            let (x, h) = clip_profile(&mut case_rng(11, i));
             for (p, &k) in power.iter_mut().zip(&probes) {
                 let (mut re, mut im) = (0.0, 0.0);
                 for (&xi, &hi) in x.iter().zip(&h).filter(|(x, _)| (-1.4..=0.9).contains(*x)) {
@@ -602,17 +597,6 @@ mod tests {
             let x = i as f64 * ROUGHNESS_STEP_M;
             let want: f64 = lines.iter().map(|l| l.amp_mm * (std::f64::consts::TAU * x / l.wavelength_m + l.phase).sin()).sum();
             assert!((v - want).abs() < 1e-12, "{i}");
-        }
-    }
-
-    #[test]
-    fn phasor_rotation_is_the_sine() {
-        let (x0, step, wl, phase, amp) = (-2.0, ROUGHNESS_STEP_M, 0.0137, 1.3, 2.5e-3);
-        let mut h = vec![0.0; 1651];
-        add_sinusoid(&mut h, x0, step, wl, phase, amp);
-        for (i, v) in h.iter().enumerate() {
-            let x = x0 + i as f64 * step;
-            assert!((v - amp * (std::f64::consts::TAU * x / wl + phase).sin()).abs() < 1e-12 * amp, "{i}");
         }
     }
 

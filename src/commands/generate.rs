@@ -19,6 +19,7 @@
 //! remakes its records as before, byte for byte.
 
 mod folder;
+mod pass;
 mod runs;
 
 pub use folder::SetError;
@@ -33,8 +34,8 @@ use weldcheck_detect::synth::{self, Case, Channels, SystemFactors};
 use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string, write_atomic, write_record};
 use weldcheck_set::parquet::{ROW_GROUP_RECORDS, ShardWriter};
 use weldcheck_set::{Labels, SetInfo, ShardInfo};
-use weldcheck_solver::params::{ContactModel, Profile, SEAT_SPACING_M};
-use weldcheck_solver::{RunParams, simulate};
+use weldcheck_solver::params::{ContactModel, SEAT_SPACING_M};
+use weldcheck_solver::RunParams;
 
 use crate::error::CliError;
 use crate::progress::Progress;
@@ -133,10 +134,8 @@ pub fn run_params(case: &Case, fast: bool, base: &RunParams) -> RunParams {
         rail.measured = None;
         rail.weld_mm = case.delta_mm[k];
         rail.wavelength_m = case.lambda_m[k];
-        rail.roughness = case.roughness.as_ref().map(|r| {
-            let (x, h) = &r[k];
-            Profile { position_m: x.clone(), height_mm: h.clone() }
-        });
+        // The case's roughness is rolled along the whole run ([`pass::roll`]).
+        rail.roughness = None;
     }
     // Drawn over the reference's 0.65 m bay; a base file's other seat spacing scales it, so the
     // weld still ranges over its whole bay (×1 exactly for the reference).
@@ -177,14 +176,14 @@ fn apply_system(f: &SystemFactors, p: &mut RunParams) {
 /// The record as the case's sensor gives it: the solver's record with noise on its ABA, cut
 /// to the case's clip and to its channels. Times stay the run's (so `weld_time_s` still
 /// holds); a clip is moved inside the run where it would reach past an end.
-fn sensor_record(case: &Case, sim: &weldcheck_solver::Simulation) -> Record {
-    let mut rec = sim.to_record();
+fn sensor_record(case: &Case, pass: pass::Pass) -> Record {
+    let mut rec = pass.record;
     let mut rng = synth::case_rng(case.noise_seed, 0);
     for aba in [rec.aba_left.as_mut(), rec.aba_right.as_mut()].into_iter().flatten() {
         synth::add_noise(aba, case.noise_rms, &mut rng);
     }
     if let Some(clip) = case.clip {
-        let (lo, hi) = clip_samples(&rec.time_s, clip.span_s(sim.weld_time_s));
+        let (lo, hi) = clip_samples(&rec.time_s, clip.span_s(pass.weld_time_s));
         cut(&mut rec, lo, hi);
     }
     match case.channels {
@@ -230,8 +229,9 @@ pub fn make_record(seed: u64, index: u64, fast: bool, vary_system: bool, base: &
     let params = run_params(&case, fast, base)
         .validate()
         .map_err(|e| CliError::Generated { index, source: e.into() })?;
-    let sim = simulate(&params).map_err(|e| CliError::Generated { index, source: e.into() })?;
-    let mut rec = sensor_record(&case, &sim);
+    let pass = pass::roll(&case, &params).map_err(|e| CliError::Generated { index, source: e.into() })?;
+    let max_force_kn = pass.max_force_kn;
+    let mut rec = sensor_record(&case, pass);
     let labels = Labels {
         name: Labels::name_of(index),
         index,
@@ -240,7 +240,7 @@ pub fn make_record(seed: u64, index: u64, fast: bool, vary_system: bool, base: &
         delta_mm: case.delta_mm,
         lambda_m: case.lambda_m,
         speed_kmh: case.speed_kmh,
-        max_force_kn: [sim.summary.left.max_force_kn, sim.summary.right.max_force_kn],
+        max_force_kn,
         noise_rms_mps2: case.noise_rms,
         load_factor: case.load_factor,
         sample_rate_hz: case.sample_rate_hz,

@@ -15,7 +15,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use rand::Rng;
-use weldcheck_detect::label::Class;
 use weldcheck_detect::synth::{self, Case};
 use weldcheck_record::write_atomic;
 use weldcheck_solver::params::RailProfile;
@@ -50,19 +49,9 @@ struct Event {
 }
 
 impl Event {
-    /// The welds of this site, a row per rail with a weld (a smooth site is one row of height
-    /// 0 on both rails: a weld there that shows nothing).
+    /// The welds of this site, a row per rail with a weld.
     fn welds(&self) -> Vec<Weld> {
-        let c = &self.case;
-        if c.class == Class::Smooth {
-            return vec![Weld { position_m: self.position_m, rail: WeldRail::Both, height_mm: 0.0, wavelength_m: c.lambda_m[0] }];
-        }
-        [WeldRail::Left, WeldRail::Right]
-            .into_iter()
-            .enumerate()
-            .filter(|(side, _)| c.delta_mm[*side] != 0.0)
-            .map(|(side, rail)| Weld { position_m: self.position_m, rail, height_mm: c.delta_mm[side], wavelength_m: c.lambda_m[side] })
-            .collect()
+        super::pass::site_welds(&self.case, self.position_m)
     }
 }
 
