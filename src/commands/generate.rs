@@ -173,9 +173,9 @@ fn apply_system(f: &SystemFactors, p: &mut RunParams) {
     }
 }
 
-/// The record as the case's sensor gives it: the solver's record with noise on its ABA, cut
-/// to the case's clip and to its channels. Times stay the run's (so `weld_time_s` still
-/// holds); a clip is moved inside the run where it would reach past an end.
+/// The record as the case's sensor gives it: the pass's record with noise on its ABA, cut to
+/// the case's clip and to its channels. Times stay the pass's (so `weld_time_s` still holds);
+/// a clip is moved inside the pass where it would reach past an end.
 fn sensor_record(case: &Case, pass: pass::Pass) -> Record {
     let mut rec = pass.record;
     let mut rng = synth::case_rng(case.noise_seed, 0);
