@@ -162,23 +162,24 @@ fn three_welds_in_a_nine_metre_run_are_three_events() {
     }
 }
 
-/// One weld of `height_mm` (λ 0.1 m, both rails) at `speed_kmh` simulated twice: as a clip of
-/// the training records' geometry, 1.8 m before the weld and 1.0 m after (what each event's
-/// window of a long record is cut to), and in a 25 m record with 22 m before the weld.
+/// One weld of `height_mm` (λ 0.1 m, both rails) at `speed_kmh` rolled twice in steady rolling
+/// (each after its run-up, as a recording train passes it): as a clip of the training records'
+/// geometry, a 2.95 m run with the weld 1.95 m in (1.0 m after it is what each event's window
+/// of a long record is cut to), and in a 25 m record with 22.1 m before the weld. Both welds
+/// lie over a sleeper.
 fn clip_and_record(dir: &Path, height_mm: &str, speed_kmh: &str) -> (PathBuf, PathBuf) {
-    let cfg = dir.join("clip.toml");
-    std::fs::write(&cfg, "end_after_weld_m = 1.0\n").unwrap();
-    let clip = simulated(dir, "clip.csv", &["--weld", height_mm, "--speed", speed_kmh, "--config", path_str(&cfg)]);
-    let welds = dir.join("welds.csv");
-    // 22.1 m = 34 sleeper bays of 0.65 m: over a sleeper, as the clip's weld is.
-    std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n22.1,both,{height_mm},0.1\n")).unwrap();
-    let long = simulated(dir, "long.csv", &["--welds", path_str(&welds), "--run-length", "25", "--speed", speed_kmh]);
-    (clip, long)
+    let run = |name: &str, at_m: f64, length_m: &str| {
+        let welds = dir.join(format!("{name}_welds.csv"));
+        std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n{at_m},both,{height_mm},0.1\n")).unwrap();
+        simulated(dir, &format!("{name}.csv"), &["--welds", path_str(&welds), "--run-length", length_m, "--speed", speed_kmh])
+    };
+    // 1.95 m = 3 and 22.1 m = 34 sleeper bays of 0.65 m.
+    (run("clip", 1.95, "2.95"), run("long", 22.1, "25"))
 }
 
 /// One weld, in a clip and in a 25 m record: one event each, at the weld, of one class, δ of
-/// its sign. That δ agrees within 2 % for only some of the sweep's welds below (this one not
-/// with the shipped model), so the 2 % is checked there, open.
+/// its sign. That δ agrees within 2 % for only some of the sweep's welds below, so the 2 % is
+/// checked there, open.
 #[test]
 fn a_weld_in_a_clip_and_in_a_25_m_record_is_one_event_of_one_class() {
     let dir = scratch();
@@ -198,11 +199,12 @@ fn a_weld_in_a_clip_and_in_a_25_m_record_is_one_event_of_one_class() {
     assert_eq!(a["class"], b["class"]);
 }
 
-/// δ the same within 2 % over three welds at three speeds. Open: with the 72000-record model
-/// two of the nine are within 2 %, the others −4.0…+19.7 % off (data/synthetic/README.md has
-/// the sweep, and how far δ moves within one clip when its last samples are dropped).
+/// δ the same within 2 % over three welds at three speeds. Open: with the shipped model four of
+/// the nine are within 2 %, the others −6.8…+3.9 % off (a model trained on steady records,
+/// not shipped: six, the others within 3.6 %); the single pass from rest the clip was before
+/// read −4.0…+19.7 % off (data/synthetic/README.md).
 #[test]
-#[ignore = "open: δ differs by 2.3–19.7 % between a 2.8 m clip and a 25 m record for 7 of 9 welds at 200–400 km/h (issue 15)"]
+#[ignore = "open: δ differs by 2.0–6.8 % between a 2.95 m clip and a 25 m record for 5 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
     let dir = scratch();
     let delta = |f: &PathBuf| num(&events(&weldcheck(&["detect", path_str(f), "--json"]).expect_answered().stdout)[0], "left_delta_mm");
