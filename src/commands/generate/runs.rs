@@ -48,13 +48,6 @@ struct Event {
     case: Case,
 }
 
-impl Event {
-    /// The welds of this site, a row per rail with a weld.
-    fn welds(&self) -> Vec<Weld> {
-        super::pass::site_welds(&self.case, self.position_m)
-    }
-}
-
 /// The weld sites of run `r`.
 fn events(seed: u64, r: u64, length_m: f64) -> Vec<Event> {
     let mut rng = synth::case_rng(seed, stream(r, 0) | (1 << 62));
@@ -84,7 +77,7 @@ fn make_run(seed: u64, r: u64, length_m: f64, dir: &Path, fast: bool, vary_syste
     let mut welds = Vec::new();
     let mut extra = Vec::new();
     for (k, e) in events.iter().enumerate() {
-        for w in e.welds() {
+        for w in super::pass::site_welds(&e.case, e.position_m) {
             welds.push(w);
             extra.push((e.case.class, k + 1));
         }
