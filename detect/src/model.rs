@@ -367,6 +367,16 @@ pub fn mirror(values: &[f64]) -> Vec<f64> {
     mirror_map().iter().map(|&(j, sign)| sign * values[j]).collect()
 }
 
+/// The index of the smooth label in [`Label::all`].
+pub fn smooth_index() -> usize {
+    Label { class: Class::Smooth, side: DefectSide::None }.index().unwrap_or(0)
+}
+
+/// The most probable label among those `allowed` (the first of equals).
+fn most_probable(p: &[f64], allowed: impl Fn(usize) -> bool) -> usize {
+    (0..p.len()).filter(|&k| allowed(k)).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0)
+}
+
 fn impute<'a>(values: impl IntoIterator<Item = &'a f64>, fill: &[f64]) -> Vec<f64> {
     values.into_iter().zip(fill).map(|(v, f)| if v.is_finite() { *v } else { *f }).collect()
 }
@@ -525,6 +535,27 @@ impl Model {
 
     /// Predicts class, side, probabilities, δ and λ from a feature vector (NaN = missing).
     pub fn predict(&self, values: &[f64]) -> Prediction {
+        let (x, p) = self.probabilities(values);
+        let mut best = most_probable(&p, |_| true);
+        if self.smooth_threshold.is_some_and(|t| p[smooth_index()] >= t) {
+            best = smooth_index();
+        }
+        self.complete(&x, p, Label::all()[best])
+    }
+
+    /// As [`Model::predict`], but the most probable defect label whatever smooth's
+    /// probability: what the record would be if it holds a weld (a scanned candidate the
+    /// model holds more likely a weld than not, `verdict::judge_window`).
+    pub fn predict_weld(&self, values: &[f64]) -> Prediction {
+        let (x, p) = self.probabilities(values);
+        let best = most_probable(&p, |k| k != smooth_index());
+        self.complete(&x, p, Label::all()[best])
+    }
+
+    /// The imputed features and each label's probability: the record and its mirror image
+    /// averaged, and on a one-channel record each label's probability moved to the label the
+    /// record can show.
+    fn probabilities(&self, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let x = impute(values, &self.impute);
         let m = mirror(&x);
         let all = Label::all();
@@ -534,7 +565,6 @@ impl Model {
             p[all[k].mirrored().index().unwrap_or(k)] += q;
         }
         p.iter_mut().for_each(|v| *v *= 0.5);
-        // One channel: each label's probability goes to the label the record can show.
         let recorded = recorded_rails(values);
         if recorded[0] != recorded[1] {
             let mut q = vec![0.0; p.len()];
@@ -543,18 +573,19 @@ impl Model {
             }
             p = q;
         }
-        let mut best = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
-        let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index().unwrap_or(0);
-        if self.smooth_threshold.is_some_and(|t| p[smooth] >= t) {
-            best = smooth;
-        }
-        let label = all[best];
+        (x, p)
+    }
+
+    /// The prediction of `label` for imputed features `x` with probabilities `p`: each
+    /// defective rail's δ and λ.
+    fn complete(&self, x: &[f64], p: Vec<f64>, label: Label) -> Prediction {
+        let m = mirror(x);
         let signs = label.signs();
         let mut delta_mm = [0.0; 2];
         let mut lambda_m = [f64::NAN; 2];
         for side in 0..2 {
             if signs[side] != 0.0 {
-                let view = if side == 0 { &x } else { &m };
+                let view = if side == 0 { x } else { &m };
                 let r = regression_inputs(view, signs[side], signs[1 - side]);
                 delta_mm[side] = signs[side] * self.delta.value(&r).exp().clamp(DELTA_RANGE_MM.0, DELTA_RANGE_MM.1);
                 lambda_m[side] = self.lambda.value(&r).exp().clamp(LAMBDA_RANGE_M.0, LAMBDA_RANGE_M.1);
@@ -842,7 +873,7 @@ pub fn score(truth: &[Sample], predicted: &[Prediction]) -> CvReport {
         _ => (None, 0.0, Vec::new()),
     };
     let recalls: Vec<f64> = per_label.iter().filter(|l| l.records > 0).map(|l| l.recall).collect();
-    let smooth = Label { class: Class::Smooth, side: DefectSide::None }.index().unwrap_or(0);
+    let smooth = smooth_index();
     let smooth_recall = per_label.iter().find(|l| l.label == smooth && l.records > 0).map_or(1.0, |l| l.recall);
     CvReport {
         labels: all.iter().map(|l| l.name()).collect(),

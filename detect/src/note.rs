@@ -35,6 +35,10 @@ pub enum NoteCode {
     /// The model gives a rail's sign less than `verdict::SIGN_CONFIDENCE` of its probability:
     /// not assessable.
     SignUncertain,
+    /// A scanned event the model calls smooth by its smooth threshold yet holds more likely a
+    /// weld than not (`verdict::WELD_ODDS`): reported as its most probable weld, not
+    /// assessable.
+    WeakEvidence,
     /// Fewer ABA channels than the detector was trained on (or the calibration covers): not
     /// assessable; the missing rail gets no δ.
     ChannelsFewer,

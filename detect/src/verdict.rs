@@ -11,7 +11,7 @@ use weldcheck_record::Record;
 
 use crate::error::DetectError;
 use crate::impact::{Impact, ImpactOptions};
-use crate::label::Label;
+use crate::label::{Class, Label};
 use crate::model::{Model, Prediction};
 use crate::note::{Note, NoteCode};
 
@@ -233,11 +233,29 @@ pub fn judge_window(window: &Record, model: &Model, onset_s: f64) -> Result<Verd
     judge_cut(window, model, Some(onset_s))
 }
 
+/// The smooth probability below which a scanned event is reported as a weld, though the
+/// model's smooth threshold calls it smooth: even odds, where a weld becomes the likelier
+/// answer. The threshold is set for a record cut at a weld site, so that at most 0.5 % of
+/// smooth sites are called defective; a scanned event has already stood out of its record's
+/// quiet stretches, and a track engineer would rather see the doubtful ones, marked
+/// `weak-evidence` and not assessable, than lose them.
+pub const WELD_ODDS: f64 = 0.5;
+
 /// The one chain, with the scan's onset for a window.
 fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
     let f = crate::features::extract_with(record, &ImpactOptions::default(), model.matched_filters.as_ref())?;
-    let p = model.predict(&f.values);
-    let (reasons, factor) = TrainedDomain::of(model).check(record);
+    let mut p = model.predict(&f.values);
+    let (mut reasons, factor) = TrainedDomain::of(model).check(record);
+    let p_smooth = p.probabilities[crate::model::smooth_index()];
+    if onset_s.is_some() && p.label.class == Class::Smooth && p_smooth < WELD_ODDS {
+        p = model.predict_weld(&f.values);
+        reasons.push(Note::new(
+            NoteCode::WeakEvidence,
+            format!(
+                "the model calls the event smooth at a probability of only {p_smooth:.2}, below even odds ({WELD_ODDS}): more likely a weld than the track's roughness, so reported as its likeliest weld, whose class and δ are uncertain"
+            ),
+        ));
+    }
     let mut notes = f.notes.clone();
     if !f.impact_found {
         let why = format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor)", f.impact.score);
@@ -260,7 +278,6 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
     }
     let signs = p.label.signs();
     let present = [record.aba_left.is_some(), record.aba_right.is_some()];
-    let mut reasons = reasons;
     reasons.extend(sign_uncertain(&p, present));
     let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
     let mut codes: Vec<NoteCode> = reasons.iter().map(|n| n.code).collect();

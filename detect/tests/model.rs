@@ -274,3 +274,37 @@ fn cross_validation_is_deterministic_and_judges_each_record_once() {
     let other = out_of_fold(&s, 4, &TrainOptions { seed: 2, ..opts }, None).unwrap();
     assert_ne!(ids(&other), ids(&a));
 }
+
+/// A scanned event the smooth threshold calls smooth but the model holds more likely a weld
+/// than not is reported as its likeliest weld, `weak-evidence` and not assessable; a record
+/// judged whole keeps the threshold's answer, and an event the model holds likelier smooth
+/// stays smooth.
+#[test]
+fn a_scanned_event_likelier_a_weld_than_not_is_a_weak_weld() {
+    use weldcheck_detect::{Judgement, NoteCode, judge, judge_window};
+    let text = include_str!("../../data/synthetic/classifier.json");
+    let model = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
+    let mut p = weldcheck_solver::RunParams::default();
+    p.speed_kmh = 250.0;
+    p.left.weld_mm = 0.2;
+    let weld = weldcheck_solver::simulate(&p.clone().validate().unwrap()).unwrap().to_record();
+    let onset_s = judge(&weld, &model).unwrap().impact_time_s;
+    let plain = judge_window(&weld, &model, onset_s).unwrap();
+    assert_eq!((plain.class.as_str(), plain.side.as_str()), ("one-sided-convex", "left"));
+    assert!(!plain.reasons.contains(&NoteCode::WeakEvidence));
+    // A threshold of 0 calls every record smooth.
+    let mut strict = model.clone();
+    strict.smooth_threshold = Some(0.0);
+    assert_eq!(judge(&weld, &strict).unwrap().class, "smooth");
+    let weak = judge_window(&weld, &strict, onset_s).unwrap();
+    assert_eq!((weak.class.as_str(), weak.side.as_str()), ("one-sided-convex", "left"));
+    assert_eq!(weak.status, Judgement::NotAssessable);
+    assert!(weak.reasons.contains(&NoteCode::WeakEvidence), "{:?}", weak.reasons);
+    assert_eq!(weak.left_delta_mm, plain.left_delta_mm);
+    assert_eq!(weak.confidence, plain.confidence);
+    // A weld-free pass: the model holds it likelier smooth, so it stays smooth.
+    p.left.weld_mm = 0.0;
+    let smooth = weldcheck_solver::simulate(&p.validate().unwrap()).unwrap().to_record();
+    let v = judge_window(&smooth, &strict, onset_s).unwrap();
+    assert_eq!(v.class, "smooth", "{:?}", v.notes);
+}

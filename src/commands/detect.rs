@@ -33,7 +33,8 @@ pub struct Args {
     /// of any length: every weld event along it, on either rail, is found and judged (a record
     /// above 64 MiB is read as a stream, without a size cap). Exit status, over every event:
     /// 0 when every event is judged; 3 when any is `not-assessable` (outside the trained speeds
-    /// or sample rates, speed unknown, one ABA channel); 2 when any record (or a folder's entry
+    /// or sample rates, speed unknown, one ABA channel, a sign the model is unsure of, a
+    /// scanned event only likelier a weld than not); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard) cannot be read: each is one error
     /// line on stderr, and the other records are still judged.
     path: PathBuf,
