@@ -152,6 +152,7 @@ fn run_map(left: RailEnvelope, right: RailEnvelope) -> RunMap {
                 status: if k % 20 < 3 { statuses[k % 20] } else { Some(Status::Ok) },
                 severity: Some(60.0 + (k % 37) as f64 * 4.0),
                 label: "+0.30 mm convex L, 180 kN".into(),
+                why: String::new(),
             }
         })
         .collect();

@@ -142,6 +142,7 @@ fn events_of(welds: &[WeldRow], speed_ms: f64, t0: f64) -> Vec<RunEvent> {
                 }),
                 severity: Some(force),
                 label: format!("{heights} {}, {force:.0} kN", first.class),
+                why: String::new(),
             }
         })
         .collect()

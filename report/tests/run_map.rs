@@ -119,6 +119,7 @@ fn event(position_m: f64, speed_kmh: f64, status: Option<Status>, force_kn: f64)
         status,
         severity: Some(force_kn),
         label: format!("+0.30 mm convex L, {force_kn:.0} kN"),
+        why: String::new(),
     }
 }
 

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use weldcheck_assess::assessment::{Status, WheelLoadSource};
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, assess_window, shipped_calibration};
-use weldcheck_detect::Model;
+use weldcheck_detect::{Model, NoteCode};
 use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 
 use crate::commands::Records;
@@ -235,6 +235,8 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
     let r = &a.assessment;
     let v = &r.detection;
     let force = r.sides().map(|(_, s)| s.max_force_kn).filter(|f| f.is_finite()).reduce(f64::max);
+    // The detector's reasons say why it could not judge; `detector-not-assessable` only that.
+    let reasons: Vec<NoteCode> = v.reasons.iter().chain(r.reasons.iter().filter(|c| **c != NoteCode::DetectorNotAssessable)).copied().collect();
     crate::commands::run_map::MapEvent {
         time_s: a.time_s,
         position_m: a.position_m,
@@ -242,6 +244,7 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
         status: Some(r.status),
         severity: force,
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, force),
+        why: crate::commands::run_map::MapEvent::why(&reasons),
     }
 }
 

@@ -161,6 +161,7 @@ fn map_event(d: &Detected) -> crate::commands::run_map::MapEvent {
         status: (v.status == Judgement::NotAssessable).then_some(weldcheck_assess::assessment::Status::NotAssessable),
         severity,
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, None),
+        why: crate::commands::run_map::MapEvent::why(&v.reasons),
     }
 }
 

@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use weldcheck_assess::assessment::Status;
+use weldcheck_detect::NoteCode;
 use weldcheck_detect::scan::TracePoint;
 use weldcheck_record::Record;
 use weldcheck_report::run_map::{DEFAULT_ENVELOPE_BINS, DETAIL_PANELS, EnvelopeBuilder};
@@ -28,6 +29,8 @@ pub struct MapEvent {
     /// Max force (kN) for `assess`, the larger |δ| (mm) for `detect`.
     pub severity: Option<f64>,
     pub label: String,
+    /// [`MapEvent::why`] of its reasons.
+    pub why: String,
 }
 
 impl MapEvent {
@@ -36,6 +39,18 @@ impl MapEvent {
         let mm = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:+.2}"));
         let force = force_kn.map_or(String::new(), |f| format!(", {f:.0} kN"));
         format!("{} L / {} R mm {class}{force}", mm(left_mm), mm(right_mm))
+    }
+
+    /// Why a not-assessable event is so, as its detail panel says it: its reason codes, each
+    /// once, in order ("weak-evidence, sign-uncertain"); empty for none.
+    pub fn why(reasons: &[NoteCode]) -> String {
+        let mut codes: Vec<String> = Vec::new();
+        for c in reasons.iter().map(ToString::to_string) {
+            if !codes.contains(&c) {
+                codes.push(c);
+            }
+        }
+        codes.join(", ")
     }
 }
 
@@ -66,6 +81,7 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
             status: e.status,
             severity: e.severity,
             label: e.label,
+            why: e.why,
         })
         .collect();
     let details = match record {
@@ -168,5 +184,12 @@ mod tests {
         assert_eq!(env.min_ms2, [-2.0, -9.0, -3.0]);
         assert!(trace_envelope(&trace, 1).is_none(), "no right channel");
         assert!((speed_of(None, &trace) - 180.0).abs() < 1e-9, "1 m in 20 ms");
+    }
+
+    #[test]
+    fn why_names_each_reason_once_in_order() {
+        use NoteCode::{SignUncertain, WeakEvidence};
+        assert_eq!(MapEvent::why(&[]), "");
+        assert_eq!(MapEvent::why(&[WeakEvidence, SignUncertain, SignUncertain]), "weak-evidence, sign-uncertain");
     }
 }

@@ -15,7 +15,7 @@ use crate::caption::draw_caption;
 use crate::decimate::min_max_envelope;
 use crate::layout::Rect;
 use crate::style::{
-    AXIS_DESC_PX, Area, CHART_MARGIN, DrawResult, GRID_BOLD, MUTED, PANEL_TITLE_PX,
+    AXIS_DESC_PX, Area, STATUS_NOT_ASSESSABLE, CHART_MARGIN, DrawResult, GRID_BOLD, MUTED, PANEL_TITLE_PX,
     TICK_PX, X_LABEL_AREA, Y_LABEL_AREA, anchored, bold, bold_width, draw_note, fit, padded,
     side_colour, side_colour_ref, status_colour, status_name, sub_area, text, text_width, tick,
 };
@@ -60,10 +60,10 @@ pub(super) fn caption_lines(map: &RunMap) -> Vec<String> {
             position_text(e.position_m, km),
             e.rail.name(),
             status_name(e.status),
-            if e.label.is_empty() {
+            if e.full_label().is_empty() {
                 String::new()
             } else {
-                format!(": {}", e.label)
+                format!(": {}", e.full_label())
             }
         ));
     }
@@ -680,5 +680,19 @@ fn draw_detail(
         .border_style(GRID_BOLD)
         .label_font(text(TICK_PX))
         .draw()?;
+    // Why it is not assessable, in its status colour at the plot's top left (the header has
+    // no room for it beside the label).
+    if !e.why.is_empty() {
+        let (px, py) = chart.plotting_area().get_base_pixel();
+        let room = (rect.right() as i32 - px - 200).max(0) as u32;
+        let why = fit(&format!("not assessable: {}", e.why), TICK_PX, room);
+        let w = bold_width(&why, TICK_PX) as i32;
+        root.draw(&Rectangle::new([(px + 3, py + 3), (px + w + 13, py + 25)], WHITE.mix(0.85).filled()))?;
+        root.draw(&Text::new(
+            why,
+            (px + 8, py + 14),
+            anchored(bold(TICK_PX).color(&STATUS_NOT_ASSESSABLE), HPos::Left, VPos::Center),
+        ))?;
+    }
     Ok(())
 }

@@ -92,6 +92,20 @@ pub struct RunEvent {
     pub severity: Option<f64>,
     /// What the map and the detail panel say of it ("+0.31 mm convex L, 182 kN").
     pub label: String,
+    /// Why it is not assessable ("weak-evidence, sign-uncertain"), which its detail panel and
+    /// the caption's worst event add to the label; empty for none.
+    pub why: String,
+}
+
+impl RunEvent {
+    /// The label with why it is not assessable, for the detail panel and the caption.
+    pub fn full_label(&self) -> String {
+        match (self.label.is_empty(), self.why.is_empty()) {
+            (_, true) => self.label.clone(),
+            (true, false) => format!("({})", self.why),
+            (false, false) => format!("{} ({})", self.label, self.why),
+        }
+    }
 }
 
 /// The ABA around one event, for its detail panel.
@@ -432,7 +446,20 @@ mod tests {
             status,
             severity,
             label: String::new(),
+            why: String::new(),
         }
+    }
+
+    #[test]
+    fn the_full_label_adds_why_an_event_is_not_assessable() {
+        let mut e = event(10.0, Some(Status::NotAssessable), None);
+        assert_eq!(e.full_label(), "");
+        e.why = "weak-evidence".into();
+        assert_eq!(e.full_label(), "(weak-evidence)");
+        e.label = "+0.00 L / -0.20 R mm one-sided-concave".into();
+        assert_eq!(e.full_label(), "+0.00 L / -0.20 R mm one-sided-concave (weak-evidence)");
+        e.why.clear();
+        assert_eq!(e.full_label(), e.label);
     }
 
     #[test]
