@@ -26,9 +26,11 @@
 //! over the filter's response to 1 mm, is a height in mm.
 //!
 //! One job a file: [`trace`] puts a record on the track grid, [`fit`] makes the filters from a
-//! training set, [`bank`] holds and checks them, [`scan`] reads a record with them.
+//! training set, [`bank`] holds and checks them, [`scan`] reads a record with them, [`fft`]
+//! gives their detection statistic along a long record.
 
 mod bank;
+mod fft;
 mod fit;
 mod scan;
 #[cfg(test)]

@@ -268,6 +268,11 @@ impl FilterBank {
         }
         let (lo, hi) = (b, len - n + b);
         let mut out = vec![f64::NAN; len];
+        let [left, right] = [&trace.sides[0][..], &trace.sides[1][..]];
+        if boxes == Boxes::Two && left.iter().chain(right).all(|v| v.is_finite()) {
+            super::fft::strongest_two_box(left, right, &filters, &mut out[lo..=hi]);
+            return Some(out);
+        }
         for side in (0..2).filter(|&s| channels[s]) {
             for zs in responses(trace, side, &filters, boxes, lo, hi) {
                 for (o, z) in out[lo..=hi].iter_mut().zip(zs) {
