@@ -225,7 +225,9 @@ pub const CUT_FROM_ONSET_M: f64 = 0.3;
 /// in, so the test that a clip's impact must stand 6 times above it often fails on a real weld
 /// and the features are cut at the window's loudest moment, as they would be for a clip. That
 /// gets a `no-impact` note only where the loudest moment lies more than [`CUT_FROM_ONSET_M`]
-/// from the onset: there the class may be another impact's.
+/// from the onset: there the class may be another impact's. And an event the smooth
+/// threshold calls smooth at a probability below [`WELD_ODDS`] is its likeliest weld,
+/// `weak-evidence` and not assessable.
 ///
 /// # Errors
 /// As [`judge`].

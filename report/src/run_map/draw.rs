@@ -60,10 +60,9 @@ pub(super) fn caption_lines(map: &RunMap) -> Vec<String> {
             position_text(e.position_m, km),
             e.rail.name(),
             status_name(e.status),
-            if e.full_label().is_empty() {
-                String::new()
-            } else {
-                format!(": {}", e.full_label())
+            match e.full_label() {
+                l if l.is_empty() => l,
+                l => format!(": {l}"),
             }
         ));
     }
@@ -684,6 +683,7 @@ fn draw_detail(
     // no room for it beside the label).
     if !e.why.is_empty() {
         let (px, py) = chart.plotting_area().get_base_pixel();
+        // Room up to the legend, about 200 px wide at the top right.
         let room = (rect.right() as i32 - px - 200).max(0) as u32;
         let why = fit(&format!("not assessable: {}", e.why), TICK_PX, room);
         let w = bold_width(&why, TICK_PX) as i32;
