@@ -269,9 +269,22 @@ impl FilterBank {
         let (lo, hi) = (b, len - n + b);
         let mut out = vec![f64::NAN; len];
         let [left, right] = [&trace.sides[0][..], &trace.sides[1][..]];
-        if boxes == Boxes::Two && left.iter().chain(right).all(|v| v.is_finite()) {
-            super::fft::strongest_two_box(left, right, &filters, &mut out[lo..=hi]);
-            return Some(out);
+        let finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+        match (boxes, channels) {
+            (Boxes::Two, _) if finite(left) && finite(right) => {
+                super::fft::strongest_two_box(left, right, &filters, &mut out[lo..=hi]);
+                return Some(out);
+            }
+            (Boxes::One, [true, false]) if finite(left) => {
+                super::fft::strongest_one_box(left, &filters, &mut out[lo..=hi]);
+                return Some(out);
+            }
+            (Boxes::One, [false, true]) if finite(right) => {
+                super::fft::strongest_one_box(right, &filters, &mut out[lo..=hi]);
+                return Some(out);
+            }
+            // A non-finite value would spread over its whole block: the direct sums.
+            _ => {}
         }
         for side in (0..2).filter(|&s| channels[s]) {
             for zs in responses(trace, side, &filters, boxes, lo, hi) {
