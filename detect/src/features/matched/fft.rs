@@ -1,4 +1,4 @@
-//! The two-box filters' detection statistic along a whole trace by FFT correlation.
+//! The matched filters' detection statistic along a whole trace by FFT correlation.
 //!
 //! Along a long record the statistic reads every filter of the speed band for a weld on each
 //! rail at every grid point: 4 correlations of `window_len()` taps per filter and point.
