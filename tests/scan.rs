@@ -284,11 +284,34 @@ fn a_scanned_weld_cut_at_its_onset_gets_no_no_impact_note() {
     let window = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s).unwrap();
     assert!(window.notes.iter().all(|n| n.code != weldcheck_detect::NoteCode::NoImpact), "{:?}", window.notes);
     assert_eq!((window.label, window.impact_time_s), (whole.label, whole.impact_time_s));
-    // Had the scan put the onset 0.6 m earlier, the cut would lie 0.6 m after it: noted.
-    let early = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s - 0.6 / (344.0 / 3.6)).unwrap();
-    let note = early.notes.iter().find(|n| n.code == weldcheck_detect::NoteCode::NoImpact).expect("a no-impact note");
-    let after_m = (window.impact_time_s - scanned[0].time_s) * 344.0 / 3.6 + 0.6;
-    assert!(note.message.contains(&format!("{after_m:.2} m after the scan's onset")), "{}", note.message);
+    // Had the scan put the onset 0.6 m earlier, the features would be cut within 0.3 m of that
+    // onset (and half the 1 ms envelope), not at the weld 0.6 m on: an event is judged by what
+    // lies at it, not by a louder impact elsewhere in its window.
+    let early_s = scanned[0].time_s - 0.6 / (344.0 / 3.6);
+    let early = weldcheck_detect::judge_window(&scanned[0].window, &model, early_s).unwrap();
+    let cut_m = (early.impact_time_s - early_s) * 344.0 / 3.6;
+    assert!(cut_m.abs() <= 0.3 + 0.5e-3 * 344.0 / 3.6, "cut {cut_m} m from the onset");
+    assert!(early.notes.iter().all(|n| n.code != weldcheck_detect::NoteCode::NoImpact), "{:?}", early.notes);
+}
+
+/// A big weld's long ring-down is one event, not the weld and its tail: at 331 km/h a mixed
+/// weld (+0.43 mm left, −0.36 mm right, as in a generated run that gave a tail event 2.7 m on)
+/// rings for metres, and where the scan's split names a second candidate in the tail, that
+/// candidate is judged by what lies at its onset (roughness and the fading tail: smooth), not by
+/// the weld's impact that its window's 1.8 m before the onset may hold. Over five roughness draws
+/// (seed 5 gave a second event 3.7 m on before the cut was held to the onset) one event each.
+#[test]
+fn a_big_welds_ring_down_is_one_event() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n20.0,left,0.43,0.07\n20.0,right,-0.36,0.05\n").unwrap();
+    for seed in ["1", "2", "3", "4", "5"] {
+        let run = simulated(dir.path(), &format!("run_{seed}.csv"), &["--welds", path_str(&welds), "--run-length", "40", "--roughness", "--seed", seed, "--speed", "331"]);
+        let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
+        let ev = events(&out.stdout);
+        assert_eq!(ev.len(), 1, "seed {seed}: {}", out.stdout);
+        assert!((num(&ev[0], "position_m") - 20.0).abs() < 0.3, "seed {seed}: {}", ev[0]);
+    }
 }
 
 #[test]

@@ -313,20 +313,25 @@ fn impacts_in(record: &Record, opts: &ImpactOptions, fs: f64, en: &Envelope) -> 
 /// candidate at the envelope maximum with `score` = its ratio to the noise floor (so the
 /// caller can still look at the loudest moment of a quiet record).
 pub fn strongest_or_loudest(record: &Record, opts: &ImpactOptions) -> Result<(Impact, bool), DetectError> {
-    strongest_or_loudest_envelope(record, opts).map(|(i, found, _)| (i, found))
+    strongest_or_loudest_envelope(record, opts, None).map(|(i, found, _)| (i, found))
 }
 
 /// [`strongest_or_loudest`] with the record's envelope, so a caller needs not make it again.
-pub(crate) fn strongest_or_loudest_envelope<'a>(record: &'a Record, opts: &ImpactOptions) -> Result<(Impact, bool, Envelope<'a>), DetectError> {
+/// With `near` (`[start_s, end_s]`), only an impact whose onset lies in it, or the loudest
+/// moment in it, is taken: a scanned event's own impact, not a neighbour's in its window. The
+/// test an impact must pass is the whole record's either way.
+pub(crate) fn strongest_or_loudest_envelope<'a>(record: &'a Record, opts: &ImpactOptions, near: Option<(f64, f64)>) -> Result<(Impact, bool, Envelope<'a>), DetectError> {
     opts.validate()?;
     let fs = check_record(record)?;
     let en = envelope(record, opts, fs);
-    let found = impacts_in(record, opts, fs, &en);
-    if let Some(best) = found.into_iter().max_by(|a, b| a.score.total_cmp(&b.score)) {
+    let inside = |t: f64| near.is_none_or(|(lo, hi)| (lo..=hi).contains(&t));
+    let found = impacts_in(record, opts, fs, &en).into_iter().filter(|i| inside(i.time_s));
+    if let Some(best) = found.max_by(|a, b| a.score.total_cmp(&b.score)) {
         return Ok((best, true, en));
     }
     let floor = median(&en.env).max(1e-12);
-    let k = argmax(&en.env);
+    let (lo, hi) = near.map_or((0, en.env.len()), |(lo, hi)| window_range(record, lo, hi));
+    let k = lo + argmax(&en.env[lo..hi]);
     let imp = build_impact(record, opts, fs, &en, k, k + 1, floor);
     Ok((imp, false, en))
 }

@@ -11,7 +11,7 @@ pub use error::DetectError;
 pub use impact::{Impact, ImpactOptions, WindowPeaks, find_impacts, passage_peaks, window_peaks};
 pub mod features;
 
-pub use features::{Features, SCHEMA_VERSION, extract, extract_with, feature_names};
+pub use features::{Features, SCHEMA_VERSION, extract, extract_near, extract_with, feature_names};
 pub mod label;
 pub mod note;
 pub use note::{Note, NoteCode};

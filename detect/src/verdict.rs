@@ -10,6 +10,7 @@ use serde::Serialize;
 use weldcheck_record::Record;
 
 use crate::error::DetectError;
+use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::{Impact, ImpactOptions};
 use crate::label::{Class, Label};
 use crate::model::{Model, Prediction};
@@ -215,17 +216,20 @@ pub fn judge(record: &Record, model: &Model) -> Result<Verdict, DetectError> {
     judge_cut(record, model, None)
 }
 
-/// How far from the scan's onset a scanned event's features may be cut before a note says so,
-/// m: the ±0.3 m a located event must lie within of its weld.
+/// How far from the scan's onset a scanned event's features are cut, at most, m: the ±0.3 m a
+/// located event must lie within of its weld.
 pub const CUT_FROM_ONSET_M: f64 = 0.3;
 
 /// Judges a scanned event on its window (`scan::ScanEvent::window`), which the scan located at
-/// `onset_s` against the record's quiet stretches: as [`judge`], except for the window's own
-/// impact test. In a rough run the window's median envelope is the roughness the event rings
-/// in, so the test that a clip's impact must stand 6 times above it often fails on a real weld
-/// and the features are cut at the window's loudest moment, as they would be for a clip. That
-/// gets a `no-impact` note only where the loudest moment lies more than [`CUT_FROM_ONSET_M`]
-/// from the onset: there the class may be another impact's. And an event the smooth
+/// `onset_s` against the record's quiet stretches: as [`judge`], except where the features are
+/// cut. They are cut at the event's own impact: the strongest impact of the window whose onset
+/// lies within [`CUT_FROM_ONSET_M`] of the scan's (at the scan's assumed speed when the record
+/// has none), else the loudest moment there. The window holds 1.8 m of track before the onset,
+/// where a neighbour's impact (or the ring-down of the weld before, when this event is its
+/// tail) may be the window's loudest, and the event must not be judged by it. In a rough run
+/// the window's median envelope is the roughness the event rings in, so the test that a clip's
+/// impact must stand 6 times above it often fails on a real weld, and the features are then cut
+/// at the loudest moment near the onset without a `no-impact` note. An event the smooth
 /// threshold calls smooth at a probability below [`WELD_ODDS`] is its likeliest weld,
 /// `weak-evidence` and not assessable.
 ///
@@ -245,7 +249,9 @@ pub const WELD_ODDS: f64 = 0.5;
 
 /// The one chain, with the scan's onset for a window.
 fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
-    let f = crate::features::extract_with(record, &ImpactOptions::default(), model.matched_filters.as_ref())?;
+    let speed_kmh = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).unwrap_or(FALLBACK_SPEED_KMH);
+    let near = onset_s.map(|t| (t - CUT_FROM_ONSET_M * 3.6 / speed_kmh, t + CUT_FROM_ONSET_M * 3.6 / speed_kmh));
+    let f = crate::features::extract_near(record, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
     let mut p = model.predict(&f.values);
     let (mut reasons, factor) = TrainedDomain::of(model).check(record);
     let p_smooth = p.probabilities[crate::model::smooth_index()];
@@ -259,24 +265,9 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         ));
     }
     let mut notes = f.notes.clone();
-    if !f.impact_found {
+    if !f.impact_found && onset_s.is_none() {
         let why = format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor)", f.impact.score);
-        match onset_s {
-            None => notes.push(Note::new(NoteCode::NoImpact, format!("{why}: features cut at the loudest moment"))),
-            Some(onset) => {
-                // Without a speed the cut's distance is unknown: noted, in ms.
-                let dt_s = f.impact.time_s - onset;
-                let off_m = record.speed_kmh.filter(|v| *v > 0.0).map(|v| (dt_s * v / 3.6).abs());
-                if off_m.is_none_or(|m| m > CUT_FROM_ONSET_M) {
-                    let place = off_m.map_or_else(|| format!("{:.1} ms", 1e3 * dt_s.abs()), |m| format!("{m:.2} m"));
-                    let side = if dt_s < 0.0 { "before" } else { "after" };
-                    notes.push(Note::new(
-                        NoteCode::NoImpact,
-                        format!("{why} in the event's window: features cut at its loudest moment, {place} {side} the scan's onset, so the class may be another impact's"),
-                    ));
-                }
-            }
-        }
+        notes.push(Note::new(NoteCode::NoImpact, format!("{why}: features cut at the loudest moment")));
     }
     let signs = p.label.signs();
     let present = [record.aba_left.is_some(), record.aba_right.is_some()];

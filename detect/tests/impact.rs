@@ -155,3 +155,28 @@ fn field_recordings_do_not_crash() {
         eprintln!("{}: {} impacts", f.display(), found.len());
     }
 }
+
+/// A scanned event's features are cut at its own impact: with the scan's onset given, the
+/// strongest impact near it, or the loudest moment there, not a louder neighbour's elsewhere
+/// in the window (the window holds 1.8 m of track before the onset).
+#[test]
+fn features_cut_near_an_onset_take_its_impact_not_a_louder_neighbours() {
+    use weldcheck_detect::{extract, extract_near};
+    // 2.8 m at 300 km/h: a loud impact 0.17 m in and a weak one 1.8 m in (21.6 ms).
+    let (loud, weak) = (0.002, 0.0216);
+    let r = record(25_600.0, 0.0336, 3.0, &[(loud, 400.0), (weak, 100.0)], [true, true], 3);
+    let opts = ImpactOptions::default();
+    let whole = extract(&r, &opts).unwrap();
+    assert!(whole.impact_found && (whole.impact.time_s - loud).abs() < 1e-3, "{:?}", whole.impact);
+    let half_s = 0.3 / (300.0 / 3.6);
+    let near = extract_near(&r, &opts, None, Some((weak - half_s, weak + half_s))).unwrap();
+    assert!((near.impact.time_s - weak).abs() < 1e-3, "{:?}", near.impact);
+    // Its features are the weak impact's: its peak amplitude is well below the loud one's.
+    let peak = weldcheck_detect::feature_names().iter().position(|n| n.starts_with("left") && n.ends_with("p2p_n")).unwrap();
+    assert!(near.values[peak] < 0.5 * whole.values[peak], "{} {}", near.values[peak], whole.values[peak]);
+    // Between the two only noise and the loud one's tail: no impact there, the loudest moment
+    // inside the range is taken (its onset sought within half the 1 ms envelope of it).
+    let quiet = 0.012;
+    let q = extract_near(&r, &opts, None, Some((quiet - half_s, quiet + half_s))).unwrap();
+    assert!(!q.impact_found && (q.impact.time_s - quiet).abs() <= half_s + 0.5e-3, "{:?}", q.impact);
+}

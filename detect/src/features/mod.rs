@@ -105,7 +105,16 @@ impl Features {
 /// # Errors
 /// What [`crate::find_impacts`] refuses (no ABA, too short, non-finite values, bad options).
 pub fn extract_with(record: &Record, opts: &ImpactOptions, bank: Option<&matched::FilterBank>) -> Result<Features, DetectError> {
-    let mut f = extract(record, opts)?;
+    extract_near(record, opts, bank, None)
+}
+
+/// [`extract_with`], cut around the impact whose onset lies in `near` (`[start_s, end_s]`),
+/// or the loudest moment there when none passes the record's test: a scanned event's own.
+///
+/// # Errors
+/// As [`extract_with`].
+pub fn extract_near(record: &Record, opts: &ImpactOptions, bank: Option<&matched::FilterBank>, near: Option<(f64, f64)>) -> Result<Features, DetectError> {
+    let mut f = extract_cut(record, opts, near)?;
     if let Some(bank) = bank {
         match matched_input(record, &f).and_then(|(tr, speed, impact_m)| bank.features(&tr, speed, impact_m)) {
             Some(m) => set_matched(&mut f.values, &m),
@@ -124,7 +133,11 @@ pub fn extract_with(record: &Record, opts: &ImpactOptions, bank: Option<&matched
 /// # Errors
 /// What [`crate::find_impacts`] refuses (no ABA, too short, non-finite values, bad options).
 pub fn extract(record: &Record, opts: &ImpactOptions) -> Result<Features, DetectError> {
-    let (impact, impact_found, en) = strongest_or_loudest_envelope(record, opts)?;
+    extract_cut(record, opts, None)
+}
+
+fn extract_cut(record: &Record, opts: &ImpactOptions, near: Option<(f64, f64)>) -> Result<Features, DetectError> {
+    let (impact, impact_found, en) = strongest_or_loudest_envelope(record, opts, near)?;
     let fs = record.sample_rate_hz();
     // The features' own window: from FEATURE_WINDOW_MS.0 before the onset (little of the
     // roughness ringing before the weld) to FEATURE_WINDOW_MS.1 after it.
