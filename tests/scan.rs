@@ -314,6 +314,25 @@ fn a_big_welds_ring_down_is_one_event() {
     }
 }
 
+/// A long record starts at an arbitrary point of its vibration, and its start is no impact: the
+/// scan's high-pass starts at the first period's mean level, not at the first sample (which it
+/// would read as the level, leaving minus that sample decaying over 5 ms). Three roughness
+/// draws of 40 m with one weld at 35 m whose first samples stand high (of 40 draws at 200 and
+/// 331 km/h, the three that gave an event in the first 0.5 m before) give that weld alone.
+#[test]
+fn a_long_records_start_is_not_an_impact() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n35.0,both,0.2,0.1\n").unwrap();
+    for (speed, seed) in [("200", "19"), ("331", "6"), ("331", "9")] {
+        let run = simulated(dir.path(), &format!("run_{speed}_{seed}.csv"), &["--welds", path_str(&welds), "--run-length", "40", "--roughness", "--seed", seed, "--speed", speed]);
+        let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
+        let ev = events(&out.stdout);
+        assert_eq!(ev.len(), 1, "{speed} km/h, seed {seed}: {}", out.stdout);
+        assert!((num(&ev[0], "position_m") - 35.0).abs() < 0.3, "{speed} km/h, seed {seed}: {}", ev[0]);
+    }
+}
+
 #[test]
 fn a_one_weld_clip_is_judged_whole_as_before() {
     let rec = weldcheck_record::read_record(&repo_root().join(EXAMPLE), &Default::default()).unwrap();

@@ -19,6 +19,31 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
     y
 }
 
+/// [`high_pass`] started as if the signal had stood forever at its mean over the first period
+/// of the cut-off (as [`Biquad::run`] starts), not at its first sample. A long record starts
+/// at an arbitrary point of its vibration: started at that one sample, the filter reads the
+/// sample's value as the signal's level, and the output carries minus that value, decaying over
+/// the filter's time constant (5 ms at 30 Hz), as if an impact had rung at the record's start.
+/// The period's mean is the level to within what of the vibration does not average out over
+/// it (for a tone f, about its amplitude over π·f·period).
+pub fn high_pass_settled(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
+    let mut y = Vec::with_capacity(x.len());
+    if x.is_empty() {
+        return y;
+    }
+    let n = ((sample_rate_hz / cutoff_hz).round() as usize).clamp(1, x.len());
+    let a = high_pass_gain(sample_rate_hz, cutoff_hz);
+    let mut prev_x = x[..n].iter().sum::<f64>() / n as f64;
+    let mut prev_y = 0.0;
+    for &xi in x {
+        let yi = a * (prev_y + xi - prev_x);
+        y.push(yi);
+        prev_x = xi;
+        prev_y = yi;
+    }
+    y
+}
+
 /// The gain `a` of [`high_pass`]: y[i] = a·(y[i−1] + x[i] − x[i−1]).
 pub(crate) fn high_pass_gain(sample_rate_hz: f64, cutoff_hz: f64) -> f64 {
     let rc = 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz);
@@ -229,6 +254,25 @@ mod tests {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
         assert!(median(&[]).is_nan());
+    }
+
+    /// A record that starts on the crest of its vibration: started at that sample, the high-pass
+    /// takes the crest for the level and its output swings to twice the amplitude over the
+    /// first milliseconds; started at its first period's mean it follows the vibration from the
+    /// first sample. Both remove a constant offset without a transient.
+    #[test]
+    fn a_settled_high_pass_has_no_start_transient_from_the_first_sample() {
+        let (fs, f, amp) = (25_600.0, 200.0, 100.0);
+        let x: Vec<f64> = (0..2560).map(|i| 3.0 + amp * (std::f64::consts::TAU * f * i as f64 / fs).cos()).collect();
+        let first_5_ms = |y: &[f64]| y[..128].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let plain = high_pass(&x, fs, 30.0);
+        let settled = high_pass_settled(&x, fs, 30.0);
+        assert!(first_5_ms(&plain) > 1.6 * amp, "{}", first_5_ms(&plain));
+        assert!(first_5_ms(&settled) < 1.1 * amp, "{}", first_5_ms(&settled));
+        // Past the transient (10 time constants) the two agree.
+        assert!(plain[2000..].iter().zip(&settled[2000..]).all(|(a, b)| (a - b).abs() < 1e-3 * amp));
+        let flat = vec![7.0; 1000];
+        assert!(high_pass(&flat, fs, 30.0).iter().chain(&high_pass_settled(&flat, fs, 30.0)).all(|v| *v == 0.0));
     }
 
     #[test]

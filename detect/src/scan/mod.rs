@@ -2,8 +2,9 @@
 //!
 //! The record is fed block by block ([`Scanner::push`]) and held a stretch at a time: a core
 //! of [`CORE_SAMPLES`] samples with [`CONTEXT_M`] of track either side, so memory does not
-//! grow with the record. On the held stretch each side's ABA is high-passed at 30 Hz and
-//! turned into a 1 ms moving-RMS envelope (as [`crate::impact`] does); the noise floor and
+//! grow with the record. On the held stretch each side's ABA is high-passed at 30 Hz (from
+//! its first period's mean level, [`crate::signal::high_pass_settled`]) and turned into a
+//! 1 ms moving-RMS envelope (as [`crate::impact`] does); the noise floor and
 //! the threshold of each block of track come from the quiet blocks around it
 //! ([`floor`]). With the model's matched filters, their detection statistic along the
 //! record (the strongest filter's response, in background standard deviations) is a third
@@ -38,7 +39,7 @@ use crate::error::DetectError;
 use crate::features::matched::FilterBank;
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::ImpactOptions;
-use crate::signal::{high_pass, moving_rms};
+use crate::signal::{high_pass_settled, moving_rms};
 use candidates::{SideSignal, candidates};
 use floor::Blocks;
 pub use track::{Distance, Track, record_blocks};
@@ -71,6 +72,12 @@ pub const SLOWEST_KMH: f64 = crate::synth::SPEED_RANGE_KMH.0;
 /// How far the stated speed may be from the true one (the reader's speed tolerance): a record
 /// up to this much longer than one window is still one.
 pub const LENGTH_TOLERANCE: f64 = weldcheck_record::SPEED_TOLERANCE;
+
+/// The record's first stretch where no event is sought, in time constants of the scan's
+/// high-pass (16 ms at 30 Hz): its start, read from the first period's mean level, is the level
+/// only to within the vibration that does not average out over that period, and what is left
+/// of that error, decaying, is 5 % of it after three time constants.
+pub const START_SETTLE_TIME_CONSTANTS: f64 = 3.0;
 
 /// How a record is scanned.
 #[derive(Clone, Debug, PartialEq)]
@@ -277,7 +284,7 @@ impl<'a> Scanner<'a> {
         let half = *self.half.get_or_insert(((io.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1));
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
             a.as_ref().map(|x| {
-                let hp = high_pass(x, fs, io.highpass_hz.min(0.2 * fs));
+                let hp = high_pass_settled(x, fs, io.highpass_hz.min(0.2 * fs));
                 let env = moving_rms(&hp, half);
                 SideSignal { hp, env }
             })
@@ -288,8 +295,10 @@ impl<'a> Scanner<'a> {
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
+        // The record's first samples, where the high-pass has not settled: no onset there.
+        let settle = (START_SETTLE_TIME_CONSTANTS * fs / (std::f64::consts::TAU * io.highpass_hz.min(0.2 * fs))).ceil() as usize;
         for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
-            if !(lo..hi).contains(&c.onset) {
+            if !(lo..hi).contains(&c.onset) || tr.start + c.onset < settle {
                 continue;
             }
             let d = tr.distance_m[c.onset];
