@@ -190,14 +190,15 @@ fn a_bad_row_after_blank_and_comment_lines_is_named_by_its_own_line() {
     }
 }
 
-/// Open (issue 16): the detector retrained on the second draws (down to 2 kHz and 60 km/h)
-/// names 11 of the 13 events its scan finds in the six "normal" field recordings a defect with
-/// confidence ≥ 0.5 (none in the six corrugated ones), 8 of them judged and 3 not assessable
-/// for an uncertain sign (measured with each event split per impact). They carry no weld
-/// labels; `assess` calls every one of them not assessable (1987 Hz is below the calibration's
-/// lowest rate, 2048 Hz), so no verdict says ok or exceeds.
+/// Open (issue 16): the shipped detector names 19 of the 22 events its scan finds in the twelve
+/// field recordings a defect with confidence ≥ 0.5 (one in the six corrugated ones), 7 of them
+/// judged and 12 not assessable (an uncertain sign, or a scanned event kept as the likelier
+/// weld, `weak-evidence`). Before the weak-evidence rule and each event's cut at its own
+/// impact it was 11 of 13 (each event split per impact); 16 of 19 with the rule. They carry no
+/// weld labels; `assess` calls every one of them not assessable (1987 Hz is below the
+/// calibration's lowest rate, 2048 Hz), exit 3, so no verdict says ok or exceeds.
 #[test]
-#[ignore = "open: 11 of 13 field events named a confident defect by the retrained detector (issue 16)"]
+#[ignore = "open: 19 of 22 field events named a confident defect by the shipped detector (issue 16)"]
 fn field_recordings_are_not_confident_defects() {
     let Some(dir) = field_dir() else {
         eprintln!("no ../shared/field beside this checkout: skipped");
