@@ -202,7 +202,11 @@ fn a_weld_in_a_clip_and_in_a_25_m_record_is_one_event_of_one_class() {
 /// δ the same within 2 % over three welds at three speeds. Open: with the shipped model four of
 /// the nine are within 2 %, the others −6.8…+3.9 % off (a model trained on steady records,
 /// not shipped: six, the others within 3.6 %); the single pass from rest the clip was before
-/// read −4.0…+19.7 % off (data/synthetic/README.md).
+/// read −4.0…+19.7 % off (data/synthetic/README.md). The difference is the model's response to
+/// the sampling phase, not the scan's window or the solver: for the −0.2 mm weld at 400 km/h
+/// the 25 m record's window cut 1.7–2.0 m before the onset reads −0.2367…−0.2374 mm, the two
+/// records' ABA peaks agree within 1 % (force 0.4 %), and the clip itself reads −0.2371 to
+/// −0.2541 mm as its weld moves by 0–5.5 mm, within one 4.3 mm sample.
 #[test]
 #[ignore = "open: δ differs by 2.0–6.8 % between a 2.95 m clip and a 25 m record for 5 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
