@@ -3,20 +3,7 @@
 /// First-order IIR high-pass (RC) at `cutoff_hz`, run forward from a zero state that
 /// starts at the first sample (so a constant offset gives no start transient).
 pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
-    let mut y = Vec::with_capacity(x.len());
-    if x.is_empty() {
-        return y;
-    }
-    let a = high_pass_gain(sample_rate_hz, cutoff_hz);
-    let mut prev_x = x[0];
-    let mut prev_y = 0.0;
-    for &xi in x {
-        let yi = a * (prev_y + xi - prev_x);
-        y.push(yi);
-        prev_x = xi;
-        prev_y = yi;
-    }
-    y
+    high_pass_from(x, sample_rate_hz, cutoff_hz, x.first().copied().unwrap_or(0.0))
 }
 
 /// [`high_pass`] started as if the signal had stood forever at its mean over the first period
@@ -27,21 +14,22 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
 /// The period's mean is the level to within what of the vibration does not average out over
 /// it (for a tone f, about its amplitude over π·f·period).
 pub fn high_pass_settled(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
-    let mut y = Vec::with_capacity(x.len());
-    if x.is_empty() {
-        return y;
-    }
-    let n = ((sample_rate_hz / cutoff_hz).round() as usize).clamp(1, x.len());
+    let n = ((sample_rate_hz / cutoff_hz).round() as usize).clamp(1, x.len().max(1));
+    let level = x.iter().take(n).sum::<f64>() / n as f64;
+    high_pass_from(x, sample_rate_hz, cutoff_hz, level)
+}
+
+/// The first-order high-pass from a zero state, the input having stood at `level` before.
+fn high_pass_from(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64, level: f64) -> Vec<f64> {
     let a = high_pass_gain(sample_rate_hz, cutoff_hz);
-    let mut prev_x = x[..n].iter().sum::<f64>() / n as f64;
-    let mut prev_y = 0.0;
-    for &xi in x {
-        let yi = a * (prev_y + xi - prev_x);
-        y.push(yi);
-        prev_x = xi;
-        prev_y = yi;
-    }
-    y
+    let (mut prev_x, mut prev_y) = (level, 0.0);
+    x.iter()
+        .map(|&xi| {
+            prev_y = a * (prev_y + xi - prev_x);
+            prev_x = xi;
+            prev_y
+        })
+        .collect()
 }
 
 /// The gain `a` of [`high_pass`]: y[i] = a·(y[i−1] + x[i] − x[i−1]).
