@@ -320,7 +320,8 @@ fn a_big_welds_ring_down_is_one_event() {
 
 /// A long record starts at an arbitrary point of its vibration, and its start is no impact: the
 /// scan's high-pass starts at the first period's mean level, not at the first sample (which it
-/// would read as the level, leaving minus that sample decaying over 5 ms). Three roughness
+/// would read as the level, leaving minus that sample decaying over 5 ms), and no onset is
+/// sought in the record's first 16 ms, where the filter has not settled. Three roughness
 /// draws of 40 m with one weld at 35 m whose first samples stand high (of 40 draws at 200 and
 /// 331 km/h, the three that gave an event in the first 0.5 m before) give that weld alone.
 #[test]
