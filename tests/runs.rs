@@ -166,3 +166,51 @@ fn generate_runs_writes_labelled_runs_that_simulate_reads_back() {
         assert_eq!(std::fs::read(out.join(name)).unwrap(), std::fs::read(again.join(name)).unwrap(), "{name}");
     }
 }
+
+/// `evaluate --runs` scores generated runs against their welds files, and `--list` names, under
+/// each run's row, every weld site no event matched and every false event, as many of each as
+/// the row counts. The truth is edited to know both: run 0's first weld is taken out of its
+/// welds file (its event is then false) and a weld that was never rolled is put in at 75 m (a
+/// miss). Without `--list` the report is the same less those lines.
+#[test]
+fn evaluate_runs_lists_each_missed_weld_and_false_event_its_rows_count() {
+    let dir = scratch();
+    let out = dir.path().join("runs");
+    weldcheck(&["generate", "--runs", "2", "--run-length", "150", "--seed", "5", "--fixed-system", "--fast", "--out", path_str(&out)]).expect_code(0);
+    let welds = out.join("run_000000_welds.csv");
+    let text = std::fs::read_to_string(&welds).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let first_event = lines[1].split(',').nth(5).unwrap().to_string();
+    let taken_at: f64 = lines[1].split(',').next().unwrap().parse().unwrap();
+    lines.retain(|l| l.split(',').nth(5) != Some(first_event.as_str()));
+    assert!(lines.iter().skip(1).all(|l| (l.split(',').next().unwrap().parse::<f64>().unwrap() - 75.0).abs() > 1.0), "{text}");
+    let never = "75.0,both,0.2,0.1,convex,99,0";
+    std::fs::write(&welds, format!("{}\n{never}\n", lines.join("\n"))).unwrap();
+
+    let plain = weldcheck(&["evaluate", "--runs", path_str(&out)]).expect_code(0).stdout;
+    let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--list"]).expect_code(0).stdout;
+    let listed = |l: &str| l.starts_with("    missed at ") || l.starts_with("    false event at ");
+    let unlisted: String = text.lines().filter(|l| !listed(l)).map(|l| format!("{l}\n")).collect();
+    assert_eq!(unlisted, plain);
+    let lines: Vec<&str> = text.lines().collect();
+    let rows: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].trim_start().starts_with("run_")).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    for &i in &rows {
+        let f: Vec<&str> = lines[i].split_whitespace().collect();
+        let under: Vec<&str> = lines[i + 1..].iter().take_while(|l| listed(l)).map(|l| l.trim_start()).collect();
+        let (mut found, mut total) = (0, 0);
+        for bin in &f[2..5] {
+            let (a, b) = bin.split_once('/').unwrap();
+            found += a.parse::<usize>().unwrap();
+            total += b.parse::<usize>().unwrap();
+        }
+        let missed: Vec<&str> = under.iter().filter_map(|l| l.strip_prefix("missed at ")).collect();
+        let false_at: Vec<f64> = under.iter().filter_map(|l| l.strip_prefix("false event at ")).map(|l| l.split(" m:").next().unwrap().parse().unwrap()).collect();
+        assert_eq!(missed.len(), total - found, "{text}");
+        assert_eq!(false_at.len(), f[5].parse::<usize>().unwrap(), "{text}");
+        if f[0] == "run_000000" {
+            assert!(missed.iter().any(|m| m.starts_with("75.00 m: convex, δ +0.200 / +0.200 mm, λ 0.100 / 0.100 m")), "{text}");
+            assert!(false_at.iter().any(|p| (p - taken_at).abs() < 0.3), "no false event at {taken_at}: {text}");
+        }
+    }
+}

@@ -34,6 +34,10 @@ pub struct Args {
     /// With --runs: the same for the matched filters' statistic.
     #[arg(long, value_name = "SIGMAS", requires = "runs")]
     matched_sigmas: Option<f64>,
+    /// With --runs: under each run's row, a line for each weld site no event matched (its
+    /// position, class and heights) and each false event (its position, class and status).
+    #[arg(long, requires = "runs")]
+    list: bool,
     /// Model file (default: the built-in one, data/synthetic/classifier.json).
     #[arg(long)]
     model: Option<PathBuf>,
@@ -59,7 +63,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             scan.matched_sigmas = t;
         }
         scan.validate().map_err(|e| CliError::Usage(e.to_string()))?;
-        crate::commands::evaluate_runs::report(dir, &model, (lo, hi), &scan)?;
+        crate::commands::evaluate_runs::report(dir, &model, (lo, hi), &scan, args.list)?;
         return Ok(ExitCode::SUCCESS);
     }
     let dir = args.dir.as_ref().expect("clap requires DIR without --runs");

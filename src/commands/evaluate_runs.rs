@@ -30,6 +30,8 @@ pub struct Site {
     pub class: Class,
     /// Signed height per rail [left, right], mm.
     pub height_mm: [f64; 2],
+    /// Weld length per rail [left, right], m (0 on a rail without a weld).
+    pub wavelength_m: [f64; 2],
 }
 
 impl Site {
@@ -72,6 +74,7 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let col = |name: &str| names.iter().position(|n| *n == name).ok_or_else(|| CliError::file(path, format!("no column {name}: expected a welds file of `generate --runs`")));
     let (pos, rail, height, class, event) = (col("position_m")?, col("rail")?, col("height_mm")?, col("class")?, col("event")?);
+    let length = col("wavelength_m")?;
     let mut sites: BTreeMap<u64, Site> = BTreeMap::new();
     for (i, line) in lines {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -82,13 +85,16 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
         let num = |j: usize| f[j].parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| bad(&format!("{}: not a number: {}", names[j], f[j])));
         let class = Class::parse(f[class]).ok_or_else(|| bad(&format!("class {}: not a defect class", f[class])))?;
         let k: u64 = f[event].parse().map_err(|_| bad(&format!("event {}: not a whole number", f[event])))?;
-        let h = num(height)?;
-        let site = sites.entry(k).or_insert(Site { position_m: num(pos)?, class, height_mm: [0.0; 2] });
-        match f[rail] {
-            "left" => site.height_mm[0] = h,
-            "right" => site.height_mm[1] = h,
-            "both" => site.height_mm = [h, h],
+        let (h, l) = (num(height)?, num(length)?);
+        let site = sites.entry(k).or_insert(Site { position_m: num(pos)?, class, height_mm: [0.0; 2], wavelength_m: [0.0; 2] });
+        let rails: &[usize] = match f[rail] {
+            "left" => &[0],
+            "right" => &[1],
+            "both" => &[0, 1],
             other => return Err(bad(&format!("rail {other}: expected left, right or both"))),
+        };
+        for &k in rails {
+            (site.height_mm[k], site.wavelength_m[k]) = (h, l);
         }
     }
     Ok(sites.into_values().collect())
@@ -148,6 +154,20 @@ pub struct RunScore {
     pub judged_class_right: usize,
     /// Per found site's welded rail: event δ − true δ, mm.
     pub delta_errors_mm: Vec<f64>,
+    /// The welded sites no event matched, in order along the run.
+    pub missed: Vec<Site>,
+    /// The false events, in order along the run: position (m; NaN without one), class, status
+    /// and reasons.
+    pub false_list: Vec<FalseEvent>,
+}
+
+/// An event farther than [`MATCH_M`] from every weld site.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FalseEvent {
+    pub position_m: f64,
+    pub class: Class,
+    pub judged: bool,
+    pub reasons: Vec<String>,
 }
 
 impl RunScore {
@@ -165,6 +185,8 @@ impl RunScore {
         self.judged += o.judged;
         self.judged_class_right += o.judged_class_right;
         self.delta_errors_mm.extend_from_slice(&o.delta_errors_mm);
+        self.missed.extend_from_slice(&o.missed);
+        self.false_list.extend_from_slice(&o.false_list);
     }
 }
 
@@ -199,7 +221,10 @@ pub fn score_run(sites: &[Site], events: &[Detected], length_m: f64) -> RunScore
         }
         let bin = HEIGHT_BINS_MM.iter().position(|&(lo, hi)| site.height() >= lo && site.height() < hi).unwrap_or(2);
         s.sites[bin] += 1;
-        let Some(j) = site_event[i] else { continue };
+        let Some(j) = site_event[i] else {
+            s.missed.push(site.clone());
+            continue;
+        };
         let e = &events[j];
         s.found[bin] += 1;
         s.position_errors_m.push(e.position_m.unwrap_or(f64::NAN) - site.position_m);
@@ -217,10 +242,17 @@ pub fn score_run(sites: &[Site], events: &[Detected], length_m: f64) -> RunScore
         }
     }
     // Events near no site at all: false.
-    s.false_events = events
+    s.false_list = events
         .iter()
         .filter(|e| e.position_m.is_none_or(|p| sites.iter().all(|site| (p - site.position_m).abs() > MATCH_M)))
-        .count();
+        .map(|e| FalseEvent {
+            position_m: e.position_m.unwrap_or(f64::NAN),
+            class: e.verdict.label.class,
+            judged: e.verdict.status == weldcheck_detect::Judgement::Judged,
+            reasons: e.verdict.reasons.iter().map(ToString::to_string).collect(),
+        })
+        .collect();
+    s.false_events = s.false_list.len();
     s
 }
 
@@ -238,12 +270,26 @@ pub fn run_events(row: &RunRow, model: &Model, opts: &ScanOptions) -> Result<Vec
     Ok(judged.events)
 }
 
+/// A run's missed weld sites and false events, a line each (`evaluate --runs --list`).
+pub fn listing(s: &RunScore) -> String {
+    let mut out = String::new();
+    for site in &s.missed {
+        let ([l, r], [wl, wr]) = (site.height_mm, site.wavelength_m);
+        out.push_str(&format!("    missed at {:.2} m: {}, δ {l:+.3} / {r:+.3} mm, λ {wl:.3} / {wr:.3} m (left / right)\n", site.position_m, site.class));
+    }
+    for e in &s.false_list {
+        let status = if e.judged { "judged".to_string() } else { format!("not-assessable: {}", e.reasons.join(", ")) };
+        out.push_str(&format!("    false event at {:.2} m: {}, {status}\n", e.position_m, e.class));
+    }
+    out
+}
+
 fn pct(n: usize, d: usize) -> String {
     if d == 0 { "-".into() } else { format!("{:.1} % ({n}/{d})", 100.0 * n as f64 / d as f64) }
 }
 
 /// Prints the report of the runs in `speeds` (km/h), and of all of them.
-pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions) -> Result<(), CliError> {
+pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions, list: bool) -> Result<(), CliError> {
     let runs = read_runs(dir)?;
     use rayon::prelude::*;
     let scores: Vec<(RunRow, RunScore)> = runs
@@ -260,6 +306,9 @@ pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions)
         let name = row.file.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
         let f = |k: usize| format!("{}/{}", s.found[k], s.sites[k]);
         println!("  {:>8} {:>7.0} {:>9} {:>9} {:>9} {:>6} {:>7}", name, row.speed_kmh, f(0), f(1), f(2), s.false_events, s.smooth_site_events);
+        if list {
+            print!("{}", listing(s));
+        }
     }
     let total = |keep: &dyn Fn(&RunRow) -> bool| {
         let mut t = RunScore::default();
