@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, value_name = "SIGMAS", requires = "runs")]
     matched_sigmas: Option<f64>,
     /// With --runs: under each run's row, a line for each weld site no event matched (its
-    /// position, class and heights) and each false event (its position, class and status).
+    /// position, class, heights and lengths) and each false event (its position, class and status).
     #[arg(long, requires = "runs")]
     list: bool,
     /// Model file (default: the built-in one, data/synthetic/classifier.json).

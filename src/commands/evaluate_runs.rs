@@ -93,8 +93,8 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
             "both" => &[0, 1],
             other => return Err(bad(&format!("rail {other}: expected left, right or both"))),
         };
-        for &k in rails {
-            (site.height_mm[k], site.wavelength_m[k]) = (h, l);
+        for &r in rails {
+            (site.height_mm[r], site.wavelength_m[r]) = (h, l);
         }
     }
     Ok(sites.into_values().collect())
@@ -137,8 +137,6 @@ pub struct RunScore {
     /// Per height bin: weld sites, and those found.
     pub sites: [usize; 3],
     pub found: [usize; 3],
-    /// Events farther than MATCH_M from every site.
-    pub false_events: usize,
     /// Events matched to a smooth site.
     pub smooth_site_events: usize,
     /// Track without a weld site within MATCH_M, m.
@@ -156,14 +154,14 @@ pub struct RunScore {
     pub delta_errors_mm: Vec<f64>,
     /// The welded sites no event matched, in order along the run.
     pub missed: Vec<Site>,
-    /// The false events, in order along the run: position (m; NaN without one), class, status
-    /// and reasons.
+    /// The false events (farther than [`MATCH_M`] from every site), in order along the run.
     pub false_list: Vec<FalseEvent>,
 }
 
 /// An event farther than [`MATCH_M`] from every weld site.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FalseEvent {
+    /// Its position, m (NaN without a speed or odometer).
     pub position_m: f64,
     pub class: Class,
     pub judged: bool,
@@ -176,7 +174,6 @@ impl RunScore {
             self.sites[k] += o.sites[k];
             self.found[k] += o.found[k];
         }
-        self.false_events += o.false_events;
         self.smooth_site_events += o.smooth_site_events;
         self.weld_free_m += o.weld_free_m;
         self.position_errors_m.extend_from_slice(&o.position_errors_m);
@@ -252,7 +249,6 @@ pub fn score_run(sites: &[Site], events: &[Detected], length_m: f64) -> RunScore
             reasons: e.verdict.reasons.iter().map(ToString::to_string).collect(),
         })
         .collect();
-    s.false_events = s.false_list.len();
     s
 }
 
@@ -305,7 +301,7 @@ pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions,
     for (row, s) in &scores {
         let name = row.file.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
         let f = |k: usize| format!("{}/{}", s.found[k], s.sites[k]);
-        println!("  {:>8} {:>7.0} {:>9} {:>9} {:>9} {:>6} {:>7}", name, row.speed_kmh, f(0), f(1), f(2), s.false_events, s.smooth_site_events);
+        println!("  {:>8} {:>7.0} {:>9} {:>9} {:>9} {:>6} {:>7}", name, row.speed_kmh, f(0), f(1), f(2), s.false_list.len(), s.smooth_site_events);
         if list {
             print!("{}", listing(s));
         }
@@ -331,7 +327,7 @@ pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions,
         println!("  found, 0.05 ≤ |δ| < 0.1:  {}", pct(t.found[1], t.sites[1]));
         println!("  found, |δ| < 0.05 mm:     {}", pct(t.found[2], t.sites[2]));
         let km = t.weld_free_m / 1000.0;
-        println!("  false events: {} ({:.2} per km of weld-free track); events on smooth weld sites: {}", t.false_events, t.false_events as f64 / km.max(1e-9), t.smooth_site_events);
+        println!("  false events: {} ({:.2} per km of weld-free track); events on smooth weld sites: {}", t.false_list.len(), t.false_list.len() as f64 / km.max(1e-9), t.smooth_site_events);
         let e = &t.position_errors_m;
         let max = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
