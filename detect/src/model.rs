@@ -535,27 +535,29 @@ impl Model {
 
     /// Predicts class, side, probabilities, δ and λ from a feature vector (NaN = missing).
     pub fn predict(&self, values: &[f64]) -> Prediction {
-        let (x, p) = self.probabilities(values);
+        let (x, m, p) = self.probabilities(values);
         let mut best = most_probable(&p, |_| true);
         if self.smooth_threshold.is_some_and(|t| p[smooth_index()] >= t) {
             best = smooth_index();
         }
-        self.complete(&x, p, Label::all()[best])
+        self.complete(&x, &m, p, Label::all()[best])
     }
 
-    /// As [`Model::predict`], but the most probable defect label whatever smooth's
-    /// probability: what the record would be if it holds a weld (a scanned candidate the
-    /// model holds more likely a weld than not, `verdict::judge_window`).
-    pub fn predict_weld(&self, values: &[f64]) -> Prediction {
-        let (x, p) = self.probabilities(values);
-        let best = most_probable(&p, |k| k != smooth_index());
-        self.complete(&x, p, Label::all()[best])
+    /// `predicted` ([`Model::predict`] of the same `values`) as the most probable defect label
+    /// whatever smooth's probability: what the record would be if it holds a weld (a scanned
+    /// candidate the model holds more likely a weld than not, `verdict::judge_window`). The
+    /// probabilities are `predicted`'s, not read again.
+    pub fn as_weld(&self, values: &[f64], predicted: Prediction) -> Prediction {
+        let x = impute(values, &self.impute);
+        let m = mirror(&x);
+        let best = most_probable(&predicted.probabilities, |k| k != smooth_index());
+        self.complete(&x, &m, predicted.probabilities, Label::all()[best])
     }
 
-    /// The imputed features and each label's probability: the record and its mirror image
-    /// averaged, and on a one-channel record each label's probability moved to the label the
-    /// record can show.
-    fn probabilities(&self, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// The imputed features, their mirror image and each label's probability: the record and
+    /// its mirror image averaged, and on a one-channel record each label's probability moved to
+    /// the label the record can show.
+    fn probabilities(&self, values: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let x = impute(values, &self.impute);
         let m = mirror(&x);
         let all = Label::all();
@@ -573,19 +575,18 @@ impl Model {
             }
             p = q;
         }
-        (x, p)
+        (x, m, p)
     }
 
-    /// The prediction of `label` for imputed features `x` with probabilities `p`: each
-    /// defective rail's δ and λ.
-    fn complete(&self, x: &[f64], p: Vec<f64>, label: Label) -> Prediction {
-        let m = mirror(x);
+    /// The prediction of `label` for imputed features `x` (mirror image `m`) with
+    /// probabilities `p`: each defective rail's δ and λ.
+    fn complete(&self, x: &[f64], m: &[f64], p: Vec<f64>, label: Label) -> Prediction {
         let signs = label.signs();
         let mut delta_mm = [0.0; 2];
         let mut lambda_m = [f64::NAN; 2];
         for side in 0..2 {
             if signs[side] != 0.0 {
-                let view = if side == 0 { x } else { &m };
+                let view = if side == 0 { x } else { m };
                 let r = regression_inputs(view, signs[side], signs[1 - side]);
                 delta_mm[side] = signs[side] * self.delta.value(&r).exp().clamp(DELTA_RANGE_MM.0, DELTA_RANGE_MM.1);
                 lambda_m[side] = self.lambda.value(&r).exp().clamp(LAMBDA_RANGE_M.0, LAMBDA_RANGE_M.1);

@@ -256,7 +256,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
     let (mut reasons, factor) = TrainedDomain::of(model).check(record);
     let p_smooth = p.probabilities[crate::model::smooth_index()];
     if onset_s.is_some() && p.label.class == Class::Smooth && p_smooth < WELD_ODDS {
-        p = model.predict_weld(&f.values);
+        p = model.as_weld(&f.values, p);
         reasons.push(Note::new(
             NoteCode::WeakEvidence,
             format!(
