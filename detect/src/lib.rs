@@ -4,6 +4,7 @@
 pub mod error;
 pub mod evaluate;
 pub mod impact;
+pub mod phase;
 pub mod scan;
 pub mod signal;
 
