@@ -2,9 +2,10 @@
 //! in noise and roughness-like ringing) parsed from CSV text, its impact found, its features
 //! extracted and judged by the shipped model. The model is parsed once, outside the timed loop,
 //! as the CLI does once per process (its parse is timed on its own as `model_parse`).
+//! `judge_phase_averaged` is the verdict's whole chain, δ averaged over sampling phases.
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
-use weldcheck_detect::{ImpactOptions, Model, extract_with};
+use weldcheck_detect::{ImpactOptions, Model, extract_with, judge};
 use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string};
 
 const MODEL: &str = include_str!("../../data/synthetic/classifier.json");
@@ -49,6 +50,9 @@ fn bench(c: &mut Criterion) {
             black_box(model.predict(&f.values))
         })
     });
+    // The verdict's chain as `detect` runs it: the features and prediction, and δ and λ read
+    // again on three copies delayed by fractions of a sample (`phase::PHASE_COPIES`).
+    c.bench_function("judge_phase_averaged", |b| b.iter(|| judge(black_box(&rec), &model).expect("judged")));
     c.bench_function("model_parse", |b| b.iter(|| Model::from_json(black_box(MODEL), std::path::Path::new("m.json")).expect("parses")));
 }
 

@@ -554,6 +554,17 @@ impl Model {
         self.complete(&x, &m, predicted.probabilities, Label::all()[best])
     }
 
+    /// Each rail's signed δ (mm) and λ (m) that `label` gives the features `values`
+    /// ([`Prediction::delta_mm`], [`Prediction::lambda_m`]): the size of a weld whose class and
+    /// side are already chosen, read from another copy of its record (`verdict`'s sampling
+    /// phases).
+    pub fn size(&self, values: &[f64], label: Label) -> ([f64; 2], [f64; 2]) {
+        let x = impute(values, &self.impute);
+        let m = mirror(&x);
+        let p = self.complete(&x, &m, Vec::new(), label);
+        (p.delta_mm, p.lambda_m)
+    }
+
     /// The imputed features, their mirror image and each label's probability: the record and
     /// its mirror image averaged, and on a one-channel record each label's probability moved to
     /// the label the record can show.

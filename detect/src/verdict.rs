@@ -264,6 +264,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
             ),
         ));
     }
+    average_over_phases(&mut p, record, model, near)?;
     let mut notes = f.notes.clone();
     if !f.impact_found && onset_s.is_none() {
         let why = format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor)", f.impact.score);
@@ -296,6 +297,33 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         features_used: f.used(),
         impact: f.impact,
     })
+}
+
+/// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
+/// a sample ([`crate::phase::PHASE_COPIES`]), each cut as the record was (`near`) and sized as
+/// `p`'s class and side: the record's own sampling phase no longer steps the size (a copy whose
+/// ABA overflows, [`crate::phase::Shifter::delayed`], is left out). The class, side and
+/// probabilities stay the record's as sampled: the smooth threshold and the confidences were
+/// set on records read once.
+fn average_over_phases(p: &mut Prediction, record: &Record, model: &Model, near: Option<(f64, f64)>) -> Result<(), DetectError> {
+    if p.label.class == Class::Smooth {
+        return Ok(());
+    }
+    let (mut delta, mut lambda, mut copies) = (p.delta_mm, p.lambda_m, 1.0);
+    let shifter = crate::phase::Shifter::new(record);
+    for d in crate::phase::phase_delays().skip(1) {
+        let Some(copy) = shifter.delayed(d) else { continue };
+        let f = crate::features::extract_near(&copy, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
+        let (dc, lc) = model.size(&f.values, p.label);
+        for k in 0..2 {
+            delta[k] += dc[k];
+            lambda[k] += lc[k];
+        }
+        copies += 1.0;
+    }
+    p.delta_mm = delta.map(|v| v / copies);
+    p.lambda_m = lambda.map(|v| v / copies);
+    Ok(())
 }
 
 #[cfg(test)]

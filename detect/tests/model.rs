@@ -308,3 +308,37 @@ fn a_scanned_event_likelier_a_weld_than_not_is_a_weak_weld() {
     let v = judge_window(&smooth, &strict, onset_s).unwrap();
     assert_eq!(v.class, "smooth", "{:?}", v.notes);
 }
+
+/// A weld's δ does not step with where the record's samples fall on it. The single pass of a
+/// +0.3 mm convex weld at 200 km/h (both rails), delayed by eighths of a sample (the record of
+/// the same passage sampled up to 1.9 mm further along), reads a δ that swings by more than 4 %
+/// when the model reads each copy once; `judge`, which averages the model's δ over four
+/// phases of the copy it is given, keeps them within 1 %, and its class is the copy's own.
+#[test]
+fn a_welds_delta_does_not_step_with_the_sampling_phase() {
+    use weldcheck_detect::phase::delayed;
+    use weldcheck_detect::{ImpactOptions, extract_with, judge};
+    let text = include_str!("../../data/synthetic/classifier.json");
+    let model = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
+    let mut p = weldcheck_solver::RunParams::default();
+    p.speed_kmh = 200.0;
+    p.left.weld_mm = 0.3;
+    p.right.weld_mm = 0.3;
+    let rec = weldcheck_solver::simulate(&p.validate().unwrap()).unwrap().to_record();
+    let (mut once, mut averaged) = (vec![], vec![]);
+    for k in 0..8 {
+        let copy = delayed(&rec, k as f64 / 8.0).unwrap();
+        let f = extract_with(&copy, &ImpactOptions::default(), model.matched_filters.as_ref()).unwrap();
+        let read = model.predict(&f.values);
+        let v = judge(&copy, &model).unwrap();
+        assert_eq!(v.label, read.label, "delay {k}/8");
+        once.push(read.delta_mm[0]);
+        averaged.push(v.left_delta_mm.unwrap());
+    }
+    let swing = |d: &[f64]| {
+        let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        (hi - lo) / d.iter().sum::<f64>().abs() * d.len() as f64
+    };
+    assert!(swing(&once) > 0.04, "read once: {once:?}");
+    assert!(swing(&averaged) < 0.01, "averaged over phases: {averaged:?}");
+}
