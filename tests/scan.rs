@@ -166,12 +166,16 @@ fn three_welds_in_a_nine_metre_run_are_three_events() {
 /// (each after its run-up, as a recording train passes it): as a clip of the training records'
 /// geometry, a 2.95 m run with the weld 1.95 m in (1.0 m after it is what each event's window
 /// of a long record is cut to), and in a 25 m record with 22.1 m before the weld. Both welds
-/// lie over a sleeper.
-fn clip_and_record(dir: &Path, height_mm: &str, speed_kmh: &str) -> (PathBuf, PathBuf) {
+/// lie over a sleeper. `config`, a parameter file, sets the run-up.
+fn clip_and_record(dir: &Path, height_mm: &str, speed_kmh: &str, config: Option<&Path>) -> (PathBuf, PathBuf) {
     let run = |name: &str, at_m: f64, length_m: &str| {
         let welds = dir.join(format!("{name}_welds.csv"));
         std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n{at_m},both,{height_mm},0.1\n")).unwrap();
-        simulated(dir, &format!("{name}.csv"), &["--welds", path_str(&welds), "--run-length", length_m, "--speed", speed_kmh])
+        let mut args = vec!["--welds", path_str(&welds), "--run-length", length_m, "--speed", speed_kmh];
+        if let Some(c) = config {
+            args.extend(["--config", path_str(c)]);
+        }
+        simulated(dir, &format!("{name}.csv"), &args)
     };
     // 1.95 m = 3 and 22.1 m = 34 sleeper bays of 0.65 m.
     (run("clip", 1.95, "2.95"), run("long", 22.1, "25"))
@@ -183,7 +187,7 @@ fn clip_and_record(dir: &Path, height_mm: &str, speed_kmh: &str) -> (PathBuf, Pa
 #[test]
 fn a_weld_in_a_clip_and_in_a_25_m_record_is_one_event_of_one_class() {
     let dir = scratch();
-    let (clip, long) = clip_and_record(dir.path(), "0.3", "300");
+    let (clip, long) = clip_and_record(dir.path(), "0.3", "300", None);
     let one = |f: &PathBuf| {
         let run = weldcheck(&["detect", path_str(f), "--json"]).expect_code(0);
         let mut ev = events(&run.stdout);
@@ -199,23 +203,25 @@ fn a_weld_in_a_clip_and_in_a_25_m_record_is_one_event_of_one_class() {
     assert_eq!(a["class"], b["class"]);
 }
 
-/// δ the same within 2 % over three welds at three speeds. Open: with the shipped model four of
-/// the nine are within 2 %, the others −6.8…+3.9 % off (a model trained on steady records,
-/// not shipped: six, the others within 3.6 %); the single pass from rest the clip was before
-/// read −4.0…+19.7 % off (data/synthetic/README.md). The difference is the model's response to
-/// the sampling phase, not the scan's window or the solver: for the −0.2 mm weld at 400 km/h
-/// the 25 m record's window cut 1.7–2.0 m before the onset reads −0.2367…−0.2374 mm, the two
-/// records' ABA peaks agree within 1 % (force 0.4 %), and the clip itself reads −0.2371 to
-/// −0.2541 mm as its weld moves by 0–5.5 mm, within one 4.3 mm sample.
+/// δ the same within 2 % over three welds at three speeds, both records rolled after a 0.3 s
+/// run-up. The model's δ steps with where a record's samples fall on the weld (up to 8 % within
+/// one sample for the single pass of a +0.3 mm weld at 200 km/h), so `detect` averages it over
+/// four sampling phases (`phase::PHASE_COPIES`; read once, 3 of these 9 welds were off by
+/// 2.4–4.6 %). The run-up is the one the default 0.15 s leaves short: on clean rail the start
+/// from static equilibrium leaves a 94 Hz ring at 5 % of the rolling ABA level after 0.15 s at
+/// 300 km/h (0.8 % after 0.3 s), and the clip, whose weld comes 1.95 m after its start, is then
+/// a different passage from the record's: with 0.15 s its δ is off by up to 3.0 % (−0.2 mm at
+/// 300 km/h), with 0.3 s by at most 1.1 %.
 #[test]
-#[ignore = "open: δ differs by 2.0–6.8 % between a 2.95 m clip and a 25 m record for 5 of 9 welds at 200–400 km/h (issue 15)"]
 fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() {
     let dir = scratch();
     let delta = |f: &PathBuf| num(&events(&weldcheck(&["detect", path_str(f), "--json"]).expect_answered().stdout)[0], "left_delta_mm");
+    let config = dir.path().join("run_up.toml");
+    std::fs::write(&config, "[numerics]\nrun_up_s = 0.3\n").unwrap();
     let mut off = Vec::new();
     for height in ["0.15", "-0.2", "0.3"] {
         for speed in ["200", "300", "400"] {
-            let (clip, long) = clip_and_record(dir.path(), height, speed);
+            let (clip, long) = clip_and_record(dir.path(), height, speed, Some(&config));
             let (x, y) = (delta(&clip), delta(&long));
             if (y / x - 1.0).abs() >= 0.02 {
                 off.push(format!("{height} mm at {speed} km/h: clip {x:.4}, record {y:.4}"));
