@@ -6,9 +6,24 @@
 //! (2–5 kHz). A band whose upper edge lies above the Nyquist frequency cannot be measured: its
 //! fraction is NaN (missing), never zero.
 
-use rustfft::{FftPlanner, num_complex::Complex};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use rustfft::{Fft, FftPlanner, num_complex::Complex};
 
 use crate::signal::hann;
+
+thread_local! {
+    /// The thread's FFT plans, kept by length: a plan's twiddle factors cost as much as a few
+    /// transforms to compute, and the spectra's lengths are powers of two, so a thread holds
+    /// a handful of plans (one per sample rate and window length it has seen).
+    static PLANNER: RefCell<FftPlanner<f64>> = RefCell::new(FftPlanner::new());
+}
+
+/// The forward FFT of `len` points, planned once per thread ([`PLANNER`]).
+fn forward(len: usize) -> Arc<dyn Fft<f64>> {
+    PLANNER.with(|p| p.borrow_mut().plan_fft_forward(len))
+}
 
 /// The analysis bands, Hz.
 pub const BANDS_HZ: [(f64, f64); 4] = [(50.0, 250.0), (250.0, 900.0), (900.0, 2000.0), (2000.0, 5000.0)];
@@ -23,7 +38,7 @@ pub fn power_spectrum(x: &[f64], sample_rate_hz: f64, min_nfft: usize) -> (f64, 
     let mut buf: Vec<Complex<f64>> = Vec::with_capacity(nfft);
     buf.extend(x.iter().zip(&window).map(|(v, w)| Complex::new(v * w, 0.0)));
     buf.resize(nfft, Complex::new(0.0, 0.0));
-    FftPlanner::new().plan_fft_forward(nfft).process(&mut buf);
+    forward(nfft).process(&mut buf);
     let power = buf[..nfft / 2 + 1].iter().map(|c| c.norm_sqr()).collect();
     (sample_rate_hz / nfft as f64, power)
 }
