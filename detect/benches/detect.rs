@@ -53,6 +53,13 @@ fn bench(c: &mut Criterion) {
     // The verdict's chain as `detect` runs it: the features and prediction, and δ and λ read
     // again on three copies delayed by fractions of a sample (`phase::PHASE_COPIES`).
     c.bench_function("judge_phase_averaged", |b| b.iter(|| judge(black_box(&rec), &model).expect("judged")));
+    // A clip as the training records and a long record's event windows are: the solver's
+    // single pass of a +0.3 mm weld at 300 km/h (1.8 m before it, 1.0 m after; 25.6 kHz).
+    let mut p = weldcheck_solver::RunParams::default();
+    p.left.weld_mm = 0.3;
+    p.right.weld_mm = 0.3;
+    let clip = weldcheck_solver::simulate(&p.validate().expect("valid")).expect("simulates").to_record();
+    c.bench_function("judge_clip_2p8m_phase_averaged", |b| b.iter(|| judge(black_box(&clip), &model).expect("judged")));
     c.bench_function("model_parse", |b| b.iter(|| Model::from_json(black_box(MODEL), std::path::Path::new("m.json")).expect("parses")));
 }
 
