@@ -15,8 +15,8 @@ use weldcheck_record::Record;
 
 /// One channel's spectrum, from which copies delayed by any fraction of a sample are made: the
 /// channel followed by its mirror image, so that the transform's wrap-around joins each end of
-/// the channel to itself rather than to its far end, and scaled by a power of two (exact) so
-/// that the transform's sums cannot overflow.
+/// the channel to itself rather than to its far end, and scaled by a power of two so that the
+/// transform's sums cannot overflow (exact while the scaled samples do not underflow).
 struct Spectrum {
     bins: Vec<Complex<f64>>,
     scale: f64,
@@ -25,15 +25,17 @@ struct Spectrum {
 impl Spectrum {
     fn of(x: &[f64], forward: &dyn Fft<f64>) -> Spectrum {
         let largest = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let scale = if largest > 0.0 && largest.is_finite() { 2f64.powi(-largest.log2().ceil() as i32) } else { 1.0 };
+        // 2^±1022 are normal floats: a wider exponent would make the scale 0 or infinite.
+        let exponent = (largest.log2().ceil() as i32).clamp(-1022, 1022);
+        let scale = if largest > 0.0 && largest.is_finite() { 2f64.powi(-exponent) } else { 1.0 };
         let mut bins: Vec<Complex<f64>> = x.iter().chain(x.iter().rev()).map(|&v| Complex::new(v * scale, 0.0)).collect();
         forward.process(&mut bins);
         Spectrum { bins, scale }
     }
 
     /// The channel delayed by `delay_samples`, band-limited: each frequency's phase moved.
-    /// Out of the band the samples carry (above half the sample rate) nothing is known, and
-    /// the Nyquist bin is kept as it is (only its real part survives a real delay).
+    /// Out of the band the samples carry (above half the sample rate) nothing is known; the
+    /// Nyquist bin of a channel followed by its mirror image is zero, and is left so.
     fn delayed(&self, delay_samples: f64, inverse: &dyn Fft<f64>) -> Vec<f64> {
         let len = self.bins.len();
         let n = len / 2;
@@ -69,12 +71,16 @@ pub struct Shifter<'a> {
 }
 
 impl<'a> Shifter<'a> {
-    pub fn new(record: &'a Record) -> Shifter<'a> {
+    /// The record's channels transformed; `None` when a channel's length is not the record's.
+    pub fn new(record: &'a Record) -> Option<Shifter<'a>> {
+        let n = record.time_s.len();
+        if [&record.aba_left, &record.aba_right].iter().any(|c| c.as_ref().is_some_and(|x| x.len() != n)) {
+            return None;
+        }
         let mut planner = FftPlanner::new();
-        let len = 2 * record.time_s.len();
-        let forward = planner.plan_fft_forward(len);
+        let forward = planner.plan_fft_forward(2 * n);
         let spectrum = |c: &Option<Vec<f64>>| c.as_deref().map(|x| Spectrum::of(x, forward.as_ref()));
-        Shifter { record, channels: [spectrum(&record.aba_left), spectrum(&record.aba_right)], inverse: planner.plan_fft_inverse(len) }
+        Some(Shifter { record, channels: [spectrum(&record.aba_left), spectrum(&record.aba_right)], inverse: planner.plan_fft_inverse(2 * n) })
     }
 
     /// The record with each ABA channel delayed by `delay_samples` (time, speed and the other
@@ -110,7 +116,7 @@ pub const PHASE_COPIES: usize = 4;
 
 /// The record with each ABA channel delayed by `delay_samples` ([`Shifter::delayed`]).
 pub fn delayed(record: &Record, delay_samples: f64) -> Option<Record> {
-    Shifter::new(record).delayed(delay_samples)
+    Shifter::new(record)?.delayed(delay_samples)
 }
 
 /// The delays of the copies [`PHASE_COPIES`] averages over, in samples: 0, 1/4, 1/2, 3/4.
@@ -139,7 +145,7 @@ mod tests {
 
     /// The mirrored ends carry no wrap-around: a record that is a ramp end to end (a jump of
     /// its whole height between its last and first samples, were it wrapped) keeps its ends
-    /// within a tenth of its step, and its middle within 1e-3 of the ramp delayed.
+    /// within one step, and its middle within 1e-3 of the ramp delayed.
     #[test]
     fn a_delay_does_not_join_the_records_ends() {
         let x: Vec<f64> = (0..256).map(|i| i as f64).collect();
@@ -159,11 +165,17 @@ mod tests {
         assert!(d.aba_right.is_none());
         assert_ne!(d.aba_left, r.aba_left);
         assert_eq!(phase_delays().collect::<Vec<_>>(), [0.0, 0.25, 0.5, 0.75]);
-        // A delay does not overflow on large samples, and a copy that overshoots the largest
-        // float (a step to it rings past it) is none.
+        // A delay does not overflow on large samples, nor lose small ones, and a copy that
+        // overshoots the largest float (a step to it rings past it) is none.
         let big: Vec<f64> = (0..64).map(|i| if i == 32 { 1e300 } else { 1.0 }).collect();
         assert!(fractional_delay(&big, 0.5).iter().all(|v| v.is_finite()));
+        for level in [1e308, f64::MAX / 2.0, 1e-310] {
+            let flat = fractional_delay(&[level; 64], 0.5);
+            assert!(flat.iter().all(|v| (v / level - 1.0).abs() < 1e-9), "{level}: {flat:?}");
+        }
         r.aba_left = Some((0..64).map(|i| if i < 32 { 0.0 } else { f64::MAX }).collect());
         assert!(delayed(&r, 0.5).is_none());
+        r.aba_left = Some(vec![0.0; 63]);
+        assert!(delayed(&r, 0.5).is_none(), "a channel shorter than the record");
     }
 }

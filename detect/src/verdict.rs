@@ -10,6 +10,7 @@ use serde::Serialize;
 use weldcheck_record::Record;
 
 use crate::error::DetectError;
+use crate::features::Features;
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::{Impact, ImpactOptions};
 use crate::label::{Class, Label};
@@ -264,7 +265,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
             ),
         ));
     }
-    average_over_phases(&mut p, record, model, near)?;
+    average_over_phases(&mut p, record, model, &f, near)?;
     let mut notes = f.notes.clone();
     if !f.impact_found && onset_s.is_none() {
         let why = format!("no impact passed the detection threshold (envelope peak {:.1}× the noise floor)", f.impact.score);
@@ -300,21 +301,27 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
 }
 
 /// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
-/// a sample ([`crate::phase::PHASE_COPIES`]), each cut as the record was (`near`) and sized as
-/// `p`'s class and side: the record's own sampling phase no longer steps the size (a copy whose
-/// ABA overflows, [`crate::phase::Shifter::delayed`], is left out). The class, side and
-/// probabilities stay the record's as sampled: the smooth threshold and the confidences were
-/// set on records read once.
-fn average_over_phases(p: &mut Prediction, record: &Record, model: &Model, near: Option<(f64, f64)>) -> Result<(), DetectError> {
-    if p.label.class == Class::Smooth {
-        return Ok(());
-    }
+/// a sample ([`crate::phase::PHASE_COPIES`]), sized as `p`'s class and side: the record's own
+/// sampling phase no longer steps the size. Every reading averaged is of the record's own
+/// impact, cut the same way: a copy is cut at the impact whose onset lies within one sample of
+/// the record's (`f`, the record's features), or, where the record's impact test found none,
+/// at the loudest moment of the range the record's was sought in (`near`); a copy whose impact
+/// test comes out otherwise than the record's, whose cut lies more than one sample from the
+/// record's, or whose ABA overflows ([`crate::phase::Shifter::delayed`]) is left out. The
+/// class, side and probabilities stay the record's as sampled: the smooth threshold and the
+/// confidences were set on records read once.
+fn average_over_phases(p: &mut Prediction, record: &Record, model: &Model, f: &Features, near: Option<(f64, f64)>) -> Result<(), DetectError> {
+    let Some(shifter) = crate::phase::Shifter::new(record).filter(|_| p.label.class != Class::Smooth) else { return Ok(()) };
+    let sample_s = 1.0 / record.sample_rate_hz();
+    let at = if f.impact_found { Some((f.impact.time_s - 1.5 * sample_s, f.impact.time_s + 1.5 * sample_s)) } else { near };
     let (mut delta, mut lambda, mut copies) = (p.delta_mm, p.lambda_m, 1.0);
-    let shifter = crate::phase::Shifter::new(record);
     for d in crate::phase::phase_delays().skip(1) {
         let Some(copy) = shifter.delayed(d) else { continue };
-        let f = crate::features::extract_near(&copy, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
-        let (dc, lc) = model.size(&f.values, p.label);
+        let fc = crate::features::extract_near(&copy, &ImpactOptions::default(), model.matched_filters.as_ref(), at)?;
+        if fc.impact_found != f.impact_found || (fc.impact.time_s - f.impact.time_s).abs() > 1.5 * sample_s {
+            continue;
+        }
+        let (dc, lc) = model.size(&fc.values, p.label);
         for k in 0..2 {
             delta[k] += dc[k];
             lambda[k] += lc[k];
