@@ -303,15 +303,18 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
 /// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
 /// a sample ([`crate::phase::PHASE_COPIES`]), sized as `p`'s class and side: the record's own
 /// sampling phase no longer steps the size. Every reading averaged is of the record's own
-/// impact, cut the same way: a copy is cut at the impact whose onset lies within one sample of
-/// the record's (`f`, the record's features), or, where the record's impact test found none,
+/// impact, cut the same way: a copy is cut at the impact whose onset lies within 1.5 samples
+/// of the record's (`f`, the record's features), or, where the record's impact test found none,
 /// at the loudest moment of the range the record's was sought in (`near`); a copy whose impact
-/// test comes out otherwise than the record's, whose cut lies more than one sample from the
+/// test comes out otherwise than the record's, whose cut lies more than 1.5 samples from the
 /// record's, or whose ABA overflows ([`crate::phase::Shifter::delayed`]) is left out. The
 /// class, side and probabilities stay the record's as sampled: the smooth threshold and the
 /// confidences were set on records read once.
 fn average_over_phases(p: &mut Prediction, record: &Record, model: &Model, f: &Features, near: Option<(f64, f64)>) -> Result<(), DetectError> {
-    let Some(shifter) = crate::phase::Shifter::new(record).filter(|_| p.label.class != Class::Smooth) else { return Ok(()) };
+    if p.label.class == Class::Smooth {
+        return Ok(());
+    }
+    let Some(shifter) = crate::phase::Shifter::new(record) else { return Ok(()) };
     let sample_s = 1.0 / record.sample_rate_hz();
     let at = if f.impact_found { Some((f.impact.time_s - 1.5 * sample_s, f.impact.time_s + 1.5 * sample_s)) } else { near };
     let (mut delta, mut lambda, mut copies) = (p.delta_mm, p.lambda_m, 1.0);
