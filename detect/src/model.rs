@@ -548,8 +548,7 @@ impl Model {
     /// candidate the model holds more likely a weld than not, `verdict::judge_window`). The
     /// probabilities are `predicted`'s, not read again.
     pub fn as_weld(&self, values: &[f64], predicted: Prediction) -> Prediction {
-        let x = impute(values, &self.impute);
-        let m = mirror(&x);
+        let (x, m) = self.inputs(values);
         let best = most_probable(&predicted.probabilities, |k| k != smooth_index());
         self.complete(&x, &m, predicted.probabilities, Label::all()[best])
     }
@@ -559,18 +558,23 @@ impl Model {
     /// side are already chosen, read from another copy of its record (`verdict`'s sampling
     /// phases).
     pub fn size(&self, values: &[f64], label: Label) -> ([f64; 2], [f64; 2]) {
-        let x = impute(values, &self.impute);
-        let m = mirror(&x);
+        let (x, m) = self.inputs(values);
         let p = self.complete(&x, &m, Vec::new(), label);
         (p.delta_mm, p.lambda_m)
+    }
+
+    /// The imputed features (NaN = missing, filled as trained) and their mirror image.
+    fn inputs(&self, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let x = impute(values, &self.impute);
+        let m = mirror(&x);
+        (x, m)
     }
 
     /// The imputed features, their mirror image and each label's probability: the record and
     /// its mirror image averaged, and on a one-channel record each label's probability moved to
     /// the label the record can show.
     fn probabilities(&self, values: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let x = impute(values, &self.impute);
-        let m = mirror(&x);
+        let (x, m) = self.inputs(values);
         let all = Label::all();
         // The mirror image's label k is label k mirrored.
         let mut p = self.classifier.probabilities(&x);

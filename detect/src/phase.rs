@@ -96,17 +96,6 @@ impl<'a> Shifter<'a> {
     }
 }
 
-/// `x` delayed by `delay_samples` (a fraction of a sample, either sign), band-limited (see
-/// [`Shifter`]).
-pub fn fractional_delay(x: &[f64], delay_samples: f64) -> Vec<f64> {
-    if x.len() < 2 || delay_samples == 0.0 {
-        return x.to_vec();
-    }
-    let mut planner = FftPlanner::new();
-    let spectrum = Spectrum::of(x, planner.plan_fft_forward(2 * x.len()).as_ref());
-    spectrum.delayed(delay_samples, planner.plan_fft_inverse(2 * x.len()).as_ref())
-}
-
 /// How many sampling phases a weld's size is averaged over: the record and its copies delayed
 /// by 1/4, 1/2 and 3/4 of a sample. The mean over K evenly spaced phases keeps of the
 /// estimate's swing with the phase only what repeats every 1/K of a sample: a swing of one
@@ -127,6 +116,17 @@ pub fn phase_delays() -> impl Iterator<Item = f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `x` delayed by `delay_samples` (a fraction of a sample, either sign), band-limited (see
+    /// [`Shifter`]).
+    fn fractional_delay(x: &[f64], delay_samples: f64) -> Vec<f64> {
+        if x.len() < 2 || delay_samples == 0.0 {
+            return x.to_vec();
+        }
+        let mut planner = FftPlanner::new();
+        let spectrum = Spectrum::of(x, planner.plan_fft_forward(2 * x.len()).as_ref());
+        spectrum.delayed(delay_samples, planner.plan_fft_inverse(2 * x.len()).as_ref())
+    }
 
     /// A band-limited signal delayed by a fraction of a sample is the same signal sampled a
     /// fraction later: a Gaussian pulse well inside the band, delayed by 0.3 samples, matches

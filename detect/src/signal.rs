@@ -14,7 +14,7 @@ pub fn high_pass(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
 /// The period's mean is the level to within what of the vibration does not average out over
 /// it (for a tone f, about its amplitude over π·f·period).
 pub fn high_pass_settled(x: &[f64], sample_rate_hz: f64, cutoff_hz: f64) -> Vec<f64> {
-    let n = ((sample_rate_hz / cutoff_hz).round() as usize).clamp(1, x.len().max(1));
+    let n = Biquad::period(sample_rate_hz, cutoff_hz).min(x.len().max(1));
     let level = x.iter().take(n).sum::<f64>() / n as f64;
     high_pass_from(x, sample_rate_hz, cutoff_hz, level)
 }

@@ -282,9 +282,10 @@ impl<'a> Scanner<'a> {
         let tr = &self.track;
         let io = ImpactOptions::default();
         let half = *self.half.get_or_insert(((io.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1));
+        let cutoff_hz = io.highpass_hz.min(0.2 * fs);
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
             a.as_ref().map(|x| {
-                let hp = high_pass_settled(x, fs, io.highpass_hz.min(0.2 * fs));
+                let hp = high_pass_settled(x, fs, cutoff_hz);
                 let env = moving_rms(&hp, half);
                 SideSignal { hp, env }
             })
@@ -296,7 +297,7 @@ impl<'a> Scanner<'a> {
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
         // The record's first samples, where the high-pass has not settled: no onset there.
-        let settle = (START_SETTLE_TIME_CONSTANTS * fs / (std::f64::consts::TAU * io.highpass_hz.min(0.2 * fs))).ceil() as usize;
+        let settle = (START_SETTLE_TIME_CONSTANTS * fs / (std::f64::consts::TAU * cutoff_hz)).ceil() as usize;
         for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
             if !(lo..hi).contains(&c.onset) || tr.start + c.onset < settle {
                 continue;
