@@ -156,7 +156,8 @@ fn calibration() -> CalibrationReport {
 
 #[test]
 fn record_report_with_forces_has_every_panel_drawn() {
-    let dir = scratch("full");
+    let tmp = scratch("full");
+    let dir = tmp.path();
     let path = dir.join("record.png");
     let data = record(25_600.0, 1.0, true);
     render_record_report(&path, &data).unwrap();
@@ -211,12 +212,12 @@ fn record_report_with_forces_has_every_panel_drawn() {
         .rect;
     // (A few such pixels occur in anti-aliased text.)
     assert!(count(&img, spectrum, |p| p == [225, 225, 225]) < 1000);
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn caption_text_renders_with_the_embedded_font() {
-    let dir = scratch("font");
+    let tmp = scratch("font");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     let data = record(2_000.0, 1.0, false);
     render_record_report(&path, &data).unwrap();
@@ -251,12 +252,12 @@ fn caption_text_renders_with_the_embedded_font() {
         height: 28,
     };
     assert_eq!(inked(&img, right_of_text), 0);
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn record_without_forces_drops_the_force_row() {
-    let dir = scratch("noforce");
+    let tmp = scratch("noforce");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     let data = record(25_600.0, 0.8, false);
     let with = record(25_600.0, 0.8, true).layout();
@@ -270,12 +271,12 @@ fn record_without_forces_drops_the_force_row() {
     for panel in &layout.panels {
         assert!(inked(&img, panel.rect) > 1000, "{:?} empty", panel.kind);
     }
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn one_sided_record_at_2_khz_spans_the_page_and_marks_nyquist() {
-    let dir = scratch("oneside");
+    let tmp = scratch("oneside");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     let mut data = record(2_000.0, 1.0, false);
     data.aba_left_ms2 = None;
@@ -296,12 +297,12 @@ fn one_sided_record_at_2_khz_spans_the_page_and_marks_nyquist() {
     for panel in &layout.panels {
         assert!(inked(&img, panel.rect) > 1000);
     }
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn force_on_a_side_without_aba_gets_notes_not_a_crash() {
-    let dir = scratch("notes");
+    let tmp = scratch("notes");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     let mut data = record(5_000.0, 1.0, true);
     data.aba_right_ms2 = None;
@@ -317,12 +318,12 @@ fn force_on_a_side_without_aba_gets_notes_not_a_crash() {
             panel.side
         );
     }
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn calibration_report_draws_both_panels() {
-    let dir = scratch("cal");
+    let tmp = scratch("cal");
+    let dir = tmp.path();
     let path = dir.join("cal.png");
     let data = calibration();
     render_calibration_report(&path, &data).unwrap();
@@ -340,7 +341,6 @@ fn calibration_report_draws_both_panels() {
     // Limit lines are red on the master line.
     let master = layout.panel(PanelKind::MasterLine, None).unwrap().rect;
     assert!(count(&img, master, |p| p[0] > 150 && p[1] < 60 && p[2] < 60) > 500);
-    fs::remove_dir_all(dir).unwrap();
 }
 
 /// A class line `F = f0 + k·ABA` in `band`, its runs covering `range` m/s².
@@ -350,7 +350,8 @@ fn class_line(class: &str, band: (f64, f64), f0: f64, k: f64, range: (f64, f64))
 
 #[test]
 fn class_lines_get_a_table_above_the_charts() {
-    let dir = scratch("caltable");
+    let tmp = scratch("caltable");
+    let dir = tmp.path();
     let path = dir.join("cal.png");
     let mut data = calibration();
     let without = data.layout();
@@ -380,7 +381,6 @@ fn class_lines_get_a_table_above_the_charts() {
         let swatch = count(&img, Rect { width: 40, ..table }, |p| p == [colour.0, colour.1, colour.2]);
         assert!(swatch >= 60, "class {c}: {swatch} swatch pixels");
     }
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
@@ -395,7 +395,8 @@ fn class_line_with_a_backwards_aba_range_is_refused() {
 
 #[test]
 fn calibration_without_optional_parts_still_draws() {
-    let dir = scratch("calmin");
+    let tmp = scratch("calmin");
+    let dir = tmp.path();
     let path = dir.join("cal.png");
     let mut data = calibration();
     data.master_line.band = None;
@@ -414,12 +415,12 @@ fn calibration_without_optional_parts_still_draws() {
         .unwrap()
         .rect;
     assert!(inked(&img, rect) > 5000);
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn nan_is_an_error_naming_path_field_and_index() {
-    let dir = scratch("nan");
+    let tmp = scratch("nan");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     let mut data = record(2_000.0, 1.0, true);
     data.force_right_kn.as_mut().unwrap()[123] = f64::NAN;
@@ -444,7 +445,6 @@ fn nan_is_an_error_naming_path_field_and_index() {
             .contains("master_line.upward.force_kn[3] is inf"),
         "{err}"
     );
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
@@ -503,7 +503,8 @@ fn empty_and_mismatched_inputs_are_errors() {
 
 #[test]
 fn unwritable_path_is_a_write_error_and_leaves_nothing() {
-    let dir = scratch("unwritable");
+    let tmp = scratch("unwritable");
+    let dir = tmp.path();
     let path = dir.join("no-such-folder").join("r.png");
     let err = render_record_report(&path, &record(2_000.0, 1.0, false)).unwrap_err();
     assert!(matches!(err, ReportError::Write { .. }), "{err:?}");
@@ -513,16 +514,15 @@ fn unwritable_path_is_a_write_error_and_leaves_nothing() {
         "{err}"
     );
     assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
-    fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn rerender_replaces_the_file_whole() {
-    let dir = scratch("replace");
+    let tmp = scratch("replace");
+    let dir = tmp.path();
     let path = dir.join("r.png");
     fs::write(&path, b"not a png").unwrap();
     render_record_report(&path, &record(2_000.0, 1.0, false)).unwrap();
     assert_eq!(decode(&path).width(), 1600);
     only_file_is(&dir, "r.png");
-    fs::remove_dir_all(dir).unwrap();
 }

@@ -149,7 +149,8 @@ fn details_for(map: &RunMap, rate_hz: f64) -> Vec<EventDetail> {
 
 #[test]
 fn no_events_draws_the_envelope_and_says_so() {
-    let dir = scratch("none");
+    let tmp = scratch("none");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     let r = run(500.0, 300.0, 25_600.0, Vec::new());
     draw_run_map(&path, &r.map).unwrap();
@@ -168,7 +169,8 @@ fn no_events_draws_the_envelope_and_says_so() {
 
 #[test]
 fn one_exceeding_event_is_marked_at_its_place_and_detailed() {
-    let dir = scratch("one");
+    let tmp = scratch("one");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     let mut r = run(
         500.0,
@@ -234,7 +236,8 @@ fn many_events_on_a_ten_minute_record_in_bounded_memory() {
     }
     r.map.details = details_for(&r.map, 25_600.0);
     assert_eq!(r.map.details.len(), DETAIL_PANELS);
-    let dir = scratch("many");
+    let tmp = scratch("many");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     draw_run_map(&path, &r.map).unwrap();
     let img = decode(&path);
@@ -267,7 +270,8 @@ fn a_full_rate_envelope_is_folded_and_its_spike_survives() {
         details: Vec::new(),
         notes: Vec::new(),
     };
-    let dir = scratch("full");
+    let tmp = scratch("full");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     draw_run_map(&path, &map).unwrap();
     let img = decode(&path);
@@ -296,7 +300,8 @@ fn a_full_rate_envelope_is_folded_and_its_spike_survives() {
 
 #[test]
 fn an_earlier_png_is_replaced_whole() {
-    let dir = scratch("replace");
+    let tmp = scratch("replace");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     fs::write(&path, b"old").unwrap();
     let r = run(
@@ -330,7 +335,8 @@ fn a_bad_path_is_a_one_line_error_naming_it() {
     );
     assert!(!msg.contains('\n'));
     // A folder where the file should be.
-    let dir = scratch("dirpath");
+    let tmp = scratch("dirpath");
+    let dir = tmp.path();
     let err = draw_run_map(&dir, &r.map).unwrap_err();
     assert!(
         err.to_string().starts_with(&dir.display().to_string()),
@@ -340,7 +346,8 @@ fn a_bad_path_is_a_one_line_error_naming_it() {
 
 #[test]
 fn bad_input_names_the_field() {
-    let dir = scratch("bad");
+    let tmp = scratch("bad");
+    let dir = tmp.path();
     let path = dir.join("map.png");
     let good = run(
         100.0,

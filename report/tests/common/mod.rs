@@ -1,16 +1,16 @@
 //! What the report tests share: a scratch folder and a PNG decoder.
 
-use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use image::RgbImage;
+use tempfile::TempDir;
 
-/// A fresh, empty folder for one test (the process id keeps two test binaries apart).
-pub fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("weldcheck-report-test-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh, empty folder for one test, removed with everything in it when the test ends.
+pub fn scratch(name: &str) -> TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("weldcheck-report-test-{name}-"))
+        .tempdir()
+        .expect("a scratch folder")
 }
 
 pub fn decode(path: &Path) -> RgbImage {
