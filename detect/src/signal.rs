@@ -95,9 +95,12 @@ impl Biquad {
                 start[l] += v[l] / n as f64;
             }
         }
+        let dc = self.dc_gain;
+        if integrate_dt.is_none() {
+            return self.run_plain(x, backward, start, start.map(|v| v * dc));
+        }
         let mut inputs = PassInput::new(first, integrate_dt);
         let (mut x1, mut x2) = (start, start);
-        let dc = self.dc_gain;
         let (mut y1, mut y2) = (start.map(|v| v * dc), start.map(|v| v * dc));
         let mut step = |v: &mut [f64; L]| {
             let input = inputs.next(*v);
@@ -112,6 +115,26 @@ impl Biquad {
                 y1[l] = y;
                 v[l] = y;
             }
+        };
+        if backward { x.iter_mut().rev().for_each(&mut step) } else { x.iter_mut().for_each(&mut step) }
+    }
+
+    /// The pass of [`Biquad::run`] over the samples as they are, its state started at `input`
+    /// (the past inputs) and `output` (the past outputs): the same operations in the same order,
+    /// the state held in whole arrays so that the lanes run side by side (no per-sample test of
+    /// an integration that is not there).
+    fn run_plain<const L: usize>(&self, x: &mut [[f64; L]], backward: bool, input: [f64; L], output: [f64; L]) {
+        let ([b0, b1, b2], [a0, a1]) = (self.b, self.a);
+        let (mut x1, mut x2, mut y1, mut y2) = (input, input, output, output);
+        let mut step = |v: &mut [f64; L]| {
+            let now = *v;
+            let mut y = [0.0; L];
+            for l in 0..L {
+                let t = b0 * now[l] + b1 * x1[l] + b2 * x2[l] - a1 * y2[l];
+                y[l] = t - a0 * y1[l];
+            }
+            (x2, x1, y2, y1) = (x1, now, y1, y);
+            *v = y;
         };
         if backward { x.iter_mut().rev().for_each(&mut step) } else { x.iter_mut().for_each(&mut step) }
     }
