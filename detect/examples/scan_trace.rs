@@ -1,5 +1,5 @@
 //! Prints a record's scan trace around given positions: `cargo run --release --example
-//! scan_trace -- RECORD.csv 17.7 116.0 …` (each block's envelope peak, floor and threshold per
+//! scan_trace -- RECORD.csv 17.7 116.0 …` (each block's envelope peak and threshold per
 //! side, within 2 m of each position), to see why a weld passes or misses the threshold.
 
 fn main() {
@@ -17,15 +17,15 @@ fn main() {
         std::process::exit(2)
     });
     for e in &events {
-        println!("event at {:.2} m side {} over threshold {:.2} over floor {:.1}", e.position_m.unwrap_or(f64::NAN), e.side, e.over_threshold, e.over_floor);
+        println!("event at {:.2} m side {} over threshold {:.2}", e.position_m.unwrap_or(f64::NAN), e.side, e.over_threshold);
     }
     for p in positions {
         let p: f64 = p.parse().expect("a position in m");
         println!("-- {p} m");
         for t in trace.iter().filter(|t| (t.position_m - p).abs() <= 2.0) {
             println!(
-                "{:8.2} m  L {:8.2} / thr {:8.2} (floor {:7.2})   R {:8.2} / thr {:8.2} (floor {:7.2})   z {:6.2} / thr {:6.2}",
-                t.position_m, t.envelope[0], t.threshold[0], t.floor[0], t.envelope[1], t.threshold[1], t.floor[1], t.matched, t.matched_threshold
+                "{:8.2} m  L {:8.2} / thr {:8.2}   R {:8.2} / thr {:8.2}   z {:6.2} / thr {:6.2}",
+                t.position_m, t.envelope[0], t.threshold[0], t.envelope[1], t.threshold[1], t.matched, t.matched_threshold
             );
         }
     }

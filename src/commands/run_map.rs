@@ -171,7 +171,7 @@ mod tests {
     use super::*;
 
     fn point(time_s: f64, position_m: f64, left: f64) -> TracePoint {
-        TracePoint { position_m, time_s, envelope: [left, f64::NAN], floor: [0.0; 2], threshold: [0.0; 2], matched: f64::NAN, matched_threshold: f64::NAN }
+        TracePoint { position_m, time_s, envelope: [left, f64::NAN], threshold: [0.0; 2], matched: f64::NAN, matched_threshold: f64::NAN }
     }
 
     #[test]

@@ -30,8 +30,6 @@ pub struct Candidate {
     pub side: Side,
     /// The envelope peak over its block's threshold (the larger side's), > 1.
     pub over_threshold: f64,
-    /// The envelope peak over its block's noise floor.
-    pub over_floor: f64,
 }
 
 /// The candidates of a held track, in order: where any of `channels` (the blocks' channels: the
@@ -110,20 +108,15 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
 fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], blocks: &Blocks, block_of: &dyn Fn(usize) -> usize, (s, e): (usize, usize), (s2, e2): (usize, usize)) -> Candidate {
     let peak = sides.iter().flatten().map(|x| x.hp[s2..e2].iter().fold(0.0f64, |m, v| m.max(v.abs()))).fold(0.0, f64::max);
     let onset = (s2..e2).find(|&j| sides.iter().flatten().any(|x| x.hp[j].abs() >= 0.5 * peak)).unwrap_or(s);
-    let mut best: Option<(Side, f64, f64)> = None;
+    let mut best: Option<(Side, f64)> = None;
     for (k, side) in Side::BOTH.into_iter().enumerate() {
         let Some(x) = &sides[k] else { continue };
-        let (mut over_thr, mut over_floor) = (0.0f64, 0.0f64);
-        for i in s..e {
-            let b = block_of(i);
-            over_thr = over_thr.max(x.env[i] / blocks.threshold[k][b]);
-            over_floor = over_floor.max(x.env[i] / blocks.floor[k][b].max(1e-12));
-        }
+        let over_thr = (s..e).fold(0.0f64, |m, i| m.max(x.env[i] / blocks.threshold[k][block_of(i)]));
         if best.is_none_or(|b| over_thr > b.1) {
-            best = Some((side, over_thr, over_floor));
+            best = Some((side, over_thr));
         }
     }
-    let (side, mut over_threshold, over_floor) = best.expect("a candidate comes from a side's channel");
+    let (side, mut over_threshold) = best.expect("a candidate comes from a side's channel");
     // The other channels' margins count too (a weld the matched filters find).
     for (k, c) in channels.iter().enumerate().skip(2) {
         let Some(c) = c else { continue };
@@ -131,7 +124,7 @@ fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], block
             over_threshold = over_threshold.max(c[i] / blocks.threshold[k][block_of(i)]);
         }
     }
-    Candidate { onset, side, over_threshold, over_floor }
+    Candidate { onset, side, over_threshold }
 }
 
 #[cfg(test)]

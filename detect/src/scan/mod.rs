@@ -4,11 +4,10 @@
 //! of [`CORE_SAMPLES`] samples with [`CONTEXT_M`] of track either side, so memory does not
 //! grow with the record. On the held stretch each side's ABA is high-passed at 30 Hz (from
 //! its first period's mean level, [`crate::signal::high_pass_settled`]) and turned into a
-//! 1 ms moving-RMS envelope (as [`crate::impact`] does); the noise floor and
-//! the threshold of each block of track come from the quiet blocks around it
-//! ([`floor`]). With the model's matched filters, their detection statistic along the
-//! record (the strongest filter's response, in background standard deviations) is a third
-//! channel with its own floor and threshold: it finds the welds that ring no harder than the
+//! 1 ms moving-RMS envelope (as [`crate::impact`] does); the threshold of each block of
+//! track comes from the quiet blocks around it ([`floor`]). With the model's matched filters,
+//! their detection statistic along the record (the strongest filter's response, in background
+//! standard deviations) is a third channel with its own threshold: it finds the welds that ring no harder than the
 //! roughness. A stretch where any channel passes its threshold is a candidate, candidates
 //! closer than [`MERGE_M`] are one stretch ([`candidates`]), and a stretch holding more than
 //! one impact is split into one event per impact ([`split`]: two welds 2.5 m apart whose
@@ -119,8 +118,6 @@ pub struct ScanEvent {
     pub side: Side,
     /// The envelope peak over its threshold.
     pub over_threshold: f64,
-    /// The envelope peak over the noise floor.
-    pub over_floor: f64,
     /// The event's window as a record (times as in the record, the window's mean speed).
     pub window: Record,
     /// Distance of each window sample from the record's first sample, m.
@@ -146,8 +143,6 @@ pub struct TracePoint {
     pub time_s: f64,
     /// Per side [left, right]: largest envelope in the block, m/s² (NaN without a channel).
     pub envelope: [f64; 2],
-    /// Per side: the noise floor, m/s².
-    pub floor: [f64; 2],
     /// Per side: the detection threshold, m/s².
     pub threshold: [f64; 2],
     /// The matched filters' statistic: its largest in the block and its threshold, background
@@ -310,7 +305,6 @@ impl<'a> Scanner<'a> {
                 position_m: known.then_some(d),
                 side: c.side,
                 over_threshold: c.over_threshold,
-                over_floor: c.over_floor,
                 window: tr.cut(w_lo, w_hi, &self.template),
                 window_distance_m: tr.distance_m[w_lo..w_hi].to_vec(),
             });
@@ -322,7 +316,6 @@ impl<'a> Scanner<'a> {
                     position_m: tr.distance_m[b_lo],
                     time_s: tr.time_s[b_lo],
                     envelope: [at(&blocks.peak[0]), at(&blocks.peak[1])],
-                    floor: [at(&blocks.floor[0]), at(&blocks.floor[1])],
                     threshold: [at(&blocks.threshold[0]), at(&blocks.threshold[1])],
                     matched: at(&blocks.peak[2]),
                     matched_threshold: at(&blocks.threshold[2]),
