@@ -202,20 +202,26 @@ pub fn robust_sigma(x: &[f64]) -> f64 {
 /// Centred moving RMS over `half` samples either side (window 2·half+1, shortened at the ends).
 pub fn moving_rms(x: &[f64], half: usize) -> Vec<f64> {
     let n = x.len();
-    let mut prefix = Vec::with_capacity(n + 1);
-    prefix.push(0.0);
+    let mut prefix = vec![0.0; n + 1];
     let mut acc = 0.0;
-    for &v in x {
+    for (p, &v) in prefix[1..].iter_mut().zip(x) {
         acc += v * v;
-        prefix.push(acc);
+        *p = acc;
     }
-    (0..n)
-        .map(|i| {
-            let lo = i.saturating_sub(half);
-            let hi = i.saturating_add(half).saturating_add(1).min(n);
-            ((prefix[hi] - prefix[lo]).max(0.0) / (hi - lo) as f64).sqrt()
-        })
-        .collect()
+    let rms = |lo: usize, hi: usize| ((prefix[hi] - prefix[lo]).max(0.0) / (hi - lo) as f64).sqrt();
+    let whole = half.saturating_mul(2).saturating_add(1);
+    if whole > n {
+        return (0..n).map(|i| rms(i.saturating_sub(half), (i + half + 1).min(n))).collect();
+    }
+    // The windows that fit whole (samples half..n−half) in one pass over two offset slices of the
+    // sums, the same operations as at the ends (and so the same bits), which the compiler can
+    // run several at a time.
+    let mut out = Vec::with_capacity(n);
+    out.extend((0..half).map(|i| rms(0, i + half + 1)));
+    let w = whole as f64;
+    out.extend(prefix[whole..].iter().zip(&prefix[..=n - whole]).map(|(hi, lo)| ((hi - lo).max(0.0) / w).sqrt()));
+    out.extend((n - half..n).map(|i| rms(i - half, n)));
+    out
 }
 
 /// Median of a slice (NaN when empty); does not reorder the input.
@@ -351,5 +357,28 @@ mod tests {
     fn moving_rms_of_constant() {
         let r = moving_rms(&[2.0; 20], 3);
         assert!(r.iter().all(|v| (v - 2.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn moving_rms_is_each_windows_rms_bit_for_bit() {
+        // Each sample's window, shortened at the ends, summed from the running sum of squares:
+        // the same bits whether the window fits whole or not, for windows longer than the signal too.
+        let x: Vec<f64> = (0..50).map(|i| (i as f64 * 0.77).sin() * 10.0 + 0.1 * i as f64).collect();
+        for n in [0, 1, 2, 6, 7, 8, 50] {
+            for half in [0, 1, 3, 4, 30] {
+                let x = &x[..n];
+                let mut prefix = vec![0.0];
+                for v in x {
+                    prefix.push(prefix.last().unwrap() + v * v);
+                }
+                let expected: Vec<u64> = (0..n)
+                    .map(|i| {
+                        let (lo, hi) = (i.saturating_sub(half), (i + half + 1).min(n));
+                        ((prefix[hi] - prefix[lo]).max(0.0) / (hi - lo) as f64).sqrt().to_bits()
+                    })
+                    .collect();
+                assert_eq!(moving_rms(x, half).iter().map(|v| v.to_bits()).collect::<Vec<_>>(), expected, "n {n}, half {half}");
+            }
+        }
     }
 }
