@@ -36,6 +36,19 @@ pub struct Tree {
     right: Vec<u32>,
 }
 
+/// A byte's value as a lowercase hex digit, or [`NOT_HEX`].
+const NIBBLE: [u8; 256] = {
+    let mut t = [NOT_HEX; 256];
+    let mut c = 0;
+    while c < 16 {
+        t[b"0123456789abcdef"[c] as usize] = c as u8;
+        c += 1;
+    }
+    t
+};
+/// [`NIBBLE`]'s mark of a byte that is no hex digit (a digit's value is below 16).
+const NOT_HEX: u8 = 0x80;
+
 impl Tree {
     /// Number of nodes.
     pub fn len(&self) -> usize {
@@ -81,26 +94,28 @@ impl Tree {
         s
     }
 
-    /// Reads packed hex nodes and checks them ([`Tree::check`]) so a damaged file cannot make
+    /// Reads packed hex nodes (lowercase, as [`Tree::to_hex`] writes them) and checks them ([`Tree::check`]) so a damaged file cannot make
     /// [`Tree::eval`] loop, index out of bounds or answer NaN.
     pub fn from_hex(s: &str, features: usize) -> Result<Tree, TreeError> {
         let bytes = s.as_bytes();
         if !bytes.len().is_multiple_of(20) || bytes.is_empty() {
             return Err(TreeError::Length { digits: bytes.len() });
         }
-        let nib = |c: u8| -> Result<u8, TreeError> {
-            match c {
-                b'0'..=b'9' => Ok(c - b'0'),
-                b'a'..=b'f' => Ok(c - b'a' + 10),
-                _ => Err(TreeError::NotHex(c as char)),
-            }
-        };
         let n = bytes.len() / 20;
         let mut t = Tree { feature: Vec::with_capacity(n), value: Vec::with_capacity(n), right: Vec::with_capacity(n) };
         let mut b = [0u8; 10];
         for node in bytes.chunks_exact(20) {
+            // Each digit's value from a table, a digit that is not lowercase hex marked by a high
+            // bit, tested once per node.
+            let mut bad = 0u8;
             for (k, pair) in node.chunks_exact(2).enumerate() {
-                b[k] = (nib(pair[0])? << 4) | nib(pair[1])?;
+                let (hi, lo) = (NIBBLE[pair[0] as usize], NIBBLE[pair[1] as usize]);
+                bad |= hi | lo;
+                b[k] = (hi << 4) | (lo & 15);
+            }
+            if bad & NOT_HEX != 0 {
+                let c = node.iter().find(|&&c| NIBBLE[c as usize] & NOT_HEX != 0).expect("a digit that is not hex");
+                return Err(TreeError::NotHex(*c as char));
             }
             t.feature.push(u16::from_le_bytes([b[0], b[1]]));
             t.value.push(f32::from_le_bytes([b[2], b[3], b[4], b[5]]));
@@ -195,6 +210,19 @@ mod tests {
         hex.replace_range(12..20, "00000000");
         assert_eq!(Tree::from_hex(&hex, 2), Err(TreeError::Child { node: 0, right: 0, nodes: 5 }));
         assert_eq!(Tree::from_hex("zz", 2), Err(TreeError::Length { digits: 2 }));
+        // A digit that is not lowercase hex, in any node and place, is named (the first one).
+        let good = t.to_hex();
+        for (at, c) in [(0, 'g'), (19, 'G'), (47, 'A'), (99, ' '), (60, '\u{e9}')] {
+            let mut bad: Vec<char> = good.chars().collect();
+            bad[at] = c;
+            let bad: String = bad.into_iter().collect();
+            let expected = if c.len_utf8() == 1 { TreeError::NotHex(c) } else { TreeError::Length { digits: bad.len() } };
+            assert_eq!(Tree::from_hex(&bad, 2), Err(expected), "{at} {c:?}");
+        }
+        let mut two = good.clone();
+        two.replace_range(41..42, "x");
+        two.replace_range(45..46, "y");
+        assert_eq!(Tree::from_hex(&two, 2), Err(TreeError::NotHex('x')));
         assert_eq!(t.max_abs_leaf(), 7.0);
     }
 
