@@ -51,6 +51,7 @@ pub(crate) fn plain_row(text: &[u8], values: &mut Vec<f64>, power_of: usize) -> 
 /// The plain number at the start of `text` up to a comma or the end: its value, its last
 /// digit's power and where it ends (the comma's index, or the length); None when what comes
 /// before the comma is not plainly a number.
+#[inline(always)]
 fn leading(text: &[u8]) -> Option<(f64, i32, usize)> {
     let is_space = |b: u8| b == b' ' || b == b'\t';
     let mut i = 0;
@@ -61,26 +62,29 @@ fn leading(text: &[u8]) -> Option<(f64, i32, usize)> {
     if matches!(text.get(i), Some(b'-' | b'+')) {
         i += 1;
     }
-    let start = i;
+    // The integer digits, then after a point the decimals: each run a loop of its own, so a
+    // digit costs one test.
     let mut mantissa: u64 = 0;
-    let mut point = None;
-    while i < text.len() {
-        let digit = text[i].wrapping_sub(b'0');
-        if digit < 10 {
+    let mut digits = |i: &mut usize| {
+        let from = *i;
+        while let Some(digit) = text.get(*i).map(|c| c.wrapping_sub(b'0')).filter(|&d| d < 10) {
             // Past MAX_DIGITS digits the wrapped mantissa is thrown away below.
             mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
-        } else if text[i] == b'.' && point.is_none() {
-            point = Some(i);
-        } else {
-            break;
+            *i += 1;
         }
+        *i - from
+    };
+    let whole = digits(&mut i);
+    let decimals = if text.get(i) == Some(&b'.') {
         i += 1;
-    }
-    let count = i - start - usize::from(point.is_some());
+        digits(&mut i)
+    } else {
+        0
+    };
+    let count = whole + decimals;
     if count == 0 || count > MAX_DIGITS {
         return None;
     }
-    let decimals = point.map_or(0, |p| i - p - 1);
     while i < text.len() && is_space(text[i]) {
         i += 1;
     }
