@@ -49,7 +49,7 @@ impl Blocks {
         let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
         for (k, e) in channels.iter().enumerate() {
             let Some(e) = e else { continue };
-            b.peak[k] = b.range.iter().map(|&(lo, hi)| e[lo..hi].iter().copied().filter(|v| v.is_finite()).fold(f64::NAN, f64::max)).collect();
+            b.peak[k] = b.range.iter().map(|&(lo, hi)| finite_max(&e[lo..hi])).collect();
             // The span around each block, by block number (two pointers: ids increase), its
             // finite peaks kept sorted as it slides.
             let (mut first, mut last) = (0usize, 0usize);
@@ -69,6 +69,22 @@ impl Blocks {
         }
         b
     }
+}
+
+/// The largest finite value of `x` (NaN when it has none): four running maxima side by side,
+/// then theirs (the largest of a set does not depend on the order it is read in).
+fn finite_max(x: &[f64]) -> f64 {
+    let keep = |m: f64, v: f64| if v.is_finite() && !(v <= m) { v } else { m };
+    let mut lanes = [f64::NAN; 4];
+    let chunks = x.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            lanes[l] = keep(lanes[l], c[l]);
+        }
+    }
+    let m = tail.iter().fold(lanes[0], |m, &v| keep(m, v));
+    lanes[1..].iter().fold(m, |m, &v| keep(m, v))
 }
 
 /// The finite values of a span of blocks, in ascending (total) order.
@@ -155,6 +171,18 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_blocks_peak_is_its_largest_finite_value() {
+        let x: Vec<f64> = (0..23).map(|i| ((i * 7 % 11) as f64 - 5.0) * 0.5).collect();
+        for n in 0..x.len() {
+            let expected = x[..n].iter().copied().fold(f64::NAN, f64::max);
+            assert_eq!(finite_max(&x[..n]).to_bits(), expected.to_bits(), "{n}");
+        }
+        assert_eq!(finite_max(&[f64::NAN, 2.0, f64::INFINITY, -1.0, f64::NAN]), 2.0);
+        assert!(finite_max(&[f64::NAN, f64::NEG_INFINITY]).is_nan());
+        assert_eq!(finite_max(&[-3.0, -2.0, -7.0, -1.5, -9.0]), -1.5);
+    }
 
     #[test]
     fn blocks_follow_the_distance_and_an_impact_does_not_raise_its_threshold() {
