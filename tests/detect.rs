@@ -52,6 +52,31 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
     let r = weldcheck(&["evaluate", path_str(&full)]).expect_code(0);
     let expect = format!("accuracy (class and side): {:.2} %", 100.0 * right as f64 / 6.0);
     assert!(r.stdout.contains("(6 records)") && r.stdout.contains(&expect), "{expect}\n{}", r.stdout);
+    // `--as-detect` scores detect's own answers: the same classes, and the δ error of detect's
+    // lines (phase-averaged) against the manifest, over the rails of |δ| ≥ 0.1 mm of the records
+    // whose class and side are right.
+    let as_detect = weldcheck(&["evaluate", path_str(&full), "--as-detect"]).expect_code(0).stdout;
+    assert!(as_detect.contains("(6 records), judged as `detect` judges them") && as_detect.contains(&expect), "{as_detect}");
+    assert!(!r.stdout.contains("judged as"), "{}", r.stdout);
+    let mut err2 = Vec::new();
+    for v in crate::util::events(&verdicts) {
+        let file = std::path::Path::new(v["file"].as_str().unwrap()).file_name().unwrap().to_str().unwrap().to_string();
+        let row = whole.iter().find(|r| r.starts_with(&format!("{file},"))).unwrap();
+        let cols: Vec<&str> = row.split(',').collect();
+        if v["class"] != cols[1] || v["side"] != cols[2] {
+            continue;
+        }
+        for (key, truth) in [("left_delta_mm", cols[3]), ("right_delta_mm", cols[4])] {
+            let truth: f64 = truth.parse().unwrap();
+            if truth.abs() >= 0.1 {
+                err2.push(((v[key].as_f64().unwrap() - truth) / truth).powi(2));
+            }
+        }
+    }
+    assert!(!err2.is_empty());
+    let rms = (err2.iter().sum::<f64>() / err2.len() as f64).sqrt();
+    let line = format!("records classed right: {:.1} %", 100.0 * rms);
+    assert!(as_detect.contains(&line), "{line}\n{as_detect}");
     let r = weldcheck(&["evaluate", path_str(&d.path().join("nowhere"))]).expect_code(2);
     assert!(r.stderr.contains("nowhere") && r.stderr.lines().count() == 1, "{}", r.stderr);
 }

@@ -24,7 +24,7 @@ use weldcheck_detect::training::{apply_filters, fit_filters, load_set_full};
 use weldcheck_detect::{ImpactOptions, Model, TrainOptions};
 
 fn load(dir: &str) -> Result<Vec<weldcheck_detect::training::Loaded>, Box<dyn Error>> {
-    Ok(load_set_full(Path::new(dir), &ImpactOptions::default(), false, None)?)
+    Ok(load_set_full(Path::new(dir), &ImpactOptions::default(), false, None, None)?)
 }
 
 /// Rows of imputed features (and, with `mirrored`, each row's mirror image after it) with

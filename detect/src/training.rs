@@ -16,7 +16,7 @@ use crate::features::matched::{Example, FilterBank, Matched, Trace};
 use crate::features::{extract, matched_input, set_matched};
 use crate::impact::ImpactOptions;
 use crate::label::{Class, DefectSide, Label};
-use crate::model::Sample;
+use crate::model::{Model, Prediction, Sample};
 
 /// The manifest files of a set: `manifest.csv`, or else every `manifest_K_of_N.csv` (shards);
 /// none when the folder holds none.
@@ -181,6 +181,9 @@ pub struct Loaded {
     pub sample: Sample,
     pub info: RecordInfo,
     pub matched: Option<MatchedInput>,
+    /// The record judged whole by the model given to [`load_set_full`], as `detect` judges it
+    /// ([`crate::verdict::judge`]); None without one.
+    pub detected: Option<Prediction>,
 }
 
 /// Reads every record of a set, its features (the matched filters' still missing: a model's
@@ -189,8 +192,9 @@ pub struct Loaded {
 /// `label.noise_rms_mps2`; NaN where absent), in parallel; sorted by record name. The folder
 /// holds CSV manifests and records, or Parquet shards; unless `allow_incomplete` it must hold
 /// one whole set (see [`check_complete`]). `progress`, when given, is told of each record
-/// read: (records read, records of the set).
-pub fn load_set_full(dir: &Path, opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>) -> Result<Vec<Loaded>, DetectError> {
+/// read: (records read, records of the set). With `judge_with`, each record is also judged
+/// whole by that model as `detect` judges it ([`Loaded::detected`]).
+pub fn load_set_full(dir: &Path, opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>, judge_with: Option<&Model>) -> Result<Vec<Loaded>, DetectError> {
     let manifests = manifest_files(dir)?;
     let shards = parquet_files(dir)?;
     match (manifests.is_empty(), shards.is_empty()) {
@@ -202,8 +206,8 @@ pub fn load_set_full(dir: &Path, opts: &ImpactOptions, allow_incomplete: bool, p
             "{}: holds both CSV manifests and Parquet shards, expected one set in one form (give each its own folder)",
             dir.display()
         ))),
-        (false, true) => load_csv(dir, &manifests, opts, allow_incomplete, progress),
-        (true, false) => load_parquet(dir, &shards, opts, allow_incomplete, progress),
+        (false, true) => load_csv(dir, &manifests, opts, allow_incomplete, progress, judge_with),
+        (true, false) => load_parquet(dir, &shards, opts, allow_incomplete, progress, judge_with),
     }
 }
 
@@ -226,21 +230,21 @@ impl Counter<'_> {
     }
 }
 
-fn load_csv(dir: &Path, manifests: &[PathBuf], opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>) -> Result<Vec<Loaded>, DetectError> {
+fn load_csv(dir: &Path, manifests: &[PathBuf], opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>, judge_with: Option<&Model>) -> Result<Vec<Loaded>, DetectError> {
     let rows = read_manifests(dir, manifests, allow_incomplete)?;
     let counter = Counter { done: AtomicUsize::new(0), total: rows.len(), hook: progress };
     rows.par_iter()
         .map(|row| {
             let rec = read_record(&dir.join(&row.file), &ReadOptions::default())?;
             let sample = Sample { values: Vec::new(), label: row.label, delta_mm: row.delta_mm, lambda_m: row.lambda_m };
-            let loaded = load_one(&rec, row.file.clone(), sample, row.speed_kmh, opts);
+            let loaded = load_one(&rec, row.file.clone(), sample, row.speed_kmh, opts, judge_with);
             counter.one_more();
             loaded
         })
         .collect()
 }
 
-fn load_parquet(dir: &Path, files: &[PathBuf], opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>) -> Result<Vec<Loaded>, DetectError> {
+fn load_parquet(dir: &Path, files: &[PathBuf], opts: &ImpactOptions, allow_incomplete: bool, progress: Option<OnRecord>, judge_with: Option<&Model>) -> Result<Vec<Loaded>, DetectError> {
     let readers = files.iter().map(|f| ShardReader::open(f)).collect::<Result<Vec<_>, _>>()?;
     if !allow_incomplete {
         let found: Vec<Found> = readers
@@ -267,7 +271,7 @@ fn load_parquet(dir: &Path, files: &[PathBuf], opts: &ImpactOptions, allow_incom
                     let (rec, l) = row?;
                     let label = parse_label(&l.class, &l.side).map_err(|e| DetectError::Training(format!("{}: {e}", reader.row_name(&l))))?;
                     let sample = Sample { values: Vec::new(), label, delta_mm: l.delta_mm, lambda_m: l.lambda_m };
-                    let loaded = load_one(&rec, l.name, sample, l.speed_kmh, opts);
+                    let loaded = load_one(&rec, l.name, sample, l.speed_kmh, opts, judge_with);
                     counter.one_more();
                     loaded
                 })
@@ -280,8 +284,9 @@ fn load_parquet(dir: &Path, files: &[PathBuf], opts: &ImpactOptions, allow_incom
 }
 
 /// One record read for training: its features and what the matched filters need; `sample`
-/// comes with its labels and gets the features.
-fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts: &ImpactOptions) -> Result<Loaded, DetectError> {
+/// comes with its labels and gets the features; with `judge_with`, its verdict's answer.
+fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts: &ImpactOptions, judge_with: Option<&Model>) -> Result<Loaded, DetectError> {
+    let detected = judge_with.map(|m| crate::verdict::judge(rec, m).map(|v| v.prediction)).transpose()?;
     let f = extract(rec, opts)?;
     let noise_rms = rec.meta("label.noise_rms_mps2").and_then(|v| v.trim().parse().ok()).unwrap_or(f64::NAN);
     let channels = usize::from(rec.aba_left.is_some()) + usize::from(rec.aba_right.is_some());
@@ -297,7 +302,7 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
         MatchedInput { trace, speed_kmh, impact_m, weld_m }
     });
     sample.values = f.values;
-    Ok(Loaded { file, sample, info, matched })
+    Ok(Loaded { file, sample, info, matched, detected })
 }
 
 /// Fits the matched filters on loaded training records.

@@ -174,6 +174,10 @@ pub struct Verdict {
     /// The names of the features the record had.
     #[serde(skip)]
     pub features_used: Vec<String>,
+    /// The model's answer as the chain left it (every label's probability, δ and λ per rail as
+    /// averaged over the sampling phases): what `evaluate --as-detect` scores.
+    #[serde(skip)]
+    pub prediction: Prediction,
 }
 
 impl Verdict {
@@ -297,6 +301,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         impact_found: f.impact_found,
         features_used: f.used(),
         impact: f.impact,
+        prediction: p,
     })
 }
 

@@ -44,6 +44,10 @@ pub struct Args {
     /// Use a set folder with a shard missing or twice, or shards of several seeds, as it is.
     #[arg(long)]
     allow_incomplete: bool,
+    /// Score each record as `detect` judges it, its δ and λ averaged over four sampling phases
+    /// (about four times the features' work), instead of one reading of its features.
+    #[arg(long, conflicts_with = "runs")]
+    as_detect: bool,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -67,6 +71,6 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         return Ok(ExitCode::SUCCESS);
     }
     let dir = args.dir.as_ref().expect("clap requires DIR without --runs");
-    print_scores("evaluate", &model, dir, "set", args.allow_incomplete)?;
+    print_scores("evaluate", &model, dir, "set", args.allow_incomplete, args.as_detect)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -71,15 +71,22 @@ pub struct Args {
 /// Scores `model` on the labelled set in `dir` and prints the report: the goal metrics over
 /// every record and over the detectable welds, then where the errors are; `command` names the
 /// progress lines of its reading.
-pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str, allow_incomplete: bool) -> Result<(), CliError> {
-    let mut loaded = load_with_progress(command, dir, allow_incomplete)?;
+/// Scores `model` on a set. `as_detect`: each record judged whole as `detect` judges it (its δ
+/// and λ averaged over the sampling phases) instead of one reading of its features.
+pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str, allow_incomplete: bool, as_detect: bool) -> Result<(), CliError> {
+    let mut loaded = load_with_progress(command, dir, allow_incomplete, as_detect.then_some(model))?;
     if let Some(f) = &model.matched_filters {
         apply_filters(&mut loaded, f);
     }
     let info: Vec<_> = loaded.iter().map(|l| l.info).collect();
+    let detected: Option<Vec<_>> = loaded.iter_mut().map(|l| l.detected.take()).collect();
     let test: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
-    let preds: Vec<_> = test.par_iter().map(|s| model.predict(&s.values)).collect();
-    print_report(&format!("{what} {} ({} records):", dir.display(), test.len()), &score(&test, &preds));
+    let preds: Vec<_> = match detected {
+        Some(d) if as_detect => d,
+        _ => test.par_iter().map(|s| model.predict(&s.values)).collect(),
+    };
+    let how = if as_detect { ", judged as `detect` judges them (δ and λ averaged over four sampling phases)" } else { "" };
+    print_report(&format!("{what} {} ({} records){how}:", dir.display(), test.len()), &score(&test, &preds));
     let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);
     print_report(
         &format!("{what}, smooth records and welds with every defective side's |δ|/λ ≥ {DETECTABLE_SLOPE_MM_PER_M} mm/m ({n} of {} records):", test.len()),
@@ -91,11 +98,11 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
 }
 
 /// Reads a set with its progress on stderr (`train reading DIR: 1200/24000 records …`).
-fn load_with_progress(command: &'static str, dir: &Path, allow_incomplete: bool) -> Result<Vec<Loaded>, CliError> {
+fn load_with_progress(command: &'static str, dir: &Path, allow_incomplete: bool, judge_with: Option<&Model>) -> Result<Vec<Loaded>, CliError> {
     let progress = Progress::new(command, "records");
     let phase = format!("reading {}", dir.display());
     let report = |done: usize, total: usize| progress.set(&phase, done as u64, total as u64);
-    match load_set_full(dir, &ImpactOptions::default(), allow_incomplete, Some(&report)) {
+    match load_set_full(dir, &ImpactOptions::default(), allow_incomplete, Some(&report), judge_with) {
         Ok(set) => {
             progress.finish();
             Ok(set)
@@ -137,7 +144,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut loaded = Vec::new();
     for dir in &args.dirs {
         let started = std::time::Instant::now();
-        let set = load_with_progress("train", dir, args.allow_incomplete)?;
+        let set = load_with_progress("train", dir, args.allow_incomplete, None)?;
         println!("{}: {} records (read in {:.1} s)", dir.display(), set.len(), started.elapsed().as_secs_f64());
         loaded.extend(set);
     }
@@ -180,7 +187,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let model = result?;
     if let Some(h) = &args.holdout {
-        print_scores("train", &model, h, "held-out set", args.allow_incomplete)?;
+        print_scores("train", &model, h, "held-out set", args.allow_incomplete, false)?;
     }
     Ok(ExitCode::SUCCESS)
 }
