@@ -146,6 +146,20 @@ fn exit_codes_aggregate_over_events() {
 /// only, judged concave); with seed 2 no event lies at the 7.0 m weld (the classifier
 /// called the scan's candidate there smooth when it was measured) and a roughness event at
 /// 9.47 m is kept: open too.
+///
+/// Without roughness the record is no easier. Each weld rings for metres (at 200 km/h the
+/// +0.3 mm weld's block peaks fall from 276 to 120 m/s² over 1.5 m and the ring still stands
+/// at 45 m/s² against the clean rail's 3.5 at the record's end; the 500–5000 Hz band rings as
+/// long, the wheelset's lightly damped modes), so 16 of the 19 blocks ring and the threshold
+/// (695 m/s²) is over every impact: no event at 200 and 400 km/h, two at 300. At 400 km/h the
+/// +0.15 mm weld at 4.5 m adds nothing a block shows to the first weld's ring-down (block
+/// peaks 238, 236, 172, 155, 91 m/s² from 3.0 to 5.0 m), in either band. A threshold read
+/// from the few quiet blocks alone (the lowest blocks taken as quiet where they stand six
+/// logarithmic spreads below the rest) found 2 of 3 at 200 km/h and 7 of 10 welds set 3 m
+/// apart, but fired on one stationary background of 20 blocks in 5 % of draws (its spread,
+/// read from a few blocks, is too uncertain): a ring-down's peaks spread evenly in logarithm,
+/// so no spread of the blocks' values tells a crowded record from a quiet one. What would
+/// is the time order (an onset, then a decay), not tried.
 #[test]
 #[ignore = "open: 0 or 3 of 3 welds found in a 9 m record (3 for one roughness draw in five): no quiet stretch in it; 2–3 in a 50 m one (issue 15)"]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
