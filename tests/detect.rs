@@ -63,6 +63,9 @@ fn generate_is_reproducible_and_shards_join_to_the_full_set() {
         let file = std::path::Path::new(v["file"].as_str().unwrap()).file_name().unwrap().to_str().unwrap().to_string();
         let row = whole.iter().find(|r| r.starts_with(&format!("{file},"))).unwrap();
         let cols: Vec<&str> = row.split(',').collect();
+        // A one-channel record is scored on the rail it has (`Sample::as_recorded`): left to
+        // the unit tests here; seed 11's six are two-channel records.
+        assert!(v["left_delta_mm"].is_f64() && v["right_delta_mm"].is_f64(), "{v}");
         if v["class"] != cols[1] || v["side"] != cols[2] {
             continue;
         }

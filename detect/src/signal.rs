@@ -211,7 +211,7 @@ pub fn moving_rms(x: &[f64], half: usize) -> Vec<f64> {
     let rms = |lo: usize, hi: usize| ((prefix[hi] - prefix[lo]).max(0.0) / (hi - lo) as f64).sqrt();
     let whole = half.saturating_mul(2).saturating_add(1);
     if whole > n {
-        return (0..n).map(|i| rms(i.saturating_sub(half), (i + half + 1).min(n))).collect();
+        return (0..n).map(|i| rms(i.saturating_sub(half), i.saturating_add(half).saturating_add(1).min(n))).collect();
     }
     // The windows that fit whole (samples half..n−half) in one pass over two offset slices of the
     // sums, the same operations as at the ends (and so the same bits), which the compiler can

@@ -44,8 +44,9 @@ pub struct Args {
     /// Use a set folder with a shard missing or twice, or shards of several seeds, as it is.
     #[arg(long)]
     allow_incomplete: bool,
-    /// Score each record as `detect` judges it, its δ and λ averaged over four sampling phases
-    /// (about four times the features' work), instead of one reading of its features.
+    /// Score each record as `detect` judges it, its δ and λ averaged over up to four sampling
+    /// phases (a weld's features read five times, a smooth record's twice), instead of one
+    /// reading of its features.
     #[arg(long, conflicts_with = "runs")]
     as_detect: bool,
 }

@@ -70,9 +70,8 @@ pub struct Args {
 
 /// Scores `model` on the labelled set in `dir` and prints the report: the goal metrics over
 /// every record and over the detectable welds, then where the errors are; `command` names the
-/// progress lines of its reading.
-/// Scores `model` on a set. `as_detect`: each record judged whole as `detect` judges it (its δ
-/// and λ averaged over the sampling phases) instead of one reading of its features.
+/// progress lines of its reading. With `as_detect` each record is scored as `detect` judges it
+/// whole (its δ and λ averaged over the sampling phases) instead of one reading of its features.
 pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str, allow_incomplete: bool, as_detect: bool) -> Result<(), CliError> {
     let mut loaded = load_with_progress(command, dir, allow_incomplete, as_detect.then_some(model))?;
     if let Some(f) = &model.matched_filters {
@@ -81,9 +80,10 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
     let info: Vec<_> = loaded.iter().map(|l| l.info).collect();
     let detected: Option<Vec<_>> = loaded.iter_mut().map(|l| l.detected.take()).collect();
     let test: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
-    let preds: Vec<_> = match detected {
-        Some(d) if as_detect => d,
-        _ => test.par_iter().map(|s| model.predict(&s.values)).collect(),
+    let preds: Vec<_> = if as_detect {
+        detected.expect("every record judged when a model is given to the loader")
+    } else {
+        test.par_iter().map(|s| model.predict(&s.values)).collect()
     };
     let how = if as_detect { ", judged as `detect` judges them (δ and λ averaged over four sampling phases)" } else { "" };
     print_report(&format!("{what} {} ({} records){how}:", dir.display(), test.len()), &score(&test, &preds));
