@@ -94,8 +94,9 @@ impl Tree {
         s
     }
 
-    /// Reads packed hex nodes (lowercase, as [`Tree::to_hex`] writes them) and checks them ([`Tree::check`]) so a damaged file cannot make
-    /// [`Tree::eval`] loop, index out of bounds or answer NaN.
+    /// Reads packed hex nodes (lowercase, as [`Tree::to_hex`] writes them) and checks them
+    /// ([`Tree::check`]) so a damaged file cannot make [`Tree::eval`] loop, index out of bounds
+    /// or answer NaN.
     pub fn from_hex(s: &str, features: usize) -> Result<Tree, TreeError> {
         let bytes = s.as_bytes();
         if !bytes.len().is_multiple_of(20) || bytes.is_empty() {

@@ -85,7 +85,7 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
     } else {
         test.par_iter().map(|s| model.predict(&s.values)).collect()
     };
-    let how = if as_detect { ", judged as `detect` judges them (δ and λ averaged over four sampling phases)" } else { "" };
+    let how = if as_detect { ", judged as `detect` judges them (δ and λ averaged over the sampling phases)" } else { "" };
     print_report(&format!("{what} {} ({} records){how}:", dir.display(), test.len()), &score(&test, &preds));
     let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);
     print_report(

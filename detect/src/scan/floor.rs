@@ -4,18 +4,18 @@
 //! An impact's ring-down lasts well under a metre of track, and welds lie at least 25 m apart
 //! (the shortest rail strings), so over the [`FLOOR_SPAN_M`] around a block nearly all blocks
 //! are quiet: the median and robust spread of their peaks say how high quiet track reaches.
-//! A block's threshold is that median peak plus `threshold_sigmas` spreads: set by the roughness and noise of the stretch itself, not
-//! raised by the impacts in it — also where the span is a short record crowded with welds and
-//! most of its blocks ring ([`quiet_threshold`] first sets the loud blocks aside).
+//! A block's threshold is that median peak plus `threshold_sigmas` spreads: set by the
+//! roughness and noise of the stretch itself, not raised by the impacts in it — also where the
+//! span is a short record crowded with welds and most of its blocks ring ([`quiet_threshold`]
+//! first sets the loud blocks aside).
 
 /// Length of a block of track, m: short against the span (a hundred blocks), long enough to
 /// hold a few hundred samples at 25.6 kHz and 300 km/h, so that a block's peak is the largest
 /// of many envelope values (a 1 ms window is 4 cm of track at 150 km/h).
 pub const BLOCK_M: f64 = 0.5;
 
-/// The span of track whose blocks set a block's threshold, m (the name is the quiet floor's
-/// span): twice the shortest
-/// rail string (25 m), so at most a few welds and a few percent of its blocks ring.
+/// The span of track whose blocks set a block's threshold, m (the quiet floor's span): twice
+/// the shortest rail string (25 m), so at most a few welds and a few percent of its blocks ring.
 pub const FLOOR_SPAN_M: f64 = 50.0;
 
 /// Blocks of the held track: sample ranges and each channel's peaks and thresholds.
