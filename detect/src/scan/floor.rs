@@ -50,7 +50,7 @@ impl Blocks {
         }
         let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
         for (k, e) in channels.iter().enumerate() {
-            let Some(e) = e else { continue };
+            let Some(e) = e.filter(|_| !b.range.is_empty()) else { continue };
             b.peak[k] = b.range.iter().map(|&(lo, hi)| finite_max(&e[lo..hi])).collect();
             // The span around each block, by block number (two pointers: ids increase), its
             // finite peaks kept sorted as it slides.
@@ -184,6 +184,12 @@ mod tests {
         assert_eq!(finite_max(&[f64::NAN, 2.0, f64::INFINITY, -1.0, f64::NAN]), 2.0);
         assert!(finite_max(&[f64::NAN, f64::NEG_INFINITY]).is_nan());
         assert_eq!(finite_max(&[-3.0, -2.0, -7.0, -1.5, -9.0]), -1.5);
+    }
+
+    #[test]
+    fn no_track_is_no_blocks() {
+        let b = Blocks::new(&[], &[Some(&[]), None], &[6.0, 6.0]);
+        assert!(b.range.is_empty() && b.peak.iter().all(Vec::is_empty) && b.threshold.iter().all(Vec::is_empty));
     }
 
     #[test]
