@@ -318,8 +318,7 @@ fn a_scanned_event_likelier_a_weld_than_not_is_a_weak_weld() {
 fn a_welds_delta_does_not_step_with_the_sampling_phase() {
     use weldcheck_detect::phase::delayed;
     use weldcheck_detect::{ImpactOptions, extract_with, judge};
-    let text = include_str!("../../data/synthetic/classifier.json");
-    let model = Model::from_json(text, std::path::Path::new("c.json")).unwrap();
+    let model = weldcheck_detect::verdict::shipped_model().unwrap();
     let mut p = weldcheck_solver::RunParams::default();
     p.speed_kmh = 200.0;
     p.left.weld_mm = 0.3;
