@@ -38,35 +38,40 @@ pub fn write_calibration_png(path: &Path, report: &CalibrationReport) -> Result<
     Ok(render_calibration_report(path, report)?)
 }
 
-/// Where the pictures of a command over `input` go.
+/// Where the pictures of a command over its inputs go.
 ///
 /// A record file draws to `png` itself (or to `png/<stem>.png` when `png` is an existing
-/// folder); a folder of records draws one picture per record into the folder `png`, made if
-/// absent, named `<stem><suffix>.png` (a `png` ending in `.png` is refused there: it is meant
+/// folder); a folder of records, a shard or several inputs draw one picture per record into
+/// the folder `png`, made if absent, named `<stem><suffix>.png` (a `png` ending in `.png` is refused there: it is meant
 /// as a file, and would become a folder of that name).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PngTarget {
     dest: PathBuf,
     folder: bool,
     suffix: &'static str,
+    /// The pictures this run has drawn or is drawing (folder mode).
+    claimed: std::sync::Mutex<std::collections::HashSet<PathBuf>>,
 }
 
 impl PngTarget {
     /// Resolves and checks the destination before any work is done, so that a wrong path is
-    /// one line at once, not after minutes of computing: the folder is made (folder mode) or
-    /// must exist (file mode), and must take a new file.
-    pub fn new(input: &Path, png: &Path, suffix: &'static str, flag: &str) -> Result<PngTarget, CliError> {
-        let folder = holds_many(input) || png.is_dir();
-        if holds_many(input) {
+    /// one line at once, not after minutes of computing: the folder is made (folder mode: the
+    /// inputs hold many records) or must exist (file mode), and must take a new file.
+    pub fn new(inputs: &[PathBuf], png: &Path, suffix: &'static str, flag: &str) -> Result<PngTarget, CliError> {
+        let many = match inputs {
+            [one] => holds_many(one).then(|| format!("{} holds many records", one.display())),
+            _ => Some(format!("{} paths are given", inputs.len())),
+        };
+        let folder = many.is_some() || png.is_dir();
+        if let Some(many) = &many {
             if png.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
                 return Err(CliError::Usage(format!(
-                    "{flag} {}: {} holds many records, so {flag} must name a folder (one PNG per record), not a .png file",
-                    png.display(),
-                    input.display()
+                    "{flag} {}: {many}, so {flag} must name a folder (one PNG per record), not a .png file",
+                    png.display()
                 )));
             }
             if png.exists() && !png.is_dir() {
-                return Err(CliError::file(png, format!("{flag}: {} holds many records, so {flag} must name a folder (one PNG per record), not a file", input.display())));
+                return Err(CliError::file(png, format!("{flag}: {many}, so {flag} must name a folder (one PNG per record), not a file")));
             }
             std::fs::create_dir_all(png).map_err(CliError::io(png, format!("{flag}: cannot make the folder")))?;
             check_writable(png, png, flag)?;
@@ -75,16 +80,30 @@ impl PngTarget {
         } else {
             check_png_file(png, flag)?;
         }
-        Ok(PngTarget { dest: png.to_path_buf(), folder, suffix })
+        Ok(PngTarget { dest: png.to_path_buf(), folder, suffix, claimed: Default::default() })
     }
 
     /// The picture of the record at `record`.
-    pub fn path_for(&self, record: &Path) -> PathBuf {
+    pub fn name_for(&self, record: &Path) -> PathBuf {
         if !self.folder {
             return self.dest.clone();
         }
         let stem = record.file_stem().map_or_else(|| "record".into(), |s| s.to_string_lossy().into_owned());
         self.dest.join(format!("{stem}{}.png", self.suffix))
+    }
+
+    /// The picture of the record at `record`, taken for it: an error where another record of
+    /// this run has it already (two shards' rows of the same name), so no picture is drawn
+    /// over another's.
+    pub fn claim(&self, record: &Path) -> Result<PathBuf, CliError> {
+        let path = self.name_for(record);
+        if self.folder {
+            let mut claimed = self.claimed.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            if !claimed.insert(path.clone()) {
+                return Err(CliError::file(&path, "another record of this run is drawn as this picture: draw records of the same name in separate runs"));
+            }
+        }
+        Ok(path)
     }
 }
 
@@ -338,5 +357,26 @@ fn capitalised(s: &str) -> String {
     match c.next() {
         Some(f) => f.to_uppercase().chain(c).collect(),
         None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two shards' rows of one name are known only when read: the second is refused its
+    /// picture instead of drawing over the first's; a record drawn to one file claims nothing.
+    #[test]
+    fn a_picture_is_claimed_by_one_record_only() {
+        let d = tempfile::tempdir().unwrap();
+        let inputs = [d.path().join("a.parquet"), d.path().join("b.parquet")];
+        let target = PngTarget::new(&inputs, &d.path().join("pics"), "", "--png").unwrap();
+        let first = target.claim(Path::new("rec_000001.parquet")).unwrap();
+        assert_eq!(first, d.path().join("pics").join("rec_000001.png"));
+        assert!(target.claim(Path::new("rec_000002.parquet")).is_ok());
+        let err = target.claim(Path::new("rec_000001.parquet")).unwrap_err().to_string();
+        assert!(err.contains("rec_000001.png") && err.contains("another record of this run"), "{err}");
+        let one = PngTarget::new(&[d.path().join("a.csv")], &d.path().join("one.png"), "", "--png").unwrap();
+        assert_eq!(one.claim(Path::new("a.csv")).unwrap(), one.claim(Path::new("a.csv")).unwrap());
     }
 }

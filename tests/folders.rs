@@ -144,3 +144,57 @@ fn folder_run_refuses_a_png_file_name() {
         assert!(!png.exists(), "{cmd} {flag} made {}", png.display());
     }
 }
+
+/// Several PATHs (`weldcheck assess field/*.csv`): each record judged in the order given, a
+/// PATH that is not there one error line of its own while the others are still judged, and
+/// one summary over them all.
+#[test]
+fn several_paths_are_judged_in_the_order_given_with_one_summary() {
+    let d = scratch();
+    let (a, b) = (d.path().join("a.csv"), d.path().join("b.csv"));
+    std::fs::copy(repo_root().join(EXAMPLE), &a).unwrap();
+    std::fs::copy(repo_root().join(EXAMPLE), &b).unwrap();
+    let missing = d.path().join("gone.csv");
+    let r = weldcheck(&["detect", path_str(&b), path_str(&missing), path_str(&a), "--json"]).expect_code(2);
+    assert!(r.one_line_error().contains("gone.csv"), "{}", r.stderr);
+    let lines = json_lines(&r.stdout);
+    let files: Vec<String> = lines.iter().filter(|l| l["kind"] == "event").map(|l| l["file"].as_str().unwrap().to_string()).collect();
+    assert_eq!(files.len(), 2, "{}", r.stdout);
+    assert!(files[0].ends_with("b.csv") && files[1].ends_with("a.csv"), "not in the order given: {files:?}");
+    let summary = lines.last().unwrap();
+    assert_eq!(summary["kind"], "summary", "{}", r.stdout);
+    assert_eq!((summary["records"].as_u64(), summary["errors"].as_u64()), (Some(3), Some(1)), "{summary}");
+    // Without the missing one: both judged, the exit status is the records' own (the example
+    // exceeds 170 kN).
+    let r = weldcheck(&["assess", path_str(&a), path_str(&b)]).expect_code(1);
+    assert!(r.stdout.contains("2 records: 0 within limits, 2 exceed, 0 not assessable, 0 unreadable"), "{}", r.stdout);
+}
+
+/// Pictures of several PATHs go into a folder, one per record, named by its stem; two records
+/// of the same name in different folders would be one picture: refused before any work,
+/// nothing made.
+#[test]
+fn several_paths_draw_into_a_folder_and_refuse_records_of_one_name() {
+    let d = scratch();
+    let (x, y) = (d.path().join("x"), d.path().join("y"));
+    std::fs::create_dir(&x).unwrap();
+    std::fs::create_dir(&y).unwrap();
+    for p in [x.join("a.csv"), y.join("a.csv"), y.join("b.csv")] {
+        std::fs::copy(repo_root().join(EXAMPLE), p).unwrap();
+    }
+    let pics = d.path().join("pics");
+    for (cmd, flag) in [("detect", "--png"), ("assess", "--png"), ("assess", "--calibration-png")] {
+        let r = weldcheck(&[cmd, path_str(&x.join("a.csv")), path_str(&y.join("a.csv")), flag, path_str(&pics)]).expect_code(2);
+        let line = r.one_line_error();
+        assert!(line.contains(flag) && line.contains("x/a.csv") && line.contains("y/a.csv") && line.contains("a.png"), "{line}");
+        assert!(r.stdout.is_empty(), "{}", r.stdout);
+        assert!(!pics.exists(), "{cmd} {flag} made {}", pics.display());
+    }
+    let r = weldcheck(&["detect", path_str(&x.join("a.csv")), path_str(&y.join("b.csv")), "--png", path_str(&pics)]).expect_code(0);
+    let mut drawn: Vec<String> = std::fs::read_dir(&pics).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    drawn.sort();
+    assert_eq!(drawn, ["a.png", "b.png"], "{}", r.stdout);
+    // A .png file name is refused for several PATHs as for a folder.
+    let r = weldcheck(&["detect", path_str(&x.join("a.csv")), path_str(&y.join("b.csv")), "--png", path_str(&d.path().join("one.png"))]).expect_code(2);
+    assert!(r.one_line_error().contains("2 paths are given, so --png must name a folder"), "{}", r.stderr);
+}

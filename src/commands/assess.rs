@@ -22,17 +22,20 @@ use crate::report::PngTarget;
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record (CSV), a Parquet shard of a training set (each row a record, named
-    /// `FILE.parquet#rec_000123`) or a folder of records and shards. A record of any length:
+    /// One or more of: a record (CSV), a Parquet shard of a training set (each row a record,
+    /// named `FILE.parquet#rec_000123`), a folder of records and shards (`weldcheck assess
+    /// field/*.csv` assesses each file, in the order given). A record of any length:
     /// every weld event along it, on either rail, is found and assessed (a record above 64 MiB
     /// is read as a stream, without a size cap). Exit status, over every event: 0 when every
     /// weld is within limits; 1 when any exceeds; else 3 when any is `not-assessable`
     /// (outside what the calibration and the detector cover: speed, sample rate, class and
     /// sign, weld length, channels, an ABA below the smallest calibrated weld's — see the
-    /// reason codes); 2 for a usage or input error. For a folder, a record that cannot be read
-    /// (or a `*.csv` entry that is not a regular file) makes it 2 even when another exceeds:
-    /// the run is incomplete. Every exceedance is still printed and counted.
-    pub path: PathBuf,
+    /// reason codes); 2 for a usage or input error. For a folder or several PATHs, a record
+    /// that cannot be read (or a `*.csv` entry that is not a regular file) makes it 2 even
+    /// when another exceeds: the run is incomplete. Every exceedance is still printed and
+    /// counted.
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
     /// Train speed, km/h (overrides the record's header and speed column).
     #[arg(long, value_name = "KMH")]
     pub speed: Option<f64>,
@@ -53,7 +56,8 @@ pub struct Args {
     #[arg(long, value_name = "KN")]
     pub wheel_load: Option<f64>,
     /// One JSON line per weld event (`file`, `event`, `time_s`, `position_m`, the assessment),
-    /// in order along each record, and a summary line for a folder (docs/output.md, schema 1).
+    /// in order along each record, and a summary line for a folder or several PATHs
+    /// (docs/output.md, schema 1).
     #[arg(long)]
     pub json: bool,
     /// Units of the ABA columns: m/s^2 or g (overrides the header).
@@ -64,12 +68,13 @@ pub struct Args {
     pub flip_sign: bool,
     /// Draw each record's report (ABA with the impact window and the ABA limit, contact force
     /// when the record has it, spectrum, spectrograms, the verdict) as a PNG. For a folder of
-    /// records, a folder (made if absent) that gets one `<record stem>.png` per record.
+    /// records or several PATHs, a folder (made if absent) that gets one `<record stem>.png`
+    /// per record (records of the same name are refused).
     #[arg(long, value_name = "FILE.png|DIR")]
     pub png: Option<PathBuf>,
     /// Draw the calibration's report (master line, critical-speed curve) with this record's own
-    /// point on both panels. For a folder of records, a folder that gets one
-    /// `<record stem>.calibration.png` per record.
+    /// point on both panels. For a folder of records or several PATHs, a folder that
+    /// gets one `<record stem>.calibration.png` per record.
     #[arg(long, value_name = "FILE.png|DIR")]
     pub calibration_png: Option<PathBuf>,
     /// Order of the text table's rows: `position` (along the record) or `worst` (exceeding
@@ -116,18 +121,23 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let opts = AssessOptions { force_limit_kn: args.force_limit, wheel_load_kn: args.wheel_load };
     let model = load_model(args.model.as_deref())?;
-    let mut records = Records::list(&args.path)?;
+    let mut records = Records::list_all(&args.paths)?;
     records.stream = args.stream;
+    for (png, flag) in [(&args.png, "--png"), (&args.calibration_png, "--calibration-png")] {
+        if png.is_some() {
+            records.check_picture_names(flag)?;
+        }
+    }
     let pictures = Pictures {
-        record: args.png.as_deref().map(|p| PngTarget::new(&args.path, p, "", "--png")).transpose()?,
+        record: args.png.as_deref().map(|p| PngTarget::new(&args.paths, p, "", "--png")).transpose()?,
         calibration: args
             .calibration_png
             .as_deref()
-            .map(|p| PngTarget::new(&args.path, p, ".calibration", "--calibration-png"))
+            .map(|p| PngTarget::new(&args.paths, p, ".calibration", "--calibration-png"))
             .transpose()?,
     };
     if let (Some(a), Some(b), Some(first)) = (&pictures.record, &pictures.calibration, records.first_picture_key()) {
-        if a.path_for(&first) == b.path_for(&first) {
+        if a.name_for(&first) == b.name_for(&first) {
             return Err(CliError::Usage("--png and --calibration-png name the same file: give each its own".into()));
         }
     }
@@ -188,6 +198,8 @@ fn print_summary(tally: &Tally, json: bool) {
 /// Assesses every event of one record and draws its pictures, named after `path`: the
 /// record's report with the worst event's window, and that event against the calibration.
 fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<Vec<Assessed>, CliError> {
+    let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
+    let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
     let judged = judge_events(
         input,
         &ScanOptions::default(),
@@ -208,24 +220,24 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         a.event = k + 1;
     }
     let worst = worst_first(&events).into_iter().next();
-    if let (Some(target), Some(a)) = (&pictures.record, worst) {
+    if let (Some(target), Some(a)) = (&record_png, worst) {
         match &judged.record {
             Some(rec) if judged.trace.is_empty() => {
                 let w = a.assessment.aba_window_s;
                 let end = w.1.min(rec.time_s.last().copied().unwrap_or(w.1));
                 let report = crate::report::assessment_report(rec, &a.assessment, cal, (w.0, end));
-                crate::report::write_record_png(&target.path_for(path), &report)?;
+                crate::report::write_record_png(target, &report)?;
             }
             rec => {
                 let name = crate::report::file_name(&a.assessment.file);
-                crate::commands::run_map::draw(&target.path_for(path), &name, rec.as_ref(), &judged.trace, events.iter().map(map_event).collect())?;
+                crate::commands::run_map::draw(target, &name, rec.as_ref(), &judged.trace, events.iter().map(map_event).collect())?;
             }
         }
     }
-    if let (Some(target), Some(a)) = (&pictures.calibration, worst) {
+    if let (Some(target), Some(a)) = (&calibration_png, worst) {
         let title = format!("weldcheck assess: {} against the calibration", crate::report::file_name(&a.assessment.file));
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
-        crate::report::write_calibration_png(&target.path_for(path), &report)?;
+        crate::report::write_calibration_png(target, &report)?;
     }
     Ok(events)
 }

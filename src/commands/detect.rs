@@ -28,22 +28,25 @@ use crate::report::PngTarget;
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// A record file, a Parquet shard of a training set (each row a record, named
-    /// `FILE.parquet#rec_000123`) or a folder of *.csv records and *.parquet shards. A record
+    /// One or more of: a record file, a Parquet shard of a training set (each row a record,
+    /// named `FILE.parquet#rec_000123`), a folder of *.csv records and *.parquet shards
+    /// (`weldcheck detect runs/*.csv` judges each file, in the order given). A record
     /// of any length: every weld event along it, on either rail, is found and judged (a record
     /// above 64 MiB is read as a stream, without a size cap). Exit status, over every event:
     /// 0 when every event is judged; 3 when any is `not-assessable` (outside the trained speeds
     /// or sample rates, speed unknown, one ABA channel, a sign the model is unsure of, a
     /// scanned event only likelier a weld than not); 2 when any record (or a folder's entry
-    /// that is not a regular file or not a readable shard) cannot be read: each is one error
-    /// line on stderr, and the other records are still judged.
-    path: PathBuf,
+    /// that is not a regular file or not a readable shard, or a PATH that is none of these)
+    /// cannot be read: each is one error line on stderr, and the other records are still
+    /// judged.
+    #[arg(required = true, value_name = "PATH")]
+    paths: Vec<PathBuf>,
     /// Model file (default: the built-in data/synthetic/classifier.json).
     #[arg(long)]
     model: Option<PathBuf>,
     /// One JSON object per weld event and line (`file`, `event`, `time_s`, `position_m`, the
-    /// verdict), in order along each record, and a summary line for a folder (docs/output.md,
-    /// schema 1).
+    /// verdict), in order along each record, and a summary line for a folder or several PATHs
+    /// (docs/output.md, schema 1).
     #[arg(long)]
     json: bool,
     /// Add `features_used` (the names of the features the record had) to each JSON event.
@@ -60,8 +63,8 @@ pub struct Args {
     flip_sign: bool,
     /// Draw each record's report (ABA with the impact window and the shipped calibration's ABA
     /// limit, contact force when the record has it, spectrum, spectrograms, the detected class)
-    /// as a PNG. For a folder of records, a folder (made if absent) that gets one
-    /// `<record stem>.png` per record.
+    /// as a PNG. For a folder of records or several PATHs, a folder (made if absent) that gets
+    /// one `<record stem>.png` per record (records of the same name are refused).
     #[arg(long, value_name = "FILE.png|DIR")]
     png: Option<PathBuf>,
     /// Order of the text table's rows: `position` (along the record) or `worst` (the larger
@@ -302,9 +305,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let opts = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, ..ReadOptions::default() };
     let model = load_model(args.model.as_deref())?;
-    let mut records = Records::list(&args.path)?;
+    let mut records = Records::list_all(&args.paths)?;
     records.stream = args.stream;
-    let png = args.png.as_deref().map(|p| PngTarget::new(&args.path, p, "", "--png")).transpose()?;
+    if args.png.is_some() {
+        records.check_picture_names("--png")?;
+    }
+    let png = args.png.as_deref().map(|p| PngTarget::new(&args.paths, p, "", "--png")).transpose()?;
     // The ABA limit drawn on the pictures: the shipped calibration's.
     let aba_limit = match &png {
         Some(_) => shipped_calibration()
@@ -313,7 +319,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         None => None,
     };
     let results = records.judge_each(&opts, |input, key| {
-        let target = png.as_ref().map(|t| t.path_for(key));
+        let target = png.as_ref().map(|t| t.claim(key)).transpose()?;
         detect_record(input, &model, target.as_deref(), aba_limit)
     });
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };

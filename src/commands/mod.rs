@@ -74,15 +74,15 @@ pub enum Source {
     Group { shard: Arc<ShardReader>, group: usize },
 }
 
-/// The records a `detect` or `assess` PATH names.
+/// The records a `detect` or `assess` PATH (or PATHs) names.
 pub struct Records {
     /// The record files and shard row groups to read, sorted by path.
     pub sources: Vec<Source>,
     /// A folder's record entries that are not regular files (never opened), and its Parquet
     /// files that cannot be opened as shards, each with its path as shown.
     pub refused: Vec<(String, CliError)>,
-    /// PATH is a folder or a Parquet shard: errors are counted per record instead of ending
-    /// the run.
+    /// PATH is a folder or a Parquet shard, or several PATHs are given: errors are counted per
+    /// record instead of ending the run.
     pub folder: bool,
     /// Read every record file as a stream, whatever its size (`--stream`).
     pub stream: bool,
@@ -116,6 +116,47 @@ impl Records {
         }
         let many = folder || sources.iter().any(|s| matches!(s, Source::Group { .. }));
         Ok(Records { sources, refused, folder: many, stream: false })
+    }
+
+    /// Lists every PATH given, in the order given: one PATH as [`Records::list`]; several are
+    /// read as a folder's records are (a PATH that cannot be listed is an error line of its
+    /// own, and the others are still judged).
+    pub fn list_all(paths: &[PathBuf]) -> Result<Records, CliError> {
+        if let [one] = paths {
+            return Records::list(one);
+        }
+        let mut all = Records { sources: Vec::new(), refused: Vec::new(), folder: true, stream: false };
+        for path in paths {
+            match Records::list(path) {
+                Ok(r) => {
+                    all.sources.extend(r.sources);
+                    all.refused.extend(r.refused);
+                }
+                Err(e) => all.refused.push((path.display().to_string(), e)),
+            }
+        }
+        Ok(all)
+    }
+
+    /// Two record files that would be drawn as one picture (records of the same name in
+    /// different folders: pictures are named by the record's stem), as a usage error naming
+    /// both, before any record is read or picture folder made. A shard's rows are named by
+    /// their records, known only when read: [`crate::report::PngTarget::claim`] refuses those.
+    pub fn check_picture_names(&self, flag: &str) -> Result<(), CliError> {
+        let mut seen: std::collections::HashMap<&std::ffi::OsStr, &Path> = std::collections::HashMap::new();
+        for source in &self.sources {
+            let Source::File(path) = source else { continue };
+            let Some(stem) = path.file_stem() else { continue };
+            if let Some(first) = seen.insert(stem, path) {
+                return Err(CliError::Usage(format!(
+                    "{flag}: {} and {} would both be drawn as {}.png: draw records of the same name in separate runs",
+                    first.display(),
+                    path.display(),
+                    stem.to_string_lossy()
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Opens every record, in parallel (a small file read whole, a large one as a stream, see
