@@ -338,6 +338,26 @@ fn a_big_welds_ring_down_is_one_event() {
     }
 }
 
+/// An event is placed at its weld's centre, where the matched filters find it, not at the
+/// impact: on stiff fastenings (190 MN/m, the drawn systems' upper end) at 272 km/h the wheel
+/// lands 0.1–0.25 m past a long one-sided convex weld, and the wheelset's ringing makes the
+/// other rail's and the other sign's filters answer as strongly as the weld's own half a ring
+/// period (about 0.37 m) later, so neither the impact nor the strongest filter is the weld.
+#[test]
+fn an_event_is_placed_at_its_weld_centre() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    for (height, lambda) in [("0.42", "0.29"), ("0.19", "0.3")] {
+        std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n12.0,left,{height},{lambda}\n")).unwrap();
+        let flags = ["--welds", path_str(&welds), "--run-length", "20", "--roughness", "--seed", "3", "--speed", "272", "--fastener-stiffness", "190"];
+        let run = simulated(dir.path(), &format!("run_{height}.csv"), &flags);
+        let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
+        let ev = events(&out.stdout);
+        assert_eq!(ev.len(), 1, "{height} mm: {}", out.stdout);
+        assert!((num(&ev[0], "position_m") - 12.0).abs() < 0.1, "{height} mm: {}", ev[0]);
+    }
+}
+
 /// A long record starts at an arbitrary point of its vibration, and its start is no impact: the
 /// scan's high-pass starts at the first period's mean level, not at the first sample (which it
 /// would read as the level, leaving minus that sample decaying over 5 ms), and no onset is
@@ -372,11 +392,15 @@ fn a_one_weld_clip_is_judged_whole_as_before() {
     for (k, v) in want.as_object().unwrap() {
         assert_eq!(line.get(k), Some(v), "{k}");
     }
-    // And the event's place: the first, at the impact, that far along at the record's speed.
+    // And the event's place: the first, at the weld centre the matched filters find from the
+    // impact, that far along at the record's speed; the solver put the weld 1.8 m from the
+    // record's start (its header's `weld_time_s` at 300 km/h).
     assert_eq!(line["event"], 1);
-    assert_eq!(line["time_s"].as_f64().unwrap(), verdict.impact_time_s);
-    let at = (verdict.impact_time_s - rec.time_s[0]) * 300.0 / 3.6;
+    let dx = verdict.weld_from_impact_m.expect("the filters place the weld");
+    assert!((line["time_s"].as_f64().unwrap() - (verdict.impact_time_s + dx / (300.0 / 3.6))).abs() < 1e-12, "{:?}", line["time_s"]);
+    let at = (verdict.impact_time_s - rec.time_s[0]) * 300.0 / 3.6 + dx;
     assert!((line["position_m"].as_f64().unwrap() - at).abs() < 1e-9, "{:?}", line["position_m"]);
+    assert!((at - 1.8).abs() < 0.02, "placed at {at} m, the weld is at 1.8 m");
     let mut keys: Vec<&str> = line.keys().map(String::as_str).collect();
     keys.sort_unstable();
     let mut expected: Vec<String> = want.as_object().unwrap().keys().cloned().collect();

@@ -11,6 +11,7 @@ use weldcheck_record::Record;
 
 use crate::error::DetectError;
 use crate::features::Features;
+use crate::features::matched::ScanPeak;
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::{Impact, ImpactOptions};
 use crate::label::{Class, Label};
@@ -160,6 +161,11 @@ pub struct Verdict {
     pub left_lambda_m: Option<f64>,
     pub right_lambda_m: Option<f64>,
     pub impact_time_s: f64,
+    /// Where the matched filters place the weld centre, m from the impact (+ after it;
+    /// [`weld_from_impact_m`]): where a scanned event or a clip is said to lie. None for a
+    /// smooth class or without the filters (no speed, too little track).
+    #[serde(skip)]
+    pub weld_from_impact_m: Option<f64>,
     /// Every note: what could not be measured or was assumed, and the reasons.
     pub notes: Vec<Note>,
     /// The class and side, typed.
@@ -296,6 +302,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         left_lambda_m: lambda(0),
         right_lambda_m: lambda(1),
         impact_time_s: f.impact.time_s,
+        weld_from_impact_m: (p.label.class != Class::Smooth).then(|| weld_from_impact_m(&f.matched_peaks)).flatten(),
         notes,
         label: p.label,
         impact_found: f.impact_found,
@@ -303,6 +310,30 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         impact: f.impact,
         prediction: p,
     })
+}
+
+/// A matched filters' peak may be the weld's when it is at least this fraction of the
+/// strongest of the four filter groups' (each rail's convex and concave filters).
+///
+/// Why: the wheelset rings after a weld at its P2 resonance (50–100 Hz), and a filter of the
+/// other sign, or the other rail's, answers that ringing about as strongly as the weld's own
+/// filters answer the weld, half a ring period off it (0.3–0.4 m at 200–280 km/h on stiff
+/// fastenings): the strongest peak of all is then often a lobe of the ring, not the weld.
+/// Lobes before the weld answer less, their window reaching into the quiet track before it,
+/// so the weld is the earliest peak that stands within this fraction of the strongest. Chosen
+/// among 0.5–0.95 on the validation runs of seeds 33 and 44 and confirmed on a fresh seed 77
+/// (data/synthetic/README.md).
+pub const LOBE_RATIO: f64 = 0.8;
+
+/// Where the matched filters place the weld centre, from the impact, m (+ after it): the
+/// earliest of the four filter groups' peaks over the scan ([`ScanPeak`]: each rail's convex
+/// and concave filters) that reaches [`LOBE_RATIO`] of the strongest. Not the strongest of all
+/// (the feature `mf_from_impact_m`), which can be a lobe of the wheelset's ringing. None
+/// without the filters or where none answers (no positive response).
+pub fn weld_from_impact_m(peaks: &[[ScanPeak; 2]; 2]) -> Option<f64> {
+    let found = || peaks.iter().flatten().filter(|p| p.z.is_finite() && p.from_impact_m.is_finite());
+    let strongest = found().map(|p| p.z).reduce(f64::max).filter(|z| *z > 0.0)?;
+    found().filter(|p| p.z >= LOBE_RATIO * strongest).map(|p| p.from_impact_m).reduce(f64::min)
 }
 
 /// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
@@ -358,6 +389,23 @@ mod tests {
 
     fn codes(r: &Record) -> Vec<NoteCode> {
         TrainedDomain::DRAWS_V1.check(r).0.iter().map(|n| n.code).collect()
+    }
+
+    /// The weld is the earliest filter group's peak within [`LOBE_RATIO`] of the strongest: a
+    /// strongest peak that is a ring's lobe after the weld does not place it, a weaker earlier
+    /// one below the ratio does not either; a group the trace lacks (NaN) is no peak, and a
+    /// record no filter answers has no place.
+    #[test]
+    fn the_weld_is_the_earliest_peak_near_the_strongest() {
+        let pk = |from_impact_m: f64, z: f64| ScanPeak { z, from_impact_m };
+        let lobe = [[pk(-0.17, 41.8), pk(0.21, 41.8)], [pk(0.21, 42.4), pk(-0.14, 39.0)]];
+        assert_eq!(weld_from_impact_m(&lobe), Some(-0.17));
+        let weak_early = [[pk(-0.5, 0.7 * 20.0), pk(0.02, 20.0)], [ScanPeak::NAN, pk(0.4, 19.0)]];
+        assert_eq!(weld_from_impact_m(&weak_early), Some(0.02));
+        let one_rail = [[pk(0.1, 5.0), pk(-0.2, 4.5)], [ScanPeak::NAN; 2]];
+        assert_eq!(weld_from_impact_m(&one_rail), Some(-0.2));
+        assert_eq!(weld_from_impact_m(&[[pk(0.1, -3.0), pk(0.2, -1.0)], [ScanPeak::NAN; 2]]), None);
+        assert_eq!(weld_from_impact_m(&[[ScanPeak::NAN; 2]; 2]), None);
     }
 
     #[test]

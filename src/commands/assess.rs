@@ -209,8 +209,8 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
                 Some(onset_s) => assess_window(&e.record, model, cal, opts, onset_s)?,
                 None => assess_record(&e.record, model, cal, opts)?,
             };
-            let time_s = e.time_s(a.impact_time_s);
-            Ok(Assessed { event: 0, time_s, position_m: e.position_at(time_s), sample_rate_hz: e.record.sample_rate_hz(), assessment: a })
+            let (time_s, position_m) = e.place(a.impact_time_s, a.detection.weld_from_impact_m);
+            Ok(Assessed { event: 0, time_s, position_m, sample_rate_hz: e.record.sample_rate_hz(), assessment: a })
         },
         |a| a.assessment.impact_time_s,
         |a| a.assessment.detection.label.class != weldcheck_detect::label::Class::Smooth,

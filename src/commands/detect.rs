@@ -107,15 +107,15 @@ pub struct Detected {
 }
 
 /// Judges one event: a scanned event on its window ([`weldcheck_detect::judge_window`]), a
-/// record judged whole ([`weldcheck_detect::judge`]); placed where the scan located it.
+/// record judged whole ([`weldcheck_detect::judge`]); placed at the weld centre the matched
+/// filters find, else where the scan located it ([`EventInput::place`]).
 pub fn judge_event(e: &EventInput, model: &Model) -> Result<Detected, CliError> {
     let verdict = match e.scan_onset_s() {
         Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
         None => weldcheck_detect::judge(&e.record, model),
     };
     let mut d = detected(&e.record, verdict.map_err(|err| CliError::file(e.record.name(), err))?);
-    d.time_s = e.time_s(d.verdict.impact_time_s);
-    d.position_m = e.position_at(d.time_s);
+    (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
     Ok(d)
 }
 

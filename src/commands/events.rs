@@ -72,6 +72,20 @@ impl EventInput {
         self.onset_s.unwrap_or(impact_s)
     }
 
+    /// Where an event lies, as (`time_s`, `position_m`): the weld centre where the matched
+    /// filters place it (`weld_from_impact_m` from the judged impact at `impact_s`; the
+    /// record's speed turns it into time), else [`EventInput::time_s`] and its distance.
+    pub fn place(&self, impact_s: f64, weld_from_impact_m: Option<f64>) -> (f64, Option<f64>) {
+        let speed_mps = self.record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).map(|v| v / 3.6);
+        match weld_from_impact_m.zip(speed_mps) {
+            Some((dx, v)) => (impact_s + dx / v, self.position_at(impact_s).map(|p| p + dx)),
+            None => {
+                let t = self.time_s(impact_s);
+                (t, self.position_at(t))
+            }
+        }
+    }
+
     /// The distance from the record's start of a time in this event's record, m.
     pub fn position_at(&self, time_s: f64) -> Option<f64> {
         let d = self.distance_m.as_ref()?;

@@ -84,6 +84,9 @@ pub struct Features {
     /// The sides whose ABA the record has ([left, right]): a side without one has no features
     /// and no weld height can be said for it.
     pub channels: [bool; 2],
+    /// Where each side's matched filters of each sign respond most (`[side][0 convex, 1
+    /// concave]`; NaN without the filters): where they place a weld of that side and sign.
+    pub matched_peaks: [[matched::ScanPeak; 2]; 2],
 }
 
 impl Features {
@@ -117,7 +120,10 @@ pub fn extract_near(record: &Record, opts: &ImpactOptions, bank: Option<&matched
     let mut f = extract_cut(record, opts, near)?;
     if let Some(bank) = bank {
         match matched_input(record, &f).and_then(|(tr, speed, impact_m)| bank.features(&tr, speed, impact_m)) {
-            Some(m) => set_matched(&mut f.values, &m),
+            Some(m) => {
+                set_matched(&mut f.values, &m);
+                f.matched_peaks = m.strongest;
+            }
             None => f.notes.push(Note::new(
                 NoteCode::MatchedFiltersMissing,
                 "matched filters: need a speed, 1.2 m of track and filters for the record's channels; missing",
@@ -244,7 +250,7 @@ fn extract_cut(record: &Record, opts: &ImpactOptions, near: Option<(f64, f64)>) 
     };
     let values = FeatureVector { side, cross, global }.values();
     let channels = Side::BOTH.map(|s| record.aba(s).is_some());
-    Ok(Features { values, impact, impact_found, notes, channels })
+    Ok(Features { values, impact, impact_found, notes, channels, matched_peaks: [[matched::ScanPeak::NAN; 2]; 2] })
 }
 
 #[cfg(test)]

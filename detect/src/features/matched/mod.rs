@@ -117,16 +117,32 @@ fn before_len() -> usize {
     (BEFORE_M / GRID_STEP_M).round() as usize
 }
 
-/// What the filters say about one record: per side ([left, right]), and where their
-/// strongest response lies from the impact, m.
+/// What the filters say about one record: per side ([left, right]), where their strongest
+/// response lies from the impact, m, and each side's strongest response of each sign.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matched {
     pub side: [MatchedSide; 2],
     pub from_impact_m: f64,
+    /// `[side][0 convex, 1 concave]`: that side's filters of that sign at their strongest over
+    /// the scan (NaN for a side the trace lacks).
+    pub strongest: [[ScanPeak; 2]; 2],
 }
 
 impl Matched {
-    pub const NAN: Matched = Matched { side: [MatchedSide::NAN; 2], from_impact_m: f64::NAN };
+    pub const NAN: Matched = Matched { side: [MatchedSide::NAN; 2], from_impact_m: f64::NAN, strongest: [[ScanPeak::NAN; 2]; 2] };
+}
+
+/// Where a group of filters responds most over the scan, and how strongly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScanPeak {
+    /// The response, background standard deviations.
+    pub z: f64,
+    /// The weld centre that response places, from the impact, m (+ after it).
+    pub from_impact_m: f64,
+}
+
+impl ScanPeak {
+    pub const NAN: ScanPeak = ScanPeak { z: f64::NAN, from_impact_m: f64::NAN };
 }
 
 /// Dot product in eight independent partial sums (so it vectorises; the sum's order is fixed).

@@ -1,7 +1,7 @@
 //! Reading a record with the bank: the filters' responses over the scan around the impact,
 //! the event, and each rail's filters read against the other rail's.
 
-use super::{Boxes, Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
+use super::{Boxes, Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, MatchedSide, SCAN_M, ScanPeak, SPEED_EDGES_KMH, Trace, band, before_len, dot, dots, window_len};
 #[cfg(target_arch = "x86_64")]
 use super::dots4_avx2;
 
@@ -21,7 +21,15 @@ impl FilterBank {
         for side in (0..2).filter(|&s| channels[s]) {
             out.side[side] = scan.side(side, gram_pinv.as_ref(), trace);
         }
-        out.from_impact_m = trace.start_m + (scan.lo + scan.event) as f64 * GRID_STEP_M - impact_m;
+        let from_impact = |i: usize| trace.start_m + (scan.lo + i) as f64 * GRID_STEP_M - impact_m;
+        out.from_impact_m = from_impact(scan.event);
+        for side in (0..2).filter(|&s| channels[s]) {
+            for (sign, convex) in [true, false].into_iter().enumerate() {
+                if let Some((i, z)) = scan.peak(side, convex) {
+                    out.strongest[side][sign] = ScanPeak { z, from_impact_m: from_impact(i) };
+                }
+            }
+        }
         Some(out)
     }
 }
@@ -69,6 +77,19 @@ impl<'a> Scan<'a> {
             }
         }
         Some(Scan { filters, boxes, z, lo, event: event.0 })
+    }
+
+    /// Where over the scan the side's filters of one sign respond most, and that response.
+    fn peak(&self, side: usize, convex: bool) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (_, zs) in self.filters.iter().zip(&self.z[side]).filter(|(f, _)| f.convex == convex) {
+            for (i, &v) in zs.iter().enumerate() {
+                if v.is_finite() && best.is_none_or(|b| v > b.1) {
+                    best = Some((i, v));
+                }
+            }
+        }
+        best
     }
 
     /// The strongest response at the event of the side's filters of one sign.

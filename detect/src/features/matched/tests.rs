@@ -150,6 +150,11 @@ fn a_fitted_filter_finds_a_burst_below_the_background_level() {
     assert!(m.side[1].mf_convex_z > m.side[0].mf_convex_z + 2.0, "{:?}", m);
     assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
     assert!(m.side[0].mf_concave_z.is_nan() && m.side[1].mf_concave_z.is_nan());
+    // The right rail's convex filters peak there too, as strongly as the features say; the
+    // sign without filters has no peak.
+    let right_convex = m.strongest[1][0];
+    assert!((right_convex.from_impact_m - 0.3).abs() < 0.03 && right_convex.z == m.side[1].mf_convex_z, "{right_convex:?}");
+    assert!(m.strongest[1][1].z.is_nan() && m.strongest[0][1].z.is_nan(), "{:?}", m.strongest);
     // The left box moves too, the other way: at the event the left filter reads the right
     // weld's response negatively; with it taken out, what is left on the left is
     // background, while the right keeps most of its own (ρ is near −0.8 here, √(1 − ρ²) near 0.6).
@@ -224,6 +229,7 @@ fn one_box_filters_read_a_one_channel_record_on_its_box() {
     assert!(m.side[1].mf_convex_z > 4.0, "{m:?}");
     assert!((m.from_impact_m - 0.3).abs() < 0.03, "{}", m.from_impact_m);
     assert!(m.side[0].values().iter().all(|v| v.is_nan()), "{m:?}");
+    assert!((m.strongest[1][0].from_impact_m - 0.3).abs() < 0.03 && m.strongest[0][0].z.is_nan(), "{:?}", m.strongest);
     // Nothing to take out: the partial and joint responses are those at the event.
     assert!(m.side[1].mf_convex_partial == m.side[1].mf_convex_at_event && m.side[1].mf_convex_joint == m.side[1].mf_convex_at_event);
     let mean_height = (0..20)
