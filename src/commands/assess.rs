@@ -316,7 +316,7 @@ fn print_text(file: &str, events: &[Assessed], order: Order) {
         WheelLoadSource::Record => format!(", wheel load {:.1} kN (the record's)", first.wheel_load_kn),
     };
     println!(
-        "{file} at {} km/h{load}: {n} weld event{}{}",
+        "{file} at {:.0} km/h{load}: {n} weld event{}{}",
         first.speed_kmh,
         if n == 1 { "" } else { "s" },
         if order == Order::Worst && n > 1 { ", worst first" } else { "" }
