@@ -51,12 +51,15 @@ pub struct PngTarget {
     suffix: &'static str,
     /// The pictures this run has drawn or is drawing (folder mode).
     claimed: std::sync::Mutex<std::collections::HashSet<PathBuf>>,
+    /// The folder is to be made ([`PngTarget::make`]), with the flag that named it.
+    to_make: Option<String>,
 }
 
 impl PngTarget {
     /// Resolves and checks the destination before any work is done, so that a wrong path is
-    /// one line at once, not after minutes of computing: the folder is made (folder mode: the
-    /// inputs hold many records) or must exist (file mode), and must take a new file.
+    /// one line at once, not after minutes of computing: the folder (folder mode: the inputs
+    /// hold many records) is to be made by [`PngTarget::make`] once every other check has
+    /// passed, or must take a new file; in file mode its folder must exist and take one.
     pub fn new(inputs: &[PathBuf], png: &Path, suffix: &'static str, flag: &str) -> Result<PngTarget, CliError> {
         let many = match inputs {
             [one] => holds_many(one).then(|| format!("{} holds many records", one.display())),
@@ -73,14 +76,25 @@ impl PngTarget {
             if png.exists() && !png.is_dir() {
                 return Err(CliError::file(png, format!("{flag}: {many}, so {flag} must name a folder (one PNG per record), not a file")));
             }
-            std::fs::create_dir_all(png).map_err(CliError::io(png, format!("{flag}: cannot make the folder")))?;
+        }
+        let to_make = (many.is_some() && !png.is_dir()).then(|| flag.to_string());
+        if png.is_dir() {
             check_writable(png, png, flag)?;
-        } else if png.is_dir() {
-            check_writable(png, png, flag)?;
-        } else {
+        } else if many.is_none() {
             check_png_file(png, flag)?;
         }
-        Ok(PngTarget { dest: png.to_path_buf(), folder, suffix, claimed: Default::default() })
+        Ok(PngTarget { dest: png.to_path_buf(), folder, suffix, claimed: Default::default(), to_make })
+    }
+
+    /// Makes the pictures' folder where it is to be made (and checks that it takes a file):
+    /// called once every check of the run's arguments has passed, so a refused run makes
+    /// nothing.
+    pub fn make(&self) -> Result<(), CliError> {
+        if let Some(flag) = &self.to_make {
+            std::fs::create_dir_all(&self.dest).map_err(CliError::io(&self.dest, format!("{flag}: cannot make the folder")))?;
+            check_writable(&self.dest, &self.dest, flag)?;
+        }
+        Ok(())
     }
 
     /// The picture of the record at `record`.
@@ -95,12 +109,17 @@ impl PngTarget {
     /// The picture of the record at `record`, taken for it: an error where another record of
     /// this run has it already (two shards' rows of the same name), so no picture is drawn
     /// over another's.
+    /// Which of two such rows is refused depends on the order the threads reach them.
     pub fn claim(&self, record: &Path) -> Result<PathBuf, CliError> {
         let path = self.name_for(record);
         if self.folder {
             let mut claimed = self.claimed.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             if !claimed.insert(path.clone()) {
-                return Err(CliError::file(&path, "another record of this run is drawn as this picture: draw records of the same name in separate runs"));
+                let name = record.file_stem().unwrap_or_default().to_string_lossy();
+                return Err(CliError::file(
+                    &path,
+                    format!("another record of this run named {name} is drawn as this picture: draw records of the same name in separate runs"),
+                ));
             }
         }
         Ok(path)
@@ -153,7 +172,7 @@ pub fn limiting_side(a: &RecordAssessment) -> Option<(&'static str, &SideAssessm
 /// ABA peaks were read in shaded, and the caption with the estimated force and allowable speed of the limiting side.
 pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibration, window_s: (f64, f64)) -> RecordReport {
     let mut caption = Caption::new(format!(
-        "weldcheck assess: {} at {} km/h: {}",
+        "weldcheck assess: {} at {:.0} km/h: {}",
         file_name(&a.file),
         a.speed_kmh,
         match a.status.as_str() {
@@ -371,6 +390,9 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let inputs = [d.path().join("a.parquet"), d.path().join("b.parquet")];
         let target = PngTarget::new(&inputs, &d.path().join("pics"), "", "--png").unwrap();
+        assert!(!d.path().join("pics").exists(), "made before the run's checks passed");
+        target.make().unwrap();
+        assert!(d.path().join("pics").is_dir());
         let first = target.claim(Path::new("rec_000001.parquet")).unwrap();
         assert_eq!(first, d.path().join("pics").join("rec_000001.png"));
         assert!(target.claim(Path::new("rec_000002.parquet")).is_ok());

@@ -186,7 +186,8 @@ fn several_paths_draw_into_a_folder_and_refuse_records_of_one_name() {
     for (cmd, flag) in [("detect", "--png"), ("assess", "--png"), ("assess", "--calibration-png")] {
         let r = weldcheck(&[cmd, path_str(&x.join("a.csv")), path_str(&y.join("a.csv")), flag, path_str(&pics)]).expect_code(2);
         let line = r.one_line_error();
-        assert!(line.contains(flag) && line.contains("x/a.csv") && line.contains("y/a.csv") && line.contains("a.png"), "{line}");
+        let picture = if flag == "--png" { "drawn as a.png" } else { "drawn as a.calibration.png" };
+        assert!(line.contains(flag) && line.contains("x/a.csv") && line.contains("y/a.csv") && line.contains(picture), "{line}");
         assert!(r.stdout.is_empty(), "{}", r.stdout);
         assert!(!pics.exists(), "{cmd} {flag} made {}", pics.display());
     }
@@ -194,7 +195,13 @@ fn several_paths_draw_into_a_folder_and_refuse_records_of_one_name() {
     let mut drawn: Vec<String> = std::fs::read_dir(&pics).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     drawn.sort();
     assert_eq!(drawn, ["a.png", "b.png"], "{}", r.stdout);
-    // A .png file name is refused for several PATHs as for a folder.
+    // A .png file name is refused for several PATHs as for a folder; the other picture flag's
+    // folder is then not made either.
     let r = weldcheck(&["detect", path_str(&x.join("a.csv")), path_str(&y.join("b.csv")), "--png", path_str(&d.path().join("one.png"))]).expect_code(2);
     assert!(r.one_line_error().contains("2 paths are given, so --png must name a folder"), "{}", r.stderr);
+    let other = d.path().join("other");
+    let (a, b) = (x.join("a.csv"), y.join("b.csv"));
+    let r = weldcheck(&["assess", path_str(&a), path_str(&b), "--png", path_str(&other), "--calibration-png", path_str(&d.path().join("one.png"))]).expect_code(2);
+    assert!(r.one_line_error().contains("--calibration-png"), "{}", r.stderr);
+    assert!(!other.exists(), "--png's folder made for a refused run");
 }

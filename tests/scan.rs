@@ -398,8 +398,11 @@ fn a_one_weld_clip_is_judged_whole_as_before() {
     assert_eq!(line["event"], 1);
     let dx = verdict.weld_from_impact_m.expect("the filters place the weld");
     assert!((line["time_s"].as_f64().unwrap() - (verdict.impact_time_s + dx / (300.0 / 3.6))).abs() < 1e-12, "{:?}", line["time_s"]);
+    // The distance of that time's sample: the first at or after it, at most a sample on.
     let at = (verdict.impact_time_s - rec.time_s[0]) * 300.0 / 3.6 + dx;
-    assert!((line["position_m"].as_f64().unwrap() - at).abs() < 1e-9, "{:?}", line["position_m"]);
+    let sample_m = 300.0 / 3.6 / rec.sample_rate_hz();
+    let past = line["position_m"].as_f64().unwrap() - at;
+    assert!((-1e-9..=sample_m + 1e-9).contains(&past), "{:?} for {at}", line["position_m"]);
     assert!((at - 1.8).abs() < 0.02, "placed at {at} m, the weld is at 1.8 m");
     let mut keys: Vec<&str> = line.keys().map(String::as_str).collect();
     keys.sort_unstable();

@@ -326,8 +326,9 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
 pub const LOBE_RATIO: f64 = 0.8;
 
 /// Where the matched filters place the weld centre, from the impact, m (+ after it): the
-/// earliest of the four filter groups' peaks over the scan ([`ScanPeak`]: each rail's convex
-/// and concave filters) that reaches [`LOBE_RATIO`] of the strongest. Not the strongest of all
+/// earliest of the four filter groups' peaks within [`crate::scan::MERGE_M`] of the impact
+/// ([`ScanPeak`]: each rail's convex and concave filters) that reaches [`LOBE_RATIO`] of the
+/// strongest. Not the strongest of all
 /// (the feature `mf_from_impact_m`), which can be a lobe of the wheelset's ringing. None
 /// without the filters or where none answers (no positive response).
 pub fn weld_from_impact_m(peaks: &[[ScanPeak; 2]; 2]) -> Option<f64> {

@@ -123,9 +123,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let model = load_model(args.model.as_deref())?;
     let mut records = Records::list_all(&args.paths)?;
     records.stream = args.stream;
-    for (png, flag) in [(&args.png, "--png"), (&args.calibration_png, "--calibration-png")] {
+    for (png, flag, suffix) in [(&args.png, "--png", ""), (&args.calibration_png, "--calibration-png", ".calibration")] {
         if png.is_some() {
-            records.check_picture_names(flag)?;
+            records.check_picture_names(flag, suffix)?;
         }
     }
     let pictures = Pictures {
@@ -140,6 +140,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         if a.name_for(&first) == b.name_for(&first) {
             return Err(CliError::Usage("--png and --calibration-png name the same file: give each its own".into()));
         }
+    }
+    for t in [&pictures.record, &pictures.calibration].into_iter().flatten() {
+        t.make()?;
     }
     let results = records.judge_each(&read, |input, key| assess_one(input, key, &model, &cal, &opts, &pictures));
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
@@ -285,8 +288,9 @@ const COMMAND: &str = "assess";
 struct Assessed {
     /// 1, 2, … in order along the record.
     event: usize,
-    /// Where the event lies, s (the record's time base): a scanned event's onset, a record
-    /// judged whole its impact time.
+    /// Where the event lies, s (the record's time base): as `detect` places it (the weld
+    /// centre the matched filters find, else a scanned event's onset or a whole record's
+    /// impact time).
     time_s: f64,
     /// That time's distance from the record's first sample, m; `None` without a speed or
     /// odometer.

@@ -88,8 +88,10 @@ pub struct Detected {
     pub file: String,
     /// 1, 2, … in order along the record.
     pub event: usize,
-    /// Where the event lies, s (the record's time base): for an event of a scanned record its
-    /// onset as the scan located it; for a record judged whole its impact time.
+    /// Where the event lies, s (the record's time base): the weld centre where the matched
+    /// filters place it ([`EventInput::place`]); where they place none, for an event of a
+    /// scanned record its onset as the scan located it, for a record judged whole its impact
+    /// time.
     pub time_s: f64,
     /// That time's distance from the record's first sample, m (from its odometer column, its
     /// speed column or its speed); `None` when the record has none.
@@ -308,9 +310,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut records = Records::list_all(&args.paths)?;
     records.stream = args.stream;
     if args.png.is_some() {
-        records.check_picture_names("--png")?;
+        records.check_picture_names("--png", "")?;
     }
     let png = args.png.as_deref().map(|p| PngTarget::new(&args.paths, p, "", "--png")).transpose()?;
+    if let Some(t) = &png {
+        t.make()?;
+    }
     // The ABA limit drawn on the pictures: the shipped calibration's.
     let aba_limit = match &png {
         Some(_) => shipped_calibration()

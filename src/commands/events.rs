@@ -72,18 +72,17 @@ impl EventInput {
         self.onset_s.unwrap_or(impact_s)
     }
 
-    /// Where an event lies, as (`time_s`, `position_m`): the weld centre where the matched
-    /// filters place it (`weld_from_impact_m` from the judged impact at `impact_s`; the
-    /// record's speed turns it into time), else [`EventInput::time_s`] and its distance.
+    /// Where an event lies, as (`time_s`, `position_m`): the weld centre's time where the
+    /// matched filters place it (`weld_from_impact_m` from the judged impact at `impact_s`,
+    /// turned into time at the record's speed, on whose track grid the filters read it), else
+    /// [`EventInput::time_s`]; and that time's distance.
     pub fn place(&self, impact_s: f64, weld_from_impact_m: Option<f64>) -> (f64, Option<f64>) {
         let speed_mps = self.record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).map(|v| v / 3.6);
-        match weld_from_impact_m.zip(speed_mps) {
-            Some((dx, v)) => (impact_s + dx / v, self.position_at(impact_s).map(|p| p + dx)),
-            None => {
-                let t = self.time_s(impact_s);
-                (t, self.position_at(t))
-            }
-        }
+        let t = match weld_from_impact_m.zip(speed_mps) {
+            Some((dx, v)) => impact_s + dx / v,
+            None => self.time_s(impact_s),
+        };
+        (t, self.position_at(t))
     }
 
     /// The distance from the record's start of a time in this event's record, m.
@@ -185,4 +184,33 @@ pub fn judge_events<T: Send>(
         events.push(a);
     }
     Ok(Judged { events, trace, record })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 s at 1 kHz and 72 km/h (20 m/s): a sample every 2 cm.
+    fn record(speed_kmh: Option<f64>) -> Record {
+        let mut r = Record::new((0..1000).map(|i| i as f64 * 1e-3).collect());
+        r.speed_kmh = speed_kmh;
+        r
+    }
+
+    /// An event lies at the weld centre the filters place from its impact, turned into time at
+    /// the record's speed; without a place (a smooth class, no filters) at a scanned event's
+    /// onset or a whole record's impact; without a speed, nowhere along the track.
+    #[test]
+    fn an_event_lies_where_the_filters_place_its_weld_else_at_its_onset_or_impact() {
+        let whole = EventInput::whole(record(Some(72.0)));
+        let (t, x) = whole.place(0.5, Some(-0.2));
+        assert!((t - 0.49).abs() < 1e-12 && (x.unwrap() - 9.8).abs() < 1e-9, "{t} {x:?}");
+        let (t, x) = whole.place(0.5, None);
+        assert!(t == 0.5 && (x.unwrap() - 10.0).abs() < 1e-9, "{t} {x:?}");
+        let onset = EventInput { onset_s: Some(0.3), ..EventInput::whole(record(Some(72.0))) };
+        assert_eq!(onset.place(0.5, None).0, 0.3);
+        assert!((onset.place(0.5, Some(0.1)).0 - 0.505).abs() < 1e-12);
+        let unknown = EventInput::whole(record(None));
+        assert_eq!(unknown.place(0.5, Some(-0.2)), (0.5, None));
+    }
 }

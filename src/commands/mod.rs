@@ -76,10 +76,12 @@ pub enum Source {
 
 /// The records a `detect` or `assess` PATH (or PATHs) names.
 pub struct Records {
-    /// The record files and shard row groups to read, sorted by path.
+    /// The record files and shard row groups to read: a folder's sorted by path, several
+    /// PATHs' in the order given.
     pub sources: Vec<Source>,
-    /// A folder's record entries that are not regular files (never opened), and its Parquet
-    /// files that cannot be opened as shards, each with its path as shown.
+    /// A folder's record entries that are not regular files (never opened), its Parquet
+    /// files that cannot be opened as shards, and PATHs (of several) that cannot be listed,
+    /// each with its path as shown.
     pub refused: Vec<(String, CliError)>,
     /// PATH is a folder or a Parquet shard, or several PATHs are given: errors are counted per
     /// record instead of ending the run.
@@ -138,18 +140,19 @@ impl Records {
         Ok(all)
     }
 
-    /// Two record files that would be drawn as one picture (records of the same name in
-    /// different folders: pictures are named by the record's stem), as a usage error naming
+    /// Two record files that would be drawn as one picture (records of the same name, in
+    /// different folders or `a.csv` beside `a.CSV`: pictures are named by the record's stem,
+    /// `<stem><suffix>.png`), as a usage error naming
     /// both, before any record is read or picture folder made. A shard's rows are named by
     /// their records, known only when read: [`crate::report::PngTarget::claim`] refuses those.
-    pub fn check_picture_names(&self, flag: &str) -> Result<(), CliError> {
+    pub fn check_picture_names(&self, flag: &str, suffix: &str) -> Result<(), CliError> {
         let mut seen: std::collections::HashMap<&std::ffi::OsStr, &Path> = std::collections::HashMap::new();
         for source in &self.sources {
             let Source::File(path) = source else { continue };
             let Some(stem) = path.file_stem() else { continue };
             if let Some(first) = seen.insert(stem, path) {
                 return Err(CliError::Usage(format!(
-                    "{flag}: {} and {} would both be drawn as {}.png: draw records of the same name in separate runs",
+                    "{flag}: {} and {} would both be drawn as {}{suffix}.png: draw records of the same name in separate runs",
                     first.display(),
                     path.display(),
                     stem.to_string_lossy()

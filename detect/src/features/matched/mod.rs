@@ -123,8 +123,8 @@ fn before_len() -> usize {
 pub struct Matched {
     pub side: [MatchedSide; 2],
     pub from_impact_m: f64,
-    /// `[side][0 convex, 1 concave]`: that side's filters of that sign at their strongest over
-    /// the scan (NaN for a side the trace lacks).
+    /// `[side][0 convex, 1 concave]`: that side's filters of that sign at their strongest
+    /// within [`crate::scan::MERGE_M`] of the impact (NaN for a side the trace lacks).
     pub strongest: [[ScanPeak; 2]; 2],
 }
 

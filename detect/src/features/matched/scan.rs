@@ -23,9 +23,14 @@ impl FilterBank {
         }
         let from_impact = |i: usize| trace.start_m + (scan.lo + i) as f64 * GRID_STEP_M - impact_m;
         out.from_impact_m = from_impact(scan.event);
+        // The weld's own peaks lie within a merge distance of its impact; farther, a peak may be
+        // a neighbouring weld's, which the scan makes an event of its own.
+        let near = (0..scan.len()).filter(|&i| from_impact(i).abs() <= crate::scan::MERGE_M);
+        let (first, last) = (near.clone().next(), near.last());
         for side in (0..2).filter(|&s| channels[s]) {
             for (sign, convex) in [true, false].into_iter().enumerate() {
-                if let Some((i, z)) = scan.peak(side, convex) {
+                let Some(within) = first.zip(last).map(|(a, b)| a..b + 1) else { continue };
+                if let Some((i, z)) = scan.peak(side, convex, within) {
                     out.strongest[side][sign] = ScanPeak { z, from_impact_m: from_impact(i) };
                 }
             }
@@ -79,11 +84,17 @@ impl<'a> Scan<'a> {
         Some(Scan { filters, boxes, z, lo, event: event.0 })
     }
 
-    /// Where over the scan the side's filters of one sign respond most, and that response.
-    fn peak(&self, side: usize, convex: bool) -> Option<(usize, f64)> {
+    /// Positions in the scan.
+    fn len(&self) -> usize {
+        self.z.iter().flatten().map(Vec::len).next().unwrap_or(0)
+    }
+
+    /// Where over the scan positions `within` the side's filters of one sign respond most, and
+    /// that response.
+    fn peak(&self, side: usize, convex: bool, within: std::ops::Range<usize>) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64)> = None;
         for (_, zs) in self.filters.iter().zip(&self.z[side]).filter(|(f, _)| f.convex == convex) {
-            for (i, &v) in zs.iter().enumerate() {
+            for (i, &v) in zs.iter().enumerate().take(within.end).skip(within.start) {
                 if v.is_finite() && best.is_none_or(|b| v > b.1) {
                     best = Some((i, v));
                 }
