@@ -42,8 +42,8 @@ pub fn write_calibration_png(path: &Path, report: &CalibrationReport) -> Result<
 ///
 /// A record file draws to `png` itself (or to `png/<stem>.png` when `png` is an existing
 /// folder); a folder of records, a shard or several inputs draw one picture per record into
-/// the folder `png`, made if absent, named `<stem><suffix>.png` (a `png` ending in `.png` is refused there: it is meant
-/// as a file, and would become a folder of that name).
+/// the folder `png`, made if absent, named `<stem><suffix>.png` (a `png` ending in `.png` is
+/// refused there: it is meant as a file, and would become a folder of that name).
 #[derive(Debug)]
 pub struct PngTarget {
     dest: PathBuf,

@@ -142,9 +142,9 @@ impl Records {
 
     /// Two record files that would be drawn as one picture (records of the same name, in
     /// different folders or `a.csv` beside `a.CSV`: pictures are named by the record's stem,
-    /// `<stem><suffix>.png`), as a usage error naming
-    /// both, before any record is read or picture folder made. A shard's rows are named by
-    /// their records, known only when read: [`crate::report::PngTarget::claim`] refuses those.
+    /// `<stem><suffix>.png`), as a usage error naming both, before any record is read or
+    /// picture folder made. A shard's rows are named by their records, known only when read:
+    /// [`crate::report::PngTarget::claim`] refuses those.
     pub fn check_picture_names(&self, flag: &str, suffix: &str) -> Result<(), CliError> {
         let mut seen: std::collections::HashMap<&std::ffi::OsStr, &Path> = std::collections::HashMap::new();
         for source in &self.sources {
