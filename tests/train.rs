@@ -87,3 +87,21 @@ fn a_model_records_the_domain_it_was_trained_on() {
         assert_eq!(reasons.contains(&"speed-outside-trained"), refused, "{speed} km/h: {reasons:?}");
     }
 }
+
+/// A shard of a set read alone (`--allow-incomplete`) can lack whole classes: record i is of
+/// class i mod 6, so shard 0 of 2 holds only smooth, concave and one-sided concave records. A
+/// model trained on it never names the others (trained on the 12000 records of seed 1's shard
+/// 0 of 2: 40 % balanced accuracy on the steady validation set): refused, naming the classes,
+/// no file written.
+#[test]
+fn a_set_without_every_class_is_refused() {
+    let dir = scratch();
+    let set = dir.path().join("set");
+    weldcheck(&["generate", "--count", "24", "--seed", "9", "--fast", "--shard", "0/2", "--out", path_str(&set)]).expect_code(0);
+    let model = dir.path().join("m.json");
+    let run = weldcheck(&["train", path_str(&set), "--out", path_str(&model), "--allow-incomplete", "--folds", "0", "--rounds", "3"]).expect_code(2);
+    // The reading's progress line, then the error.
+    let line = run.stderr.lines().last().unwrap_or_default();
+    assert!(line.starts_with("weldcheck: error: no training record is convex, one-sided-convex, mixed") && line.contains("i mod 6"), "{}", run.stderr);
+    assert!(!model.exists());
+}

@@ -148,6 +148,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         println!("{}: {} records (read in {:.1} s)", dir.display(), set.len(), started.elapsed().as_secs_f64());
         loaded.extend(set);
     }
+    let missing = weldcheck_detect::training::missing_classes(loaded.iter().map(|l| l.sample.label.class));
+    if !missing.is_empty() {
+        let names: Vec<String> = missing.iter().map(ToString::to_string).collect();
+        return Err(CliError::Usage(format!(
+            "no training record is {}: a model trained so never names it (a set's shard read alone holds only some classes: record i is of class i mod 6; train on whole sets)",
+            names.join(", ")
+        )));
+    }
     // The matched filters first (their features are inputs of the classifier). The
     // cross-validation below reuses the filters fitted on every training record: they are
     // class means over thousands of welds, so its folds see almost nothing of themselves
@@ -166,6 +174,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // What the model may be trusted on: the speeds, sample rates and channels it saw.
     let domain = TrainedDomain::of_records(loaded.iter().map(|l| (l.info.speed_kmh, l.info.sample_rate_hz, l.info.channels)));
     let samples: Vec<_> = loaded.into_iter().map(|l| l.sample).collect();
+
     let names: Vec<String> =
         args.dirs.iter().map(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()).collect();
     let opts = TrainOptions {
