@@ -306,10 +306,10 @@ fn load_one(rec: &Record, file: String, mut sample: Sample, speed_kmh: f64, opts
 }
 
 /// Fits the matched filters on loaded training records.
-/// The defect classes none of `classes` (the training records') is. A whole set has them all (record *i* is of
-/// class *i* mod 6, `synth::CLASS_CYCLE`), but a shard of one read alone need not: shard K of
-/// N holds records K, K+N, …, so with N even it has only every other class. A model trained
-/// without a class never names it.
+/// The defect classes none of `classes` (the training records') is. A whole set has them all
+/// (record *i* is of class *i* mod 6, `synth::CLASS_CYCLE`), but a shard of one read alone
+/// need not: shard K of N holds records K, K+N, …, so with N even it has only every other
+/// class. A model trained without a class never names it.
 pub fn missing_classes(classes: impl IntoIterator<Item = Class>) -> Vec<Class> {
     let present: Vec<Class> = classes.into_iter().collect();
     Class::ALL.into_iter().filter(|c| !present.contains(c)).collect()

@@ -321,16 +321,16 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
 /// fastenings): the strongest peak of all is then often a lobe of the ring, not the weld.
 /// Lobes before the weld answer less, their window reaching into the quiet track before it,
 /// so the weld is the earliest peak that stands within this fraction of the strongest. Chosen
-/// among 0.5–0.95 on the validation runs of seeds 33 and 44 and confirmed on a fresh seed 77
-/// (data/synthetic/README.md).
+/// among 0–0.95 on the runs of seeds 33, 44 and 66 (validation) and confirmed on a fresh seed
+/// 77 (data/synthetic/README.md).
 pub const LOBE_RATIO: f64 = 0.8;
 
 /// Where the matched filters place the weld centre, from the impact, m (+ after it): the
 /// earliest of the four filter groups' peaks within [`crate::scan::MERGE_M`] of the impact
 /// ([`ScanPeak`]: each rail's convex and concave filters) that reaches [`LOBE_RATIO`] of the
-/// strongest. Not the strongest of all
-/// (the feature `mf_from_impact_m`), which can be a lobe of the wheelset's ringing. None
-/// without the filters or where none answers (no positive response).
+/// strongest. Not the strongest of all (the feature `mf_from_impact_m`), which can be a lobe
+/// of the wheelset's ringing. None without the filters or where none answers (no positive
+/// response).
 pub fn weld_from_impact_m(peaks: &[[ScanPeak; 2]; 2]) -> Option<f64> {
     let found = || peaks.iter().flatten().filter(|p| p.z.is_finite() && p.from_impact_m.is_finite());
     let strongest = found().map(|p| p.z).reduce(f64::max).filter(|z| *z > 0.0)?;

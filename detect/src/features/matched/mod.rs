@@ -132,7 +132,8 @@ impl Matched {
     pub const NAN: Matched = Matched { side: [MatchedSide::NAN; 2], from_impact_m: f64::NAN, strongest: [[ScanPeak::NAN; 2]; 2] };
 }
 
-/// Where a group of filters responds most over the scan, and how strongly.
+/// Where a group of filters (a rail's convex or concave ones) responds most near the impact,
+/// and how strongly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScanPeak {
     /// The response, background standard deviations.
