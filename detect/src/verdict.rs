@@ -260,7 +260,7 @@ pub const WELD_ODDS: f64 = 0.5;
 
 /// The one chain, with the scan's onset for a window.
 fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
-    let speed_kmh = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).unwrap_or(FALLBACK_SPEED_KMH);
+    let speed_kmh = record.known_speed_kmh().unwrap_or(FALLBACK_SPEED_KMH);
     let near = onset_s.map(|t| (t - CUT_FROM_ONSET_M * 3.6 / speed_kmh, t + CUT_FROM_ONSET_M * 3.6 / speed_kmh));
     let f = crate::features::extract_near(record, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
     let mut p = model.predict(&f.values);

@@ -58,6 +58,11 @@ impl Record {
         }
     }
 
+    /// The train speed, km/h, where the record states one that can be used (finite, above 0).
+    pub fn known_speed_kmh(&self) -> Option<f64> {
+        self.speed_kmh.filter(|v| v.is_finite() && *v > 0.0)
+    }
+
     /// Sample rate, Hz: (samples − 1) over the time span; NaN with fewer than two samples or
     /// a span that is not positive.
     pub fn sample_rate_hz(&self) -> f64 {

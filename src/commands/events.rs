@@ -77,7 +77,7 @@ impl EventInput {
     /// turned into time at the record's speed, on whose track grid the filters read it), else
     /// [`EventInput::time_s`]; and that time's distance.
     pub fn place(&self, impact_s: f64, weld_from_impact_m: Option<f64>) -> (f64, Option<f64>) {
-        let speed_mps = self.record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).map(|v| v / 3.6);
+        let speed_mps = self.record.known_speed_kmh().map(|v| v / 3.6);
         let t = match weld_from_impact_m.zip(speed_mps) {
             Some((dx, v)) => impact_s + dx / v,
             None => self.time_s(impact_s),
@@ -104,7 +104,7 @@ pub fn whole_distance(record: &Record) -> Option<Vec<f64>> {
         let origin = *values.first()?;
         return Some(values.iter().map(|v| ((v - origin) * unit).abs()).collect());
     }
-    let v = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0)? / 3.6;
+    let v = record.known_speed_kmh()? / 3.6;
     let t0 = *record.time_s.first()?;
     Some(record.time_s.iter().map(|t| (t - t0) * v).collect())
 }

@@ -104,7 +104,7 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
 
 /// The record's speed, else the scan's track over its time (km/h).
 fn speed_of(record: Option<&Record>, trace: &[TracePoint]) -> f64 {
-    if let Some(v) = record.and_then(|r| r.speed_kmh).filter(|v| v.is_finite() && *v > 0.0) {
+    if let Some(v) = record.and_then(Record::known_speed_kmh) {
         return v;
     }
     match (trace.first(), trace.last()) {

@@ -64,7 +64,7 @@ pub fn set_matched(values: &mut [f64], m: &matched::Matched) {
 /// What the matched filters read from a record: its track-grid trace, the speed and the
 /// impact's track position (m from the first sample). None without ABA or a speed.
 pub fn matched_input(record: &Record, features: &Features) -> Option<(matched::Trace, f64, f64)> {
-    let speed = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0)?;
+    let speed = record.known_speed_kmh()?;
     let impact_m = (features.impact.time_s - record.time_s[0]) * speed / 3.6;
     let tr = matched::trace(record, Some(speed), Some(impact_m))?;
     Some((tr, speed, impact_m))
@@ -149,7 +149,7 @@ fn extract_cut(record: &Record, opts: &ImpactOptions, near: Option<(f64, f64)>) 
     // roughness ringing before the weld) to FEATURE_WINDOW_MS.1 after it.
     let (lo, hi) = window_range(record, impact.time_s - FEATURE_WINDOW_MS.0 * 1e-3, impact.time_s + FEATURE_WINDOW_MS.1 * 1e-3);
     let mut notes = Vec::new();
-    let speed = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0);
+    let speed = record.known_speed_kmh();
     let scale = match speed {
         Some(v) => REFERENCE_SPEED_KMH / v,
         None => {

@@ -157,7 +157,7 @@ pub fn is_one_window(record: &Record) -> bool {
         (Some(a), Some(b)) => b - a,
         _ => return true,
     };
-    let v = record.speed_kmh.filter(|v| v.is_finite() && *v > 0.0).unwrap_or(SLOWEST_KMH);
+    let v = record.known_speed_kmh().unwrap_or(SLOWEST_KMH);
     span_s * v / 3.6 <= (BEFORE_M + AFTER_M) * (1.0 + LENGTH_TOLERANCE)
 }
 
