@@ -8,10 +8,10 @@
 //! track comes from the quiet blocks around it ([`floor`]). With the model's matched filters,
 //! their detection statistic along the record (the strongest filter's response, in background
 //! standard deviations) is a third channel with its own threshold: it finds the welds that
-//! ring no harder than the roughness. A stretch where any channel passes its threshold is a candidate, candidates
-//! closer than [`MERGE_M`] are one stretch ([`candidates`]), and a stretch holding more than
-//! one impact is split into one event per impact ([`split`]: two welds 2.5 m apart whose
-//! ring-downs touch are two events).
+//! ring no harder than the roughness. A stretch where any channel passes its threshold is a
+//! candidate, candidates closer than [`MERGE_M`] are one stretch ([`candidates`]), and a
+//! stretch holding more than one impact is split into one event per impact ([`split`]: two
+//! welds 2.5 m apart whose ring-downs touch are two events).
 //!
 //! Each event is then judged on its own window, cut the same way whatever the record's
 //! length: [`BEFORE_M`] of track before its onset and [`AFTER_M`] after it, the geometry of

@@ -26,11 +26,10 @@ impl FilterBank {
         // The weld's own peaks lie within a merge distance of its impact; farther, a peak may be
         // a neighbouring weld's, which the scan makes an event of its own.
         let near = (0..scan.len()).filter(|&i| from_impact(i).abs() <= crate::scan::MERGE_M);
-        let (first, last) = (near.clone().next(), near.last());
+        let within = near.clone().next().zip(near.last()).map_or(0..0, |(a, b)| a..b + 1);
         for side in (0..2).filter(|&s| channels[s]) {
             for (sign, convex) in [true, false].into_iter().enumerate() {
-                let Some(within) = first.zip(last).map(|(a, b)| a..b + 1) else { continue };
-                if let Some((i, z)) = scan.peak(side, convex, within) {
+                if let Some((i, z)) = scan.peak(side, convex, within.clone()) {
                     out.strongest[side][sign] = ScanPeak { z, from_impact_m: from_impact(i) };
                 }
             }
