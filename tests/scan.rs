@@ -247,9 +247,9 @@ fn a_welds_delta_is_the_same_in_a_clip_and_in_a_25_m_record_at_200_to_400_kmh() 
 
 /// A verdict relies on a rail's sign only where the model is sure of it: over six roughness
 /// draws of a 20 m run with one long, low concave weld on the left rail (−0.15 mm, λ 0.3 m), every
-/// judged event names it concave, and one the model names convex (seed 9, with the shipped
-/// model) is `not-assessable` for `sign-uncertain`, exit 3, and `assess` does not read a force on
-/// it.
+/// judged event names it concave, and one the model names convex (seed 5, with the shipped
+/// model; seed 9 with the one before) is `not-assessable` for `sign-uncertain`, exit 3, and
+/// `assess` does not read a force on it.
 #[test]
 fn a_verdict_relies_only_on_a_sign_the_model_is_sure_of() {
     let dir = scratch();
@@ -278,7 +278,7 @@ fn a_verdict_relies_only_on_a_sign_the_model_is_sure_of() {
         assert!(assessed[0]["reasons"].as_array().unwrap().iter().any(|r| r == "detector-not-assessable"), "{}", assessed[0]);
         uncertain += 1;
     }
-    // The draw the model gets wrong is among them (seed 9 names it convex).
+    // The draw the model gets wrong is among them (seed 5 names it convex).
     assert!(uncertain >= 1);
 }
 
