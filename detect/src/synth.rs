@@ -39,6 +39,14 @@ pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (2_000.0, 52_000.0);
 /// rings least, are not thinned out.
 pub const SPEED_RANGE_KMH: (f64, f64) = (60.0, 450.0);
 
+/// Sensor noise of a rough case, m/s² rms (white, drawn uniformly). The low end is the
+/// recording chain's own floor: an IEPE axle-box accelerometer of 10 mV/g (a ±500 g sensor,
+/// the range weld impacts of hundreds of m/s² need) read by a 24-bit IEPE input whose noise
+/// is under 18 ppm of its 20 V range rms without filtering (Beckhoff ELM3602, IEPE 0–20 V
+/// mode: 0.36 mV, 0.35 m/s²); the top, ten times that floor, stands for the interference
+/// cables pick up along a powered train.
+pub const NOISE_RMS_RANGE_MPS2: (f64, f64) = (0.5, 5.0);
+
 /// Share of clean cases: no roughness, no sensor noise (what `weldcheck simulate` gives
 /// without options, and the limit a ground rail with a good sensor approaches).
 pub const CLEAN_SHARE: f64 = 0.2;
@@ -251,7 +259,7 @@ pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     let load_factor = rng.gen_range(LOAD_FACTOR_RANGE.0..=LOAD_FACTOR_RANGE.1);
     let clean = rng.gen_bool(CLEAN_SHARE);
     let roughness = (!clean).then(|| [Roughness::draw(&mut rng), Roughness::draw(&mut rng)]);
-    let noise_rms = if clean { 0.0 } else { rng.gen_range(0.5..=5.0) };
+    let noise_rms = if clean { 0.0 } else { rng.gen_range(NOISE_RMS_RANGE_MPS2.0..=NOISE_RMS_RANGE_MPS2.1) };
     let sample_rate_hz = draw_sample_rate_hz(&mut rng);
     let noise_seed = rng.gen_range(0..u64::MAX);
     let channels = match rng.gen_bool(ONE_CHANNEL_SHARE) {
