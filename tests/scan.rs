@@ -128,9 +128,10 @@ fn exit_codes_aggregate_over_events() {
     assert_eq!((&summary["records"], &summary["events"], &summary["errors"]), (&2.into(), &4.into(), &1.into()), "{summary}");
 }
 
-/// Open (issue 15): the scan finds all 3 of these welds for one roughness draw in five (seeds
-/// 1–5: 0, 0, 3, 0, 0 events since runs start after a run-up; 0, 1, 0, 0, 0 before, when a
-/// run's record began at the solver's static start). The 9 m record has no quiet stretch to
+/// Open (issue 15): the scan finds none of these welds for four roughness draws in five
+/// (seeds 1–5: 0, 0, 2, 0, 0 events with the shipped model, seed 3's at the +0.3 and −0.25 mm
+/// welds; 0, 0, 3, 0, 0 with the model before it; 0, 1, 0, 0, 0 before runs started after a
+/// run-up, when a run's record began at the solver's static start). The 9 m record has no quiet stretch to
 /// read a threshold from: before the run-up its 18 blocks were the solver's first metre or so,
 /// where the response to the roughness built up (block peaks 16–58 m/s² against 90–170
 /// further on); now they are steady rolling, but three ring-downs 2.5 m apart each stay above
@@ -139,13 +140,12 @@ fn exit_codes_aggregate_over_events() {
 /// (seeds 1–3), above the welds' block peaks of 130–370; no floor read from this record's
 /// own blocks is both quiet and of the roughness the welds ring in. In a 50 m record with
 /// the same welds the threshold is 200–230 m/s² and the split (`scan::split`) now parts the
-/// stretch that chained the welds: seeds 1–5 give 2, 2, 2, 2 and 3 events, the +0.3 mm weld
-/// at 2.0 m and the −0.25 mm one at 7.0 m found apart (seeds 1, 3, 4, 5), but the +0.15 mm weld
-/// at 4.5 m rings no louder than the first's tail and the roughness between them (the
-/// profile stays above half its peak), so it stays in the first's event (found for seed 5
-/// only, judged concave); with seed 2 no event lies at the 7.0 m weld (the classifier
-/// called the scan's candidate there smooth when it was measured) and a roughness event at
-/// 9.47 m is kept: open too.
+/// stretch that chained the welds: seeds 1–5 give 3, 2, 2, 2 and 2 events with the shipped
+/// model, the +0.3 mm weld at 2.0 m and the −0.25 mm one at 7.0 m found apart in all five, but
+/// the +0.15 mm weld at 4.5 m rings no louder than the first's tail and the roughness between
+/// them (the profile stays above half its peak), so it stays in the first's event (found for
+/// seed 1 only, convex, 0.21 mm): open too. (With the model before: 2, 2, 2, 2 and 3, the
+/// 7.0 m weld called smooth for seed 2 and a roughness event at 9.47 m kept.)
 ///
 /// Without roughness the record is no easier. Each weld rings for metres (at 200 km/h the
 /// +0.3 mm weld's block peaks fall from 276 to 120 m/s² over 1.5 m and the ring still stands
@@ -161,7 +161,7 @@ fn exit_codes_aggregate_over_events() {
 /// so no spread of the blocks' values tells a crowded record from a quiet one. What would
 /// is the time order (an onset, then a decay), not tried.
 #[test]
-#[ignore = "open: 0 or 3 of 3 welds found in a 9 m record (3 for one roughness draw in five): no quiet stretch in it; 2–3 in a 50 m one (issue 15)"]
+#[ignore = "open: 0 or 2 of 3 welds found in a 9 m record (2 for one roughness draw in five): no quiet stretch in it; 2–3 in a 50 m one (issue 15)"]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
     let welds = dir.path().join("welds.csv");
