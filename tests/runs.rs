@@ -214,3 +214,18 @@ fn evaluate_runs_lists_each_missed_weld_and_false_event_its_rows_count() {
         }
     }
 }
+
+/// A speed band holding no run reports its errors as "-", never a NaN or a signed zero
+/// (`--speeds 500:600` holds none of these runs).
+#[test]
+fn evaluate_runs_reports_an_empty_speed_band_without_numbers() {
+    let dir = scratch();
+    let out = dir.path().join("runs");
+    weldcheck(&["generate", "--runs", "1", "--run-length", "100", "--seed", "5", "--fixed-system", "--fast", "--out", path_str(&out)]).expect_code(0);
+    let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--speeds", "500:600"]).expect_code(0).stdout;
+    let band: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("runs at 500–600 km/h")).take_while(|l| !l.starts_with("all runs")).collect();
+    assert!(band.first().is_some_and(|l| l.contains(": 0 runs")), "{text}");
+    assert!(band.iter().any(|l| l.contains("position error (event − weld centre): - (no weld found)")), "{text}");
+    assert!(band.iter().any(|l| l.contains("δ error (event − truth, welded rails of found sites): - (no welded rail found)")), "{text}");
+    assert!(!text.contains("NaN") && !text.contains("-0.000"), "{text}");
+}

@@ -322,19 +322,27 @@ pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions,
         let km = t.weld_free_m / 1000.0;
         println!("  false events: {} ({:.2} per km of weld-free track); events on smooth weld sites: {}", t.false_list.len(), t.false_list.len() as f64 / km.max(1e-9), t.smooth_site_events);
         let e = &t.position_errors_m;
-        let max = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
-        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
-        println!("  position error (event − weld centre): mean {mean:+.3} m, rms {rms:.3} m, largest {max:.3} m");
+        if e.is_empty() {
+            println!("  position error (event − weld centre): - (no weld found)");
+        } else {
+            let max = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let mean = e.iter().sum::<f64>() / e.len() as f64;
+            let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+            println!("  position error (event − weld centre): mean {mean:+.3} m, rms {rms:.3} m, largest {max:.3} m");
+        }
         let d = &t.delta_errors_mm;
-        let mut abs: Vec<f64> = d.iter().map(|x| x.abs()).collect();
-        abs.sort_by(f64::total_cmp);
-        let median_abs = abs.get(abs.len() / 2).copied().unwrap_or(f64::NAN);
-        println!(
-            "  δ error (event − truth, welded rails of found sites): mean {:+.3} mm, median |error| {median_abs:.3} mm over {} rails",
-            d.iter().sum::<f64>() / d.len().max(1) as f64,
-            d.len()
-        );
+        if d.is_empty() {
+            println!("  δ error (event − truth, welded rails of found sites): - (no welded rail found)");
+        } else {
+            let mut abs: Vec<f64> = d.iter().map(|x| x.abs()).collect();
+            abs.sort_by(f64::total_cmp);
+            println!(
+                "  δ error (event − truth, welded rails of found sites): mean {:+.3} mm, median |error| {:.3} mm over {} rails",
+                d.iter().sum::<f64>() / d.len() as f64,
+                abs[abs.len() / 2],
+                d.len()
+            );
+        }
         let found: usize = t.found.iter().sum();
         println!("  found events: class right {}, side right {}", pct(t.class_right, found), pct(t.side_right, found));
         println!("  found |δ| ≥ 0.1 mm events judged (not not-assessable): {}, their class right {}", pct(t.judged, t.found[0]), pct(t.judged_class_right, t.judged));
