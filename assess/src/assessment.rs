@@ -541,7 +541,11 @@ fn assess_side_by_class(
     // one) whose largest weld stays below this ABA.
     let extrapolated: f64 = readings.iter().filter(|(_, r)| r.above).map(|(w, _)| w).sum();
     if extrapolated > 0.0 {
-        let how = if extrapolated < 1.0 { format!("in {:.0} % of the reading (the swept weld lengths and sample rates it is read between)", 100.0 * extrapolated) } else { String::new() };
+        let share = match 100.0 * extrapolated {
+            p if p < 0.5 => "under 1".to_string(),
+            p => format!("{p:.0}"),
+        };
+        let how = if extrapolated < 1.0 { format!("in {share} % of the reading (the swept weld lengths and sample rates it is read between)") } else { String::new() };
         notes.push(Note::new(
             NoteCode::HeightExtrapolated,
             format!("{side} rail: ABA {aba:.0} m/s² is above the largest swept {class} weld's at this speed{}{how}: height and force extrapolated", if how.is_empty() { "" } else { " " }),
@@ -586,7 +590,13 @@ fn assess_side_by_class(
     let was_capped = capped.get();
     let a_int = (reach(half), reach(-half));
     if was_capped {
-        notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));
+        // Read between several relations, only some of them may pass the top speed.
+        let message = if allowable < top {
+            format!("allowable speed above the swept {top} km/h on some of the swept weld lengths and sample rates it is read between: counted there as {top}")
+        } else {
+            format!("allowable speed above the swept {top} km/h: reported as {top}")
+        };
+        notes.push(Note::new(NoteCode::AllowableSpeedCapped, message));
     }
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
     let recommendation = recommend(status, a_int.0, rels.def.speeds_kmh[0]);
