@@ -84,7 +84,7 @@ pub struct Args {
     pub order: Order,
     /// Read every record file as a stream, block by block, whatever its size (a file above
     /// 64 MiB, or one whose speed column varies, always is): memory stays bounded; a record
-    /// read so is not drawn (--png).
+    /// read so is drawn (--png) as a run map from the scan's blocks, without detail panels.
     #[arg(long)]
     pub stream: bool,
 }

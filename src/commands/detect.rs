@@ -73,7 +73,7 @@ pub struct Args {
     order: Order,
     /// Read every record file as a stream, block by block, whatever its size (a file above
     /// 64 MiB, or one whose speed column varies, always is): memory stays bounded; a record
-    /// read so is not drawn (--png).
+    /// read so is drawn (--png) as a run map from the scan's blocks, without detail panels.
     #[arg(long)]
     stream: bool,
 }
@@ -286,7 +286,7 @@ fn print_text(file: &str, events: &[Detected], order: Order) {
         let v = &d.verdict;
         let status = match v.status {
             Judgement::Judged => "judged",
-            Judgement::NotAssessable => "NOT ASSESSABLE",
+            Judgement::NotAssessable => "not-assessable",
         };
         println!(
             "  {:>5} {:>10.5} {:>10} {:<18} {:<5} {:>5.2} {:>8} {:>8} {:>7} {:>7}  {status}",

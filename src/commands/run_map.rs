@@ -60,6 +60,11 @@ const DETAIL_HALF_M: f64 = 0.6;
 /// Draws the run map of one scanned record to `path`.
 pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoint], events: Vec<MapEvent>) -> Result<(), CliError> {
     let speed_kmh = speed_of(record, trace);
+    // A streamed record is not held: its events say whether the scan knew the speed.
+    let speed_assumed = match record {
+        Some(r) => r.speed_kmh.is_none(),
+        None => !events.is_empty() && events.iter().all(|e| e.position_m.is_none()),
+    };
     let (left, right, mut notes) = match record {
         Some(rec) => envelopes_of_record(rec, speed_kmh)?,
         None => (
@@ -95,7 +100,7 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
         }
         None => vec![],
     };
-    if record.and_then(|r| r.speed_kmh).is_none() {
+    if speed_assumed {
         notes.push("Positions assume the scan's speed: the record gives none".to_string());
     }
     let map = RunMap { name: name.to_string(), speed_kmh, left, right, events, details, notes };

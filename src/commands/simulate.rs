@@ -34,8 +34,10 @@ pub struct Args {
     /// Weld length λ on both rails, m (default 0.1).
     #[arg(long, value_name = "M")]
     pub wavelength: Option<f64>,
+    /// Weld length λ on the left rail, m (overrides --wavelength there).
     #[arg(long, value_name = "M")]
     pub left_wavelength: Option<f64>,
+    /// Weld length λ on the right rail, m (overrides --wavelength there).
     #[arg(long, value_name = "M")]
     pub right_wavelength: Option<f64>,
     /// Distance of the weld centre from the nearest sleeper centre, m (0 = over a sleeper).
@@ -48,8 +50,10 @@ pub struct Args {
     /// height (mm, + proud); replaces the cosine weld.
     #[arg(long, value_name = "FILE")]
     pub profile: Option<PathBuf>,
+    /// Measured weld profile for the left rail (as --profile; overrides it there).
     #[arg(long, value_name = "FILE")]
     pub left_profile: Option<PathBuf>,
+    /// Measured weld profile for the right rail (as --profile; overrides it there).
     #[arg(long, value_name = "FILE")]
     pub right_profile: Option<PathBuf>,
     /// Upper bound on the integration step, s (the step used divides the output period).
