@@ -30,6 +30,8 @@ pub struct NoEventLine<'a> {
     pub file: &'a str,
     /// Always 0: no weld event was found along the record.
     pub events: usize,
+    /// What to know of that answer (`scan::no_event_notes`); empty for most records.
+    pub notes: &'a [weldcheck_detect::Note],
 }
 
 /// One line: the envelope and its body's fields, flattened.

@@ -475,6 +475,9 @@ fn a_long_record_without_a_weld_still_has_its_line() {
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
     let run = dir.path().join("smooth25.csv");
     weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "25", "--roughness", "--seed", "3", "--out", path_str(&run)]).expect_code(0);
+    // 60 m spans more than the 50 m a threshold is read over; 25 m does not.
+    let long = dir.path().join("smooth60.csv");
+    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&long)]).expect_code(0);
     for cmd in ["detect", "assess"] {
         let out = weldcheck(&[cmd, path_str(&run), "--json"]).expect_code(0);
         let lines = json_lines(&out.stdout);
@@ -482,7 +485,16 @@ fn a_long_record_without_a_weld_still_has_its_line() {
         assert_eq!(lines[0]["kind"], "no-event", "{cmd}: {}", out.stdout);
         assert_eq!(lines[0]["events"], 0);
         assert!(lines[0]["file"].as_str().unwrap().ends_with("smooth25.csv"));
+        // Too short a record to be sure of: said, the exit status left at 0.
+        let notes = lines[0]["notes"].as_array().unwrap();
+        assert_eq!(notes.len(), 1, "{cmd}: {}", out.stdout);
+        assert_eq!(notes[0]["code"], "floor-span-short");
+        assert!(notes[0]["message"].as_str().unwrap().contains("spans 25.0 m of track, less than the 50 m"), "{}", notes[0]);
         let text = weldcheck(&[cmd, path_str(&run)]).expect_code(0).stdout;
-        assert!(text.contains("no weld event found"), "{cmd}: {text}");
+        assert!(text.contains("no weld event found") && text.contains("  note: the record spans 25.0 m"), "{cmd}: {text}");
+        let out = weldcheck(&[cmd, path_str(&long), "--json"]).expect_code(0);
+        let lines = json_lines(&out.stdout);
+        assert_eq!((lines.len(), &lines[0]["kind"]), (1, &"no-event".into()), "{cmd}: {}", out.stdout);
+        assert_eq!(lines[0]["notes"], serde_json::json!([]), "{cmd}: {}", out.stdout);
     }
 }

@@ -74,6 +74,9 @@ pub enum NoteCode {
     /// The static wheel load is outside the loads over which the force's shift with load is
     /// checked: not assessable.
     WheelLoadOutsideValidated,
+    /// A scanned record with no event spans less track than its detection threshold is read
+    /// over: welds crowded in it can raise the threshold above themselves.
+    FloorSpanShort,
 }
 
 /// The code as the output contract spells it, e.g. `speed-unknown`.

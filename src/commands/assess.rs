@@ -7,13 +7,13 @@ use std::process::ExitCode;
 
 use weldcheck_assess::assessment::{Status, WheelLoadSource};
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, assess_window, shipped_calibration};
-use weldcheck_detect::{Model, NoteCode};
+use weldcheck_detect::{Model, Note, NoteCode};
 use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 
 use crate::commands::Records;
 use crate::commands::detect::Order;
 use crate::commands::events::{Input, judge_events};
-use weldcheck_detect::scan::ScanOptions;
+use weldcheck_detect::scan::{ScanOptions, no_event_notes};
 use crate::commands::detect::load_model;
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
@@ -148,20 +148,20 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok(events) => {
+            Ok((events, notes)) => {
                 tally.judged += 1;
                 for a in &events {
                     count(&mut tally, &a.assessment);
                 }
                 if args.json {
                     if events.is_empty() {
-                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0 }));
+                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, notes: &notes }));
                     }
                     for a in &events {
                         println!("{}", output::line(COMMAND, Kind::Event, a));
                     }
                 } else {
-                    print_text(&file, &events, args.order);
+                    print_text(&file, &events, &notes, args.order);
                 }
             }
             Err(e) if !records.folder => return Err(e),
@@ -200,7 +200,7 @@ fn print_summary(tally: &Tally, json: bool) {
 
 /// Assesses every event of one record and draws its pictures, named after `path`: the
 /// record's report with the worst event's window, and that event against the calibration.
-fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<Vec<Assessed>, CliError> {
+fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Vec<Note>), CliError> {
     let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
     let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
     let judged = judge_events(
@@ -242,7 +242,8 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
         crate::report::write_calibration_png(target, &report)?;
     }
-    Ok(events)
+    let notes = if events.is_empty() { no_event_notes(&judged.trace) } else { Vec::new() };
+    Ok((events, notes))
 }
 
 /// An event as the run map shows it: its status, ranked by the larger side's max force.
@@ -303,9 +304,12 @@ struct Assessed {
 
 /// One record's events as a table, a row per event, then each event's per-side detail and
 /// notes.
-fn print_text(file: &str, events: &[Assessed], order: Order) {
+fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
     if events.is_empty() {
         println!("{file}: no weld event found");
+        for note in notes {
+            println!("  note: {note}");
+        }
         return;
     }
     let rows: Vec<&Assessed> = match order {

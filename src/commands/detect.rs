@@ -13,14 +13,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use weldcheck_detect::verdict::shipped_model;
-use weldcheck_detect::{Judgement, Model, Verdict};
+use weldcheck_detect::{Judgement, Model, Note, Verdict};
 use weldcheck_assess::shipped_calibration;
 use weldcheck_record::{ReadOptions, Record, Units, check_speed_kmh};
 use weldcheck_report::Caption;
 
 use crate::commands::Records;
 use crate::commands::events::{EventInput, Input, Judged, judge_events};
-use weldcheck_detect::scan::ScanOptions;
+use weldcheck_detect::scan::{ScanOptions, no_event_notes};
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
 use crate::report::PngTarget;
@@ -149,7 +149,9 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model) -> Result<J
 }
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`.
-fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<Vec<Detected>, CliError> {
+/// Detects every event of one record and draws its picture: the events, and what to say of a
+/// record without any (`scan::no_event_notes`).
+fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
     let judged = judge_record(input, &ScanOptions::default(), model)?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
@@ -164,7 +166,8 @@ fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2:
             }
         }
     }
-    Ok(events)
+    let notes = if events.is_empty() { no_event_notes(&judged.trace) } else { Vec::new() };
+    Ok((events, notes))
 }
 
 /// An event as the run map shows it: no status (detect gives no force), ranked by the larger |δ|.
@@ -265,9 +268,12 @@ fn worst_delta_mm(v: &Verdict) -> f64 {
 }
 
 /// One record's events as a table, a row per event, then each event's notes.
-fn print_text(file: &str, events: &[Detected], order: Order) {
+fn print_text(file: &str, events: &[Detected], notes: &[Note], order: Order) {
     if events.is_empty() {
         println!("{file}: no weld event found");
+        for note in notes {
+            println!("  note: {note}");
+        }
         return;
     }
     let mut rows: Vec<&Detected> = events.iter().collect();
@@ -343,13 +349,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok(mut events) => {
+            Ok((mut events, notes)) => {
                 tally.judged += 1;
                 tally.events += events.len();
                 tally.not_assessable += events.iter().filter(|d| d.verdict.status == Judgement::NotAssessable).count();
                 if args.json {
                     if events.is_empty() {
-                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0 }));
+                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, notes: &notes }));
                     }
                     for d in &mut events {
                         if args.features {
@@ -358,7 +364,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                         println!("{}", output::line(COMMAND, Kind::Event, &*d));
                     }
                 } else {
-                    print_text(&file, &events, args.order);
+                    print_text(&file, &events, &notes, args.order);
                 }
             }
             Err(e) => {

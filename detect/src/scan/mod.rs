@@ -38,6 +38,7 @@ use crate::error::DetectError;
 use crate::features::matched::FilterBank;
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::ImpactOptions;
+use crate::note::{Note, NoteCode};
 use crate::signal::{high_pass_settled, moving_rms};
 use candidates::{SideSignal, candidates};
 use floor::Blocks;
@@ -149,6 +150,26 @@ pub struct TracePoint {
     /// standard deviations (NaN without the filters).
     pub matched: f64,
     pub matched_threshold: f64,
+}
+
+/// What to say of a scanned record in which no event was found ([`TracePoint`]s of its
+/// blocks): where it spans less track than a block's threshold is read over
+/// ([`floor::FLOOR_SPAN_M`]), its quiet blocks may be too few to read the threshold from, and
+/// welds a few metres apart, ringing through most of it, can raise the threshold above
+/// themselves (the ignored test `three_welds_in_a_nine_metre_run_are_three_events`).
+pub fn no_event_notes(trace: &[TracePoint]) -> Vec<Note> {
+    let (Some(first), Some(last)) = (trace.first(), trace.last()) else { return Vec::new() };
+    let span_m = last.position_m - first.position_m;
+    if span_m >= floor::FLOOR_SPAN_M {
+        return Vec::new();
+    }
+    vec![Note::new(
+        NoteCode::FloorSpanShort,
+        format!(
+            "the record spans {span_m:.1} m of track, less than the {:.0} m its detection threshold is read over: welds a few metres apart ring through most of so short a record and can raise the threshold above themselves, so one may be missed (a longer record around them reads them)",
+            floor::FLOOR_SPAN_M
+        ),
+    )]
 }
 
 /// Whether a record is one event window long (see the module doc): judged whole, not scanned.
