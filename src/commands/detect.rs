@@ -53,7 +53,7 @@ pub struct Args {
     #[arg(long)]
     features: bool,
     /// Train speed, km/h (overrides the record).
-    #[arg(long)]
+    #[arg(long, value_name = "KMH")]
     speed: Option<f64>,
     /// Units of the ABA columns: m/s^2 or g (overrides the record).
     #[arg(long)]
