@@ -442,6 +442,8 @@ struct SideReading {
     force: f64,
     interval_hi: f64,
     limit: f64,
+    /// The detector calls the record smooth (its ABA was read on the convex relation).
+    smooth: bool,
 }
 
 /// The smallest weld a relation was made from: its ABA at the record's speed (m/s²), its
@@ -456,15 +458,20 @@ struct Smallest {
 /// relation reaches there, and units read wrong look like this); else ok, with a note when the
 /// force interval reaches the limit.
 fn side_status(r: SideReading, smallest: &Smallest, notes: &mut Vec<Note>) -> Status {
-    let SideReading { side, aba, force, interval_hi, limit } = r;
+    let SideReading { side, aba, force, interval_hi, limit, smooth } = r;
     if force > limit {
         return Status::Exceeds;
     }
     if aba < smallest.aba {
+        let why = if smooth {
+            "the detector calls the record smooth, and no calibrated weld is this quiet, so there is no force to read (or check the units: a record in g read as m/s² is 9.81 times too small and looks like this too)"
+        } else {
+            "check the units (a record in g read as m/s² is 9.81 times too small and looks like this)"
+        };
         notes.push(Note::new(
             NoteCode::AbaBelowCalibrated,
             format!(
-                "{side} rail: ABA peak {aba:.1} m/s² is below the {:.1} m/s² of the smallest {} weld ({} mm) at this speed: check the units (a record in g read as m/s² is 9.81 times too small and looks like this)",
+                "{side} rail: ABA peak {aba:.1} m/s² is below the {:.1} m/s² of the smallest {} weld ({} mm) at this speed: {why}",
                 smallest.aba, smallest.what, smallest.delta_mm
             ),
         ));
@@ -570,7 +577,7 @@ fn assess_side_by_class(
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest { aba: blend(&|r| r.smallest_weld_aba(speed)), delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") };
-    let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit }, &smallest, &mut notes);
+    let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit, smooth: at.verdict.label.class == Class::Smooth }, &smallest, &mut notes);
     // Allowable speed: where the relation's force at this height (with the interval's
     // margins for its ends) reaches the limit; not reached by the top swept speed: capped.
     let top = rels.def.speeds_kmh.last().copied().unwrap_or(BRACKET_KMH.1);
@@ -667,7 +674,7 @@ fn assess_side(
     let d_lo = surf.delta_for_force(interval.0, speed).max(0.0);
     let d_hi = surf.delta_for_force(interval.1, speed).max(0.0);
     let smallest = Smallest { aba: table.smallest_weld_aba(speed), delta_mm: table.deltas[0], what: "calibrated".into() };
-    let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit }, &smallest, &mut notes);
+    let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit, smooth: false }, &smallest, &mut notes);
 
     // Allowable speed: the fitted law at the estimated height; a limit other than the
     // calibrated one is handled by the force surface (the speed where F(δ, v) = limit) scaled
