@@ -13,7 +13,7 @@ use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 use crate::commands::Records;
 use crate::commands::detect::Order;
 use crate::commands::events::{Input, judge_events};
-use weldcheck_detect::scan::{ScanOptions, no_event_notes};
+use weldcheck_detect::scan::ScanOptions;
 use crate::commands::detect::load_model;
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
@@ -242,8 +242,7 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
         crate::report::write_calibration_png(target, &report)?;
     }
-    let notes = if events.is_empty() { no_event_notes(&judged.trace) } else { Vec::new() };
-    Ok((events, notes))
+    Ok((events, judged.notes))
 }
 
 /// An event as the run map shows it: its status, ranked by the larger side's max force.

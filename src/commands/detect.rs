@@ -20,7 +20,7 @@ use weldcheck_report::Caption;
 
 use crate::commands::Records;
 use crate::commands::events::{EventInput, Input, Judged, judge_events};
-use weldcheck_detect::scan::{ScanOptions, no_event_notes};
+use weldcheck_detect::scan::ScanOptions;
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
 use crate::report::PngTarget;
@@ -166,8 +166,7 @@ fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2:
             }
         }
     }
-    let notes = if events.is_empty() { no_event_notes(&judged.trace) } else { Vec::new() };
-    Ok((events, notes))
+    Ok((events, judged.notes))
 }
 
 /// An event as the run map shows it: no status (detect gives no force), ranked by the larger |δ|.

@@ -118,6 +118,8 @@ pub struct Judged<T> {
     pub trace: Vec<TracePoint>,
     /// The record as held, when it was held whole (for its picture).
     pub record: Option<Record>,
+    /// What to say of a record without events (`scan::no_event_notes`); empty when it has any.
+    pub notes: Vec<weldcheck_detect::Note>,
 }
 
 /// Judges every event of `input` with `judge` (in parallel), in order along the record.
@@ -185,7 +187,8 @@ pub fn judge_events<T: Send>(
         }
         events.push(a);
     }
-    Ok(Judged { events, trace, record })
+    let notes = if events.is_empty() { weldcheck_detect::scan::no_event_notes(&trace) } else { Vec::new() };
+    Ok(Judged { events, trace, record, notes })
 }
 
 /// Whether two events, each (impact time s, placed position m), are one weld: the same impact,
