@@ -229,3 +229,45 @@ fn evaluate_runs_reports_an_empty_speed_band_without_numbers() {
     assert!(band.iter().any(|l| l.contains("δ error (event − truth, welded rails of found sites): - (no welded rail found)")), "{text}");
     assert!(!text.contains("NaN") && !text.contains("-0.000"), "{text}");
 }
+
+/// Open (issue 16): on rough rail the assessed force's 95 % interval holds the solver's force
+/// for far fewer than 95 % of welds. The interval is the calibration's spread over
+/// clean solver runs, and the background's ringing moves a weld's ABA peak by about 20 % (log
+/// sd) while its force moves by 4 % (data/synthetic/README.md, *On rough rail*). Twelve runs of
+/// 250 m (seed 88, roughness and noise as `generate --runs` draws them, the shipped vehicle and
+/// track with each run's drawn load, given to `assess` as `--wheel-load` from the run's median
+/// contact force): each weld of |δ| ≥ 0.1 mm an event lies within 0.3 m of, the force
+/// interval of the rail read highest against the solver's max force of the weld.
+#[test]
+#[ignore = "open: the force interval holds the solver's force on 28 of 56 rough-rail welds here (46 % of 230 rails on seed 88's 24 runs of 500 m with drawn systems; issue 16)"]
+fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
+    let dir = scratch();
+    let out = dir.path().join("runs");
+    weldcheck(&["generate", "--runs", "12", "--run-length", "250", "--seed", "88", "--fixed-system", "--out", path_str(&out)]).expect_code(0);
+    let (mut held, mut read_welds) = (0, 0);
+    for k in 0..12 {
+        let run = out.join(format!("run_{k:06}.csv"));
+        let rec = weldcheck_record::read_record(&run, &Default::default()).unwrap();
+        let mut f: Vec<f64> = rec.force_left_kn.clone().unwrap();
+        f.sort_by(f64::total_cmp);
+        let load = format!("{:.2}", f[f.len() / 2]);
+        let assessed = crate::util::events(&weldcheck(&["assess", path_str(&run), "--json", "--wheel-load", &load]).stdout);
+        let welds = std::fs::read_to_string(out.join(format!("run_{k:06}_welds.csv"))).unwrap();
+        for line in welds.lines().skip(1) {
+            let c: Vec<&str> = line.split(',').collect();
+            let (at, rail, height, truth): (f64, &str, f64, f64) = (c[0].parse().unwrap(), c[1], c[2].parse().unwrap(), c[6].parse().unwrap());
+            let Some(e) = assessed.iter().find(|e| e["position_m"].as_f64().is_some_and(|p| (p - at).abs() < 0.3)) else { continue };
+            if c[4] == "smooth" || height.abs() < 0.1 {
+                continue;
+            }
+            let sides: &[&str] = if rail == "both" { &["left", "right"] } else { &[rail] };
+            // The rail read highest: the weld's max force is the larger of its rails'.
+            let read = sides.iter().filter_map(|s| e[*s]["max_force_interval_kn"].as_array().map(|iv| (e[*s]["max_force_kn"].as_f64().unwrap(), iv.clone()))).max_by(|a, b| a.0.total_cmp(&b.0));
+            let Some((_, iv)) = read else { continue };
+            read_welds += 1;
+            held += usize::from(iv[0].as_f64().unwrap() <= truth && truth <= iv[1].as_f64().unwrap());
+        }
+    }
+    assert!(read_welds >= 40, "{read_welds} welds read");
+    assert!(held as f64 >= 0.9 * read_welds as f64, "the interval held the solver's force on {held} of {read_welds} welds");
+}
