@@ -239,7 +239,7 @@ fn evaluate_runs_reports_an_empty_speed_band_without_numbers() {
 /// contact force): each weld of |δ| ≥ 0.1 mm an event lies within 0.3 m of, the force
 /// interval of the rail read highest against the solver's max force of the weld.
 #[test]
-#[ignore = "open: the force interval holds the solver's force on 28 of 56 rough-rail welds here (46 % of 230 rails on seed 88's 24 runs of 500 m with drawn systems; issue 16)"]
+#[ignore = "open: the force interval holds the solver's force on 28 of 56 rough-rail welds here (46 % of 230 welds on seed 88's 24 runs of 500 m with drawn systems; issue 16)"]
 fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
     let dir = scratch();
     let out = dir.path().join("runs");
