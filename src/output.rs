@@ -44,6 +44,14 @@ struct Line<'a, T: Serialize> {
     body: T,
 }
 
+/// A record without events as text output says it: the line, then each of its notes.
+pub fn print_no_event_text(file: &str, notes: &[weldcheck_detect::Note]) {
+    println!("{file}: no weld event found");
+    for note in notes {
+        println!("  note: {note}");
+    }
+}
+
 /// Serializes one line of `command`'s output.
 pub fn line<T: Serialize>(command: &str, kind: Kind, body: T) -> String {
     // The bodies are plain structs of numbers, strings and options: serializing cannot fail.

@@ -305,10 +305,7 @@ struct Assessed {
 /// notes.
 fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
     if events.is_empty() {
-        println!("{file}: no weld event found");
-        for note in notes {
-            println!("  note: {note}");
-        }
+        output::print_no_event_text(file, notes);
         return;
     }
     let rows: Vec<&Assessed> = match order {

@@ -148,9 +148,8 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model) -> Result<J
     )
 }
 
-/// Judges every event of a record, numbered along it, and draws the record's report to `png`.
-/// Detects every event of one record and draws its picture: the events, and what to say of a
-/// record without any (`scan::no_event_notes`).
+/// Judges every event of a record, numbered along it, and draws the record's report to `png`:
+/// the events, and what to say of a record without any (`scan::no_event_notes`).
 fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
     let judged = judge_record(input, &ScanOptions::default(), model)?;
     let mut events = judged.events;
@@ -269,10 +268,7 @@ fn worst_delta_mm(v: &Verdict) -> f64 {
 /// One record's events as a table, a row per event, then each event's notes.
 fn print_text(file: &str, events: &[Detected], notes: &[Note], order: Order) {
     if events.is_empty() {
-        println!("{file}: no weld event found");
-        for note in notes {
-            println!("  note: {note}");
-        }
+        output::print_no_event_text(file, notes);
         return;
     }
     let mut rows: Vec<&Detected> = events.iter().collect();
