@@ -256,10 +256,10 @@ fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
         for line in welds.lines().skip(1) {
             let c: Vec<&str> = line.split(',').collect();
             let (at, rail, height, truth): (f64, &str, f64, f64) = (c[0].parse().unwrap(), c[1], c[2].parse().unwrap(), c[6].parse().unwrap());
-            let Some(e) = assessed.iter().find(|e| e["position_m"].as_f64().is_some_and(|p| (p - at).abs() < 0.3)) else { continue };
             if c[4] == "smooth" || height.abs() < 0.1 {
                 continue;
             }
+            let Some(e) = assessed.iter().find(|e| e["position_m"].as_f64().is_some_and(|p| (p - at).abs() < 0.3)) else { continue };
             let sides: &[&str] = if rail == "both" { &["left", "right"] } else { &[rail] };
             // The rail read highest: the weld's max force is the larger of its rails'.
             let read = sides.iter().filter_map(|s| e[*s]["max_force_interval_kn"].as_array().map(|iv| (e[*s]["max_force_kn"].as_f64().unwrap(), iv.clone()))).max_by(|a, b| a.0.total_cmp(&b.0));
