@@ -261,8 +261,16 @@ fn calibrate_png_draws_the_class_table_and_both_panels() {
     let dir = scratch();
     let out = dir.path().join("cal.json");
     let png = dir.path().join("cal.png");
-    let run = weldcheck(&["calibrate", "--out", path_str(&out), "--png", path_str(&png)]).expect_code(0);
+    // A short spread sweep: its records are the shipped sweep's first (the draws depend on
+    // the seed and the index only), so its rails must be the shipped file's, to the bit.
+    let run = weldcheck(&["calibrate", "--out", path_str(&out), "--png", path_str(&png), "--spread-records", "24"]).expect_code(0);
     assert!(run.stdout.contains("cal.png"), "{}", run.stdout);
+    assert!(run.stdout.contains("spread sweep: 24 records (drawn vehicles and tracks, seed 5151)"), "{}", run.stdout);
+    let made: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let shipped: serde_json::Value = serde_json::from_str(weldcheck_assess::SHIPPED_CALIBRATION).unwrap();
+    let points = made["spread"]["points"].as_array().unwrap();
+    assert!(points.len() >= 24, "{} rails from 24 records", points.len());
+    assert_eq!(points[..], shipped["spread"]["points"].as_array().unwrap()[..points.len()]);
     let img = decode(&png);
     let panels = calibration_panels(&img);
     assert_class_table_drawn(&img, &panels);

@@ -230,16 +230,16 @@ fn evaluate_runs_reports_an_empty_speed_band_without_numbers() {
     assert!(!text.contains("NaN") && !text.contains("-0.000"), "{text}");
 }
 
-/// Open (issue 16): on rough rail the assessed force's 95 % interval holds the solver's force
-/// for far fewer than 95 % of welds. The interval is the calibration's spread over
-/// clean solver runs, and the background's ringing moves a weld's ABA peak by about 20 % (log
-/// sd) while its force moves by 4 % (data/synthetic/README.md, *On rough rail*). Twelve runs of
-/// 250 m (seed 88, roughness and noise as `generate --runs` draws them, the shipped vehicle and
-/// track with each run's drawn load, given to `assess` as `--wheel-load` from the run's median
-/// contact force): each weld of |δ| ≥ 0.1 mm an event lies within 0.3 m of, the force
-/// interval of the rail read highest against the solver's max force of the weld.
+/// On rough rail the assessed force's 95 % interval holds the solver's force for about 95 %
+/// of welds: the interval is widened to the calibration's spread sweep (drawn vehicles,
+/// tracks, loads and rough rail, read with the class relations; data/synthetic/README.md),
+/// whose draws (seed 5151, single welds) are not these. Twelve runs of 250 m (seed 88,
+/// roughness and noise as `generate --runs` draws them, the shipped vehicle and track with
+/// each run's drawn load, given to `assess` as `--wheel-load` from the run's median contact
+/// force): each weld of |δ| ≥ 0.1 mm an event lies within 0.3 m of, the force interval of the
+/// rail read highest against the solver's max force of the weld (54 of 56 held when written;
+/// 28 with the clean relations' interval alone).
 #[test]
-#[ignore = "open: the force interval holds the solver's force on 28 of 56 rough-rail welds here (46 % of 230 welds on seed 88's 24 runs of 500 m with drawn systems; issue 16)"]
 fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
     let dir = scratch();
     let out = dir.path().join("runs");

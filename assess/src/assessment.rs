@@ -4,7 +4,6 @@
 
 use serde::Serialize;
 use weldcheck_record::{Record, Side};
-use weldcheck_solver::params::GRAVITY;
 
 use crate::calibration::Calibration;
 use crate::error::AssessError;
@@ -60,7 +59,7 @@ pub const WHEEL_LOAD_KEY: &str = "wheel_load_kn";
 /// percent where the wheel stays in contact), so a record at another load is read as the
 /// calibration's force plus the difference in static load (`assess/tests/wheel_load.rs`).
 pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> Result<WheelLoad, AssessError> {
-    let calibration_kn = calibration_wheel_load_kn(cal, 1.0);
+    let calibration_kn = cal.wheel_load_kn(1.0);
     let file = record.name();
     let (kn, source) = match (opts.wheel_load_kn, record.meta(WHEEL_LOAD_KEY)) {
         (Some(p), _) => (p, WheelLoadSource::Option),
@@ -81,14 +80,7 @@ pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> R
 /// calibration vehicle's with its sprung mass scaled by the training draws' load factors.
 pub fn validated_wheel_loads_kn(cal: &Calibration) -> (f64, f64) {
     let (lo, hi) = weldcheck_detect::synth::LOAD_FACTOR_RANGE;
-    (calibration_wheel_load_kn(cal, lo), calibration_wheel_load_kn(cal, hi))
-}
-
-/// The static load of one wheel of the calibration's vehicle with its sprung mass scaled by
-/// `sprung_factor`, kN: (factor × sprung mass + wheelset mass)·g/2.
-fn calibration_wheel_load_kn(cal: &Calibration, sprung_factor: f64) -> f64 {
-    let v = &cal.solver.base.vehicle;
-    (sprung_factor * v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3
+    (cal.wheel_load_kn(lo), cal.wheel_load_kn(hi))
 }
 
 /// The largest weld height the calibration's relations are carried to, mm: the solver's weld
@@ -308,7 +300,7 @@ pub fn outside_coverage(record: &Record, verdict: &Verdict, cal: &Calibration, s
 /// Whether sample rate `fs` is one the calibration reads: one of its rates (within
 /// [`RATE_TOLERANCE`]), or, where it swept several, between its lowest and highest (read by
 /// interpolation in ln fs between the two nearest).
-fn rate_covered(fs: f64, rates: &[f64]) -> bool {
+pub(crate) fn rate_covered(fs: f64, rates: &[f64]) -> bool {
     let near = rates.iter().any(|r| (fs - r).abs() <= RATE_TOLERANCE * r);
     let (lo, hi) = rates.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| (a.min(r), b.max(r)));
     near || (rates.len() > 1 && fs >= lo && fs <= hi)
@@ -366,7 +358,7 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
                 Err(OutOfDomain::Speed { speed_kmh: speed, top: BRACKET_KMH.1 })
             } else if let Some(rels) = cal.class_relations() {
                 let fs = record.sample_rate_hz();
-                assess_side_by_class(&ClassSide { rail: k, name, verdict: &verdict, rate_hz: fs, shift_kn }, p.max_up, speed, limit, cal, &rels)
+                assess_side_by_class(&ClassSide { rail: k, name, verdict: &verdict, rate_hz: fs, shift_kn, load_stated: load.source != WheelLoadSource::Calibration }, p.max_up, speed, limit, cal, &rels)
             } else {
                 assess_side(p.max_up, speed, limit, cal, &table, name)
             };
@@ -432,6 +424,8 @@ struct ClassSide<'a> {
     rate_hz: f64,
     /// The record's static wheel load less the calibration's, kN: added to the force read.
     shift_kn: f64,
+    /// Whether the record's load was given (by option or header) rather than assumed.
+    load_stated: bool,
 }
 
 /// One side's reading: its ABA peak (m/s²), the force estimated from it and its interval's upper
@@ -573,7 +567,10 @@ fn assess_side_by_class(
     if !half.is_finite() {
         return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
     }
+    // Widened to the spread over drawn systems and rough rail where the file has it.
+    let spread = cal.spread.as_ref().and_then(|s| s.error_quantiles(speed, at.load_stated));
     let interval = ((force - half).max(0.0), force + half);
+    let interval = spread.map_or(interval, |q| crate::spread::widen(force, interval, q));
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest { aba: blend(&|r| r.smallest_weld_aba(speed)), delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") };
@@ -595,7 +592,13 @@ fn assess_side_by_class(
     };
     let allowable = reach(0.0);
     let was_capped = capped.get();
-    let a_int = (reach(half), reach(-half));
+    // The ends: the speeds at which the force, were it the interval's margin above (below)
+    // the estimate, reaches the limit. With the spread, the solver's force may reach the limit
+    // from an estimate of limit·exp(low) (its upper end read·exp(−low)), and surely does at
+    // limit·exp(high): margins limit·(1 − exp(low)) above and limit·(exp(high) − 1) below.
+    let (above, below) =
+        spread.map_or((half, half), |(low, high)| (half.max(limit * (1.0 - low.exp())), half.max(limit * (high.exp() - 1.0))));
+    let a_int = (reach(above), reach(-below));
     if was_capped {
         // Read between several relations, only some of them may pass the top speed.
         let message = if allowable < top {

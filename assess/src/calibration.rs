@@ -18,6 +18,7 @@ use crate::powerlaw::{Law, PowerLaw};
 use crate::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
 use crate::relation::{ClassMasterLine, ClassRun, ClassSweepDefinition, class_master_lines, class_sweep};
 use crate::root::{BRACKET_KMH, CriticalSpeed, critical_speed, weld_params};
+use crate::spread::{Spread, SpreadDefinition, SpreadPoint, spread_bands};
 use weldcheck_detect::error::Num;
 
 /// The file format's version; loading refuses any other.
@@ -220,6 +221,10 @@ pub struct Calibration {
     /// Master line per class and speed band, from `class_runs`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub class_master_lines: Vec<ClassMasterLine>,
+    /// The force's spread over drawn systems and rough rail ([`crate::spread`]), read with the
+    /// class sweep; absent in files without one: then the interval is the relations' own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread: Option<Spread>,
     pub solver: SolverSettings,
 }
 
@@ -385,6 +390,7 @@ pub fn fit_calibration(
         class_sweep_definition: None,
         class_runs: vec![],
         class_master_lines: vec![],
+        spread: None,
         solver: SolverSettings { numerics: base.numerics.clone(), base: base.clone() },
     })
 }
@@ -397,6 +403,24 @@ impl Calibration {
         self.class_sweep_definition = Some(def);
         self.class_runs = runs;
         Ok(())
+    }
+
+    /// Stores a spread sweep's rails with the bands they give (needs the class sweep, whose
+    /// relations read them).
+    pub fn set_spread(&mut self, definition: SpreadDefinition, points: Vec<SpreadPoint>) -> Result<(), AssessError> {
+        if self.class_relations().is_none() {
+            return Err(AssessError::Param { name: "spread sweep".into(), why: "needs the class sweep, whose relations read its records".into() });
+        }
+        let bands = spread_bands(&points, self);
+        self.spread = Some(Spread { definition, points, bands });
+        Ok(())
+    }
+
+    /// The static load of one wheel of the calibration's vehicle with its sprung mass scaled
+    /// by `sprung_factor`, kN: (factor × sprung mass + wheelset mass)·g/2.
+    pub fn wheel_load_kn(&self, sprung_factor: f64) -> f64 {
+        let v = &self.solver.base.vehicle;
+        (sprung_factor * v.sprung_mass_kg + v.wheelset_mass_kg) * weldcheck_solver::params::GRAVITY / 2.0 * 1e-3
     }
 
     /// The class sweep's relations, when the file has one.
@@ -602,7 +626,8 @@ impl Calibration {
             }
         }
         self.solver.base.clone().validate().map_err(E::Solver)?;
-        Ok(())
+        // Last: the spread is read with the class relations, the coverage and the base load.
+        self.validate_spread()
     }
 }
 
@@ -659,6 +684,34 @@ impl Calibration {
         let refit = class_master_lines(def, &self.class_runs).map_err(|e| E::ClassSweep(format!("class_master_lines: {e}")))?;
         if refit != self.class_master_lines {
             return Err(E::ClassSweep("class_master_lines differ from the fit of class_runs: expected the runs' own".into()));
+        }
+        Ok(())
+    }
+
+    /// The spread sweep's rails in range and its bands the ones they give.
+    fn validate_spread(&self) -> Result<(), CalibrationError> {
+        let Some(spread) = &self.spread else { return Ok(()) };
+        let c = Checker;
+        if self.class_relations().is_none() {
+            return Err(CalibrationError::ClassSweep("spread: expected a class sweep to read it with".into()));
+        }
+        for (i, p) in spread.points.iter().enumerate() {
+            let f = |k: &str| format!("spread.points[{i}].{k}");
+            c.positive(&f("wavelength_m"), p.wavelength_m)?;
+            c.positive(&f("speed_kmh"), p.speed_kmh)?;
+            c.positive(&f("sample_rate_hz"), p.sample_rate_hz)?;
+            c.positive(&f("wheel_load_kn"), p.wheel_load_kn)?;
+            c.at_least(&f("max_up_aba"), p.max_up_aba, 0.0)?;
+            c.positive(&f("max_force_kn"), p.max_force_kn)?;
+            if p.rail > 1 {
+                return Err(CalibrationError::Value { field: f("rail"), value: p.rail as f64, expected: "0 (left) or 1 (right)".into() });
+            }
+            if !(1..=2).contains(&p.channels) {
+                return Err(CalibrationError::Value { field: f("channels"), value: p.channels as f64, expected: "1 or 2 ABA channels".into() });
+            }
+        }
+        if spread_bands(&spread.points, self) != spread.bands {
+            return Err(CalibrationError::ClassSweep("spread.bands differ from what spread.points read: expected the points' own".into()));
         }
         Ok(())
     }
@@ -900,6 +953,29 @@ mod tests {
         refused(|v| v["sweep_definition"]["wavelength_m"] = json!(0.0), "sweep_definition.wavelength_m = 0: expected > 0");
         refused(|v| v["critical_speeds"][4]["speed_kmh"] = json!(900.0), "critical_speeds[4].speed_kmh = 900");
         refused(|v| v["solver"]["base"]["vehicle"]["wheelset_mass_kg"] = json!(-5.0), "solver.base: parameter vehicle.wheelset_mass_kg = -5");
+    }
+
+    #[test]
+    fn the_spread_is_its_points_own() {
+        let c = Calibration::from_json(crate::SHIPPED_CALIBRATION, "cal.json").unwrap();
+        let spread = c.spread.as_ref().expect("the shipped calibration has a spread sweep");
+        assert_eq!(spread.bands.len(), crate::relation::SPEED_BANDS_KMH.len());
+        for b in &spread.bands {
+            // Each band reads enough rails for its own quantiles, which hold the force read.
+            assert!(b.n >= crate::spread::MIN_BAND_RAILS, "{b:?}");
+            for e in [&b.load_stated, &b.load_unknown] {
+                assert!(e.low < 0.0 && e.high > 0.0 && e.rms > 0.0, "{b:?}");
+            }
+        }
+        refused(|v| v["spread"]["bands"][1]["load_stated"]["high"] = serde_json::json!(0.01), "spread.bands differ from what spread.points read");
+        refused(|v| v["spread"]["points"][7]["max_force_kn"] = serde_json::json!(900.0), "spread.bands differ");
+        refused(|v| v["spread"]["points"][7]["max_force_kn"] = serde_json::json!(-1.0), "spread.points[7].max_force_kn = -1: expected > 0");
+        refused(|v| v["spread"]["points"][7]["channels"] = serde_json::json!(3), "spread.points[7].channels = 3: expected 1 or 2 ABA channels");
+        refused(|v| v["spread"]["points"][7]["rail"] = serde_json::json!(2), "spread.points[7].rail = 2: expected 0 (left) or 1 (right)");
+        // A file without one still loads: its interval is then the relations' own.
+        let mut v = shipped();
+        v.as_object_mut().unwrap().remove("spread");
+        assert!(Calibration::from_json(&v.to_string(), "old.json").unwrap().spread.is_none());
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //!   the impact window) → the record checked against what the calibration covers → per side
 //!   max upward ABA → max force with interval → status against the limit (`ok`, `exceeds`,
 //!   `not-assessable`) → weld height → allowable speed → recommendation.
+//! - [`spread`]: the force's spread over drawn vehicles, tracks and rough rail (the spread
+//!   sweep `weldcheck calibrate` runs), which widens the force interval per speed band.
 //! - Building blocks: [`fit`] (least squares with intervals), [`stats`] (Student's t),
 //!   [`powerlaw`], [`root`] (Brent), [`estimator`] (ABA → height → force).
 //! - [`study`]: the reference study's force limit and critical-speed law, stated once.
@@ -19,6 +21,7 @@ pub mod fit;
 pub mod powerlaw;
 pub mod relation;
 pub mod root;
+pub mod spread;
 pub mod stats;
 pub mod study;
 

@@ -392,6 +392,14 @@ impl ClassRelations<'_> {
         })
     }
 
+    /// The force the relations of `class`'s run rail `rail` around λ and fs read off max upward
+    /// ABA `aba` (m/s²) at speed v, at the calibration's load, kN: their blend; None where no
+    /// swept relation is around.
+    pub fn force_kn(&self, class: &str, rail: usize, wavelength_m: f64, rate_hz: f64, aba: f64, speed_kmh: f64) -> Option<f64> {
+        let used = self.around(class, rail, wavelength_m, rate_hz);
+        (!used.is_empty()).then(|| used.iter().map(|(w, r)| w * r.read(aba, speed_kmh).force_kn).sum())
+    }
+
     /// The up to four relations around weld length λ and rate fs, with their bilinear weights
     /// in (ln λ, ln fs) (held at the swept ends).
     pub fn around(&self, class: &str, rail: usize, wavelength_m: f64, rate_hz: f64) -> Vec<(f64, Relation)> {

@@ -102,6 +102,10 @@ fn shipped_calibration_is_what_calibrate_makes() {
         assert_eq!(&class_run(&cal.solver.base, &def, &r.class, r.wavelength_m, r.delta_mm, r.speed_kmh).unwrap(), r, "class run {k}");
     }
     refit.set_class_sweep(def, cal.class_runs.clone()).unwrap();
+    // The spread's bands, recomputed from its shipped points (its first points are remade by
+    // `weldcheck calibrate` in tests/report.rs).
+    let spread = cal.spread.as_ref().expect("a spread sweep");
+    refit.set_spread(spread.definition.clone(), spread.points.clone()).unwrap();
     assert_eq!(refit, cal);
     assert_eq!(refit.to_json(), weldcheck_assess::SHIPPED_CALIBRATION);
 }

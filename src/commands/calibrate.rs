@@ -8,6 +8,8 @@ use weldcheck_assess::calibration::{CalibrateOptions, calibrate};
 use crate::error::CliError;
 use crate::progress::Progress;
 
+mod spread;
+
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
@@ -30,6 +32,20 @@ pub struct Args {
     /// Default: the shipped system.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Records of the spread sweep: drawn as `weldcheck generate` draws them (vehicle, track,
+    /// load, roughness, sensor, sample rate, clips), each weld rail read with its true class's
+    /// relation against the solver's force; per speed band the 95 % quantile of the error
+    /// widens `assess`'s force interval. 0: none (the interval is the relations' own).
+    #[arg(long, value_name = "N", default_value_t = spread::SPREAD_RECORDS)]
+    pub spread_records: usize,
+    /// The spread sweep's seed.
+    #[arg(long, value_name = "SEED", default_value_t = spread::SPREAD_SEED)]
+    pub spread_seed: u64,
+    /// Draw the spread sweep's records on the calibrated system itself (only the load,
+    /// fastener stiffness, welds, rails and sensor drawn): for a calibration of your own
+    /// vehicle and track (`--config`), whose other parameters are then known.
+    #[arg(long)]
+    pub spread_fixed_system: bool,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -51,7 +67,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // A bar on a terminal, a plain line every few seconds in a log.
     let progress = Progress::new("calibrate", "runs");
     let report = |name: &str, done: usize, total: usize| progress.set(name, done as u64, total as u64);
-    let cal = pool.install(|| calibrate(&opts, &report))?;
+    let mut cal = pool.install(|| calibrate(&opts, &report))?;
+    if args.spread_records > 0 {
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let tick = |total: usize| report("spread sweep", done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, total);
+        let (def, points) = pool.install(|| spread::spread_sweep(args.spread_seed, args.spread_records, !args.spread_fixed_system, &opts.base, &tick))?;
+        cal.set_spread(def, points)?;
+    }
     progress.finish();
     weldcheck_record::write_atomic(&args.out, cal.to_json().as_bytes())?;
     if let Some(png) = &args.png {
@@ -98,6 +120,17 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 "  {} {:.0}–{:.0} km/h: F = {:.1} kN + {:.4} kN/(m/s²)·ABA, R² {:.3}, residual sd {:.1} kN, ABA {:.0}–{:.0} m/s²",
                 l.class, l.speed_band_kmh.0, l.speed_band_kmh.1, l.intercept_kn, l.slope_kn_per_ms2, l.r2, l.residual_sd_kn, l.aba_range_ms2.0, l.aba_range_ms2.1
             );
+        }
+    }
+    if let Some(s) = &cal.spread {
+        let systems = if s.definition.drawn_systems { "drawn vehicles and tracks" } else { "this system" };
+        println!(
+            "spread sweep: {} records ({systems}, seed {}), {} rails drawn; the solver's force within read ×[lo, hi] for {:.0} % of them, load stated (load unknown):",
+            s.definition.records, s.definition.seed, s.points.len(), cal.level * 100.0
+        );
+        for b in &s.bands {
+            let f = |e: &weldcheck_assess::spread::LogError| format!("×[{:.3}, {:.3}] rms {:.1} %", (-e.high).exp(), (-e.low).exp(), 100.0 * e.rms);
+            println!("  {:.0}–{:.0} km/h: {} rails, {} ({})", b.speed_band_kmh.0, b.speed_band_kmh.1, b.n, f(&b.load_stated), f(&b.load_unknown));
         }
     }
     Ok(ExitCode::SUCCESS)
