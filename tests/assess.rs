@@ -1,5 +1,6 @@
 //! `weldcheck assess` and `weldcheck calibrate`'s file checks.
 
+use weldcheck_assess::shipped_calibration;
 use crate::util::{path_str, scratch, weldcheck};
 
 const EXAMPLE: &str = "data/synthetic/example_weld.csv";
@@ -116,9 +117,11 @@ fn out_of_range_calibration_values_and_speeds_are_refused_naming_them() {
 #[test]
 fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
     let first = |run: crate::util::Run| serde_json::from_str::<serde_json::Value>(run.stdout.lines().next().unwrap()).unwrap();
+    // A solver record carries its vehicle's static load (here the calibration's own).
     let base = first(weldcheck(&["assess", EXAMPLE, "--json"]).expect_code(1));
-    assert_eq!(base["wheel_load_source"], "calibration", "{base}");
+    assert_eq!(base["wheel_load_source"], "record", "{base}");
     let p0 = base["wheel_load_kn"].as_f64().unwrap();
+    assert!((p0 - shipped_calibration().unwrap().wheel_load_kn(1.0)).abs() < 1e-6, "{p0}");
     let heavy = first(weldcheck(&["assess", EXAMPLE, "--json", "--wheel-load", "70"]).expect_code(1));
     assert_eq!((&heavy["wheel_load_kn"], &heavy["wheel_load_source"]), (&serde_json::json!(70.0), &serde_json::json!("option")));
     let (f0, f1) = (base["left"]["max_force_kn"].as_f64().unwrap(), heavy["left"]["max_force_kn"].as_f64().unwrap());
@@ -126,7 +129,8 @@ fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
     // The same load from the record's header.
     let dir = scratch();
     let rec = dir.path().join("heavy.csv");
-    let text = std::fs::read_to_string(EXAMPLE).unwrap().replacen("# speed_kmh = 300\n", "# speed_kmh = 300\n# wheel_load_kn = 70\n", 1);
+    let text = std::fs::read_to_string(EXAMPLE).unwrap().replacen("# wheel_load_kn = 44.9536836\n", "# wheel_load_kn = 70\n", 1);
+    assert!(text.contains("# wheel_load_kn = 70\n"));
     std::fs::write(&rec, text).unwrap();
     let from_header = first(weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(1));
     assert_eq!(from_header["wheel_load_source"], "record");

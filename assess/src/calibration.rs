@@ -419,8 +419,9 @@ impl Calibration {
     /// The static load of one wheel of the calibration's vehicle with its sprung mass scaled
     /// by `sprung_factor`, kN: (factor × sprung mass + wheelset mass)·g/2.
     pub fn wheel_load_kn(&self, sprung_factor: f64) -> f64 {
-        let v = &self.solver.base.vehicle;
-        (sprung_factor * v.sprung_mass_kg + v.wheelset_mass_kg) * weldcheck_solver::params::GRAVITY / 2.0 * 1e-3
+        let mut v = self.solver.base.vehicle.clone();
+        v.sprung_mass_kg *= sprung_factor;
+        v.static_wheel_load_kn()
     }
 
     /// The class sweep's relations, when the file has one.

@@ -16,12 +16,14 @@ fn example() -> weldcheck_record::Record {
 fn the_interval_is_the_spread_bands_about_the_force_read() {
     let cal = shipped_calibration().unwrap();
     let model = shipped_model().unwrap();
+    // The example carries its load in its header; without it, the load is unknown.
     let rec = example();
+    let mut bare_rec = rec.clone();
+    bare_rec.metadata.retain(|(k, _)| k != "wheel_load_kn");
     let spread = cal.spread.as_ref().unwrap();
     let band = spread.bands.iter().find(|b| b.speed_band_kmh.0 <= 300.0 && 300.0 <= b.speed_band_kmh.1).unwrap();
-    let stated = AssessOptions { wheel_load_kn: Some(cal.wheel_load_kn(1.0)), ..Default::default() };
-    for (opts, e) in [(stated, &band.load_stated), (AssessOptions::default(), &band.load_unknown)] {
-        let a = assess_record(&rec, &model, &cal, &opts).unwrap();
+    for (rec, e) in [(&rec, &band.load_stated), (&bare_rec, &band.load_unknown)] {
+        let a = assess_record(rec, &model, &cal, &AssessOptions::default()).unwrap();
         let s = a.left.as_ref().unwrap();
         let (lo, hi) = s.max_force_interval_kn;
         let f = s.max_force_kn;

@@ -8,8 +8,8 @@ use weldcheck_solver::params::GRAVITY;
 use weldcheck_solver::{RunParams, simulate};
 
 /// A solver record of `delta_mm` on both rails at `speed_kmh` with the sprung mass scaled by
-/// `load_factor`, its static wheel load (kN), its true max force (kN) and whether a wheel left
-/// the rail.
+/// `load_factor` (its `wheel_load_kn` header checked and dropped), its static wheel load (kN),
+/// its true max force (kN) and whether a wheel left the rail.
 fn record_of(delta_mm: f64, speed_kmh: f64, load_factor: f64) -> (weldcheck_record::Record, f64, f64, bool) {
     let mut p = RunParams::default();
     p.speed_kmh = speed_kmh;
@@ -21,7 +21,11 @@ fn record_of(delta_mm: f64, speed_kmh: f64, load_factor: f64) -> (weldcheck_reco
     let truth = sim.summary.left.max_force_kn.max(sim.summary.right.max_force_kn);
     let flew = sim.summary.left.min_force_kn == 0.0 || sim.summary.right.min_force_kn == 0.0;
     let text = weldcheck_record::record_to_string(&sim.to_record());
-    let rec = weldcheck_record::parse_record(&text, "sim.csv", &Default::default()).unwrap();
+    let mut rec = weldcheck_record::parse_record(&text, "sim.csv", &Default::default()).unwrap();
+    // The solver's record says its vehicle's load; dropped, it is a record without one.
+    let header: f64 = rec.meta("wheel_load_kn").unwrap().parse().unwrap();
+    assert!((header - load_kn).abs() < 1e-9 * load_kn, "header {header} kN, vehicle {load_kn} kN");
+    rec.metadata.retain(|(k, _)| k != "wheel_load_kn");
     (rec, load_kn, truth, flew)
 }
 

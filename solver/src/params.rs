@@ -112,6 +112,14 @@ pub struct VehicleParams {
     pub wheelset: WheelsetGeometry,
 }
 
+impl VehicleParams {
+    /// The static load of one wheel, kN: the sprung and wheelset masses' weight shared by the
+    /// two wheels (the wheelset is symmetric).
+    pub fn static_wheel_load_kn(&self) -> f64 {
+        (self.sprung_mass_kg + self.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3
+    }
+}
+
 impl Default for VehicleParams {
     fn default() -> Self {
         VehicleParams {

@@ -68,6 +68,7 @@ impl Simulation {
         r.set_meta("source", "weldcheck simulate");
         r.set_meta("speed_kmh", self.params.speed_kmh);
         r.set_meta("units", "m/s^2");
+        r.set_meta("wheel_load_kn", self.params.vehicle.static_wheel_load_kn());
         r.set_meta("weld_time_s", format!("{:.8}", self.weld_time_s));
         r.set_meta("dt_s", format!("{:e}", self.summary.dt_s));
         r.set_meta("element_length_m", self.summary.element_length_m);

@@ -417,6 +417,7 @@ pub fn run_header(p: &ValidParams, plan: &RunPlan, run: &RunSpec) -> weldcheck_r
     r.set_meta("source", "weldcheck simulate");
     r.set_meta("speed_kmh", p.speed_kmh);
     r.set_meta("units", "m/s^2");
+    r.set_meta("wheel_load_kn", p.vehicle.static_wheel_load_kn());
     r.set_meta("dt_s", format!("{:e}", plan.step_s));
     r.set_meta("element_length_m", plan.element_length_m);
     r.set_meta("run.length_m", run.length_m);

@@ -7,7 +7,6 @@ use weldcheck_assess::spread::{SpreadDefinition, SpreadPoint};
 use weldcheck_detect::label::Class;
 use weldcheck_detect::synth;
 use weldcheck_solver::RunParams;
-use weldcheck_solver::params::GRAVITY;
 
 use crate::commands::generate::{make_record, run_params};
 use crate::error::CliError;
@@ -41,8 +40,7 @@ fn record_points(seed: u64, index: u64, drawn_systems: bool, base: &RunParams, a
         return Ok(vec![]);
     }
     let params = run_params(&case, false, base);
-    let v = &params.vehicle;
-    let wheel_load_kn = (v.sprung_mass_kg + v.wheelset_mass_kg) * GRAVITY / 2.0 * 1e-3;
+    let wheel_load_kn = params.vehicle.static_wheel_load_kn();
     let (rec, labels) = make_record(seed, index, false, drawn_systems, base)?;
     // make_record writes when the wheels pass the weld centre (generate's own header).
     let weld_time_s: f64 = rec.meta("weld_time_s").and_then(|t| t.parse().ok()).expect("a generated record has its weld_time_s");
