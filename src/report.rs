@@ -275,6 +275,7 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
             downward: Some(ComparisonFit { points: downward, fit: cal.master_line_down.clone() }),
             this_record: this_master,
             class_lines: cal.class_master_lines.clone(),
+            spread: cal.spread.as_ref().map_or_else(Vec::new, |s| s.bands.clone()),
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: critical,

@@ -73,6 +73,7 @@ fn calibration_panels(img: &RgbImage) -> Vec<Panel> {
             downward: None,
             this_record: None,
             class_lines: cal.class_master_lines.clone(),
+            spread: cal.spread.as_ref().unwrap().bands.clone(),
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: vec![],

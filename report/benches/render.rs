@@ -105,6 +105,7 @@ fn calibration() -> CalibrationReport {
             downward: None,
             this_record: Some((240.0, 180.0)),
             class_lines: vec![],
+            spread: vec![],
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: [0.1, 0.2, 0.3, 0.5]

@@ -173,6 +173,7 @@ pub fn synthetic_calibration() -> CalibrationReport {
             }),
             this_record: Some((243.0, 188.0)),
             class_lines: vec![],
+            spread: vec![],
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: points,

@@ -20,6 +20,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 use weldcheck_assess::calibration::MasterLine;
 use weldcheck_assess::powerlaw::Law;
 use weldcheck_assess::relation::ClassMasterLine;
+use weldcheck_assess::spread::SpreadBand;
 
 use crate::style::HouseMesh;
 use crate::canvas::write_report;
@@ -100,6 +101,9 @@ pub struct MasterLinePanel {
     /// runs reach and ended with a cross where the data run out; colour per class, stroke
     /// width rising with the band's speed.
     pub class_lines: Vec<ClassMasterLine>,
+    /// The force's spread per speed band (the calibration's spread sweep), a row under the
+    /// classes; empty: none.
+    pub spread: Vec<SpreadBand>,
 }
 
 impl MasterLinePanel {
@@ -153,7 +157,7 @@ impl CalibrationReport {
     pub fn layout(&self) -> PageLayout {
         font::ensure_registered();
         let classes = class_table::classes(&self.master_line.class_lines).len();
-        calibration_layout(caption_lines(&[], &self.lines).len(), class_table::table_height(classes))
+        calibration_layout(caption_lines(&[], &self.lines).len(), class_table::table_height(classes, !self.master_line.spread.is_empty()))
     }
 
     fn check(&self, path: &Path) -> Result<(), ReportError> {
@@ -318,7 +322,7 @@ pub fn render_calibration_report(path: &Path, data: &CalibrationReport) -> Resul
             match panel.kind {
                 PanelKind::MasterLine => draw_master_line(&area, &data.master_line)?,
                 PanelKind::CriticalSpeed => draw_critical_speed(&area, &data.critical_speed)?,
-                PanelKind::ClassTable => draw_class_table(&area, &data.master_line.class_lines, data.master_line.force_limit_kn)?,
+                PanelKind::ClassTable => draw_class_table(&area, &data.master_line.class_lines, &data.master_line.spread, data.master_line.force_limit_kn)?,
                 _ => {}
             }
         }
@@ -879,7 +883,7 @@ mod tests {
         let force: Vec<f64> = aba.iter().map(|a| 60.0 + 0.5 * a).collect();
         let fit = MasterLine::from_fit(&LineFit::fit(&aba, &force).unwrap(), 170.0, 0.95);
         let upward = PointSet { aba_ms2: aba.to_vec(), force_kn: force, speed_kmh: vec![300.0; 4] };
-        MasterLinePanel { upward, fit, band: None, force_limit_kn: 170.0, downward: None, this_record: None, class_lines: vec![] }
+        MasterLinePanel { upward, fit, band: None, force_limit_kn: 170.0, downward: None, this_record: None, class_lines: vec![], spread: vec![] }
     }
 
     #[test]

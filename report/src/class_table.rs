@@ -3,11 +3,14 @@
 //! cell the line `F0 + k·ABA` (kN), its R², the ABA its runs cover and — the number a track
 //! engineer reads first — the ABA at which the line reaches the force limit, left blank ("—")
 //! where the line does not reach it within the ABA its runs cover (the line is not
-//! extrapolated).
+//! extrapolated). Under the classes, where the calibration has a spread sweep, a row of the
+//! force's spread per band: where the solver's force lay about the force read on drawn
+//! vehicles, tracks and rough rail (the factors `assess` widens its interval to).
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 use weldcheck_assess::relation::{ClassMasterLine, MASTER_LINE_RATE_HZ};
+use weldcheck_assess::spread::SpreadBand;
 
 use crate::colormap::category;
 use crate::style::{Area, DrawResult, GRID_BOLD, INK, MUTED, PANEL_TITLE_PX, anchored, bold, fit, text, tick};
@@ -31,16 +34,24 @@ const SUB_COLUMNS: [f64; 4] = [0.34, 0.11, 0.24, 0.31];
 const STRIPE: RGBColor = RGBColor(244, 246, 250);
 /// Tint behind the ABA-at-the-limit sub-column (the limit lines' red, faint), so the eye finds it.
 const LIMIT_TINT: RGBColor = RGBColor(252, 236, 236);
-/// The footnote's lines.
+/// The footnote's lines (one more with a spread row).
 const FOOTNOTE_LINES: u32 = 2;
 
-/// Height in pixels of a table of `classes` rows (title, two header rows, the rows, the
-/// footnote); zero without classes (no table is drawn).
-pub(crate) fn table_height(classes: usize) -> u32 {
+/// Height in pixels of a table of `classes` rows and, when `spread`, the spread's row (title,
+/// two header rows, the rows, the footnote); zero without classes (no table is drawn).
+pub(crate) fn table_height(classes: usize, spread: bool) -> u32 {
     if classes == 0 {
         return 0;
     }
-    TITLE_ROW + ROW * (2 + classes as u32) + FOOTNOTE_ROW * FOOTNOTE_LINES
+    let extra = u32::from(spread);
+    TITLE_ROW + ROW * (2 + classes as u32 + extra) + FOOTNOTE_ROW * (FOOTNOTE_LINES + extra)
+}
+
+/// The spread row's text in a band: the factors on the force read that held the solver's
+/// force, with the load stated and (in brackets) unknown.
+pub(crate) fn spread_text(b: &SpreadBand) -> String {
+    let f = |e: &weldcheck_assess::spread::LogError| format!("×{:.2}–{:.2}", (-e.high).exp(), (-e.low).exp());
+    format!("{} (load unknown {}), {} rails", f(&b.load_stated), f(&b.load_unknown), b.n)
 }
 
 /// The ABA, m/s², at which `line` reaches `force_limit_kn`, where that lies inside the ABA its
@@ -136,12 +147,13 @@ fn cell(area: &Area, s: &str, (x, y): (i32, i32), style: TextStyle<'static>, max
     Ok(())
 }
 
-/// Draws the table of `lines` into `area` (its whole width), the limit at `force_limit_kn`.
-pub(crate) fn draw_class_table(area: &Area, lines: &[ClassMasterLine], force_limit_kn: f64) -> DrawResult {
+/// Draws the table of `lines` and the `spread` row (none when empty) into `area` (its whole
+/// width), the limit at `force_limit_kn`.
+pub(crate) fn draw_class_table(area: &Area, lines: &[ClassMasterLine], spread: &[SpreadBand], force_limit_kn: f64) -> DrawResult {
     let (width, _) = area.dim_in_pixel();
     let classes = classes(lines);
     let bands = speed_bands(lines);
-    let grid = Grid::new(width, bands.len(), classes.len());
+    let grid = Grid::new(width, bands.len(), classes.len() + usize::from(!spread.is_empty()));
     let title = format!(
         "Master line per weld class and speed band (weld's rail, {} kHz, all swept λ): F = F0 + k·ABA (kN, ABA in m/s²)",
         tick(MASTER_LINE_RATE_HZ / 1000.0)
@@ -152,12 +164,18 @@ pub(crate) fn draw_class_table(area: &Area, lines: &[ClassMasterLine], force_lim
     for (c, class) in classes.iter().enumerate() {
         draw_class_row(area, &grid, 2 + c as u32, class_colour(c), class, &bands, lines, force_limit_kn)?;
     }
+    if !spread.is_empty() {
+        draw_spread_row(area, &grid, 2 + classes.len() as u32, &bands, spread)?;
+    }
     draw_rules(area, &grid, bands.len())?;
     let limit = tick(force_limit_kn);
-    let notes = [
+    let mut notes = vec![
         format!("ABA at {limit} kN: where the class and band's line reaches the force limit; — where it does not within the runs' ABA (the line is not extrapolated)."),
         "runs' ABA: lowest–highest max upward ABA of the band's runs. On the chart below: the class's colour, thicker for faster bands, × where the runs end.".to_string(),
     ];
+    if !spread.is_empty() {
+        notes.push("force spread: the solver's force lay within the force read × these factors for 95 % of the spread sweep's rails (drawn vehicles, tracks, loads, rough rail): assess's interval.".to_string());
+    }
     for (i, note) in notes.iter().enumerate() {
         let y = grid.bottom() + FOOTNOTE_ROW as i32 * i as i32 + FOOTNOTE_ROW as i32 / 2 + 2;
         cell(area, note, (4, y), text(HEADER_PX).color(&MUTED), width - 8, HEADER_PX)?;
@@ -222,6 +240,18 @@ fn draw_class_row(
             };
             cell(area, t, (grid.sub_x(b, s) + 6, y), style, grid.sub_text_width(s), CELL_PX)?;
         }
+    }
+    Ok(())
+}
+
+/// Row `r`: the spread of each band (its factors across the band's columns; "—" where the
+/// spread has no band of these speeds).
+fn draw_spread_row(area: &Area, grid: &Grid, r: u32, bands: &[(f64, f64)], spread: &[SpreadBand]) -> DrawResult {
+    let y = grid.centre(r);
+    cell(area, "force spread", (36, y), bold(CELL_PX), CLASS_COLUMN - 40, CELL_PX)?;
+    for (b, band) in bands.iter().enumerate() {
+        let t = spread.iter().find(|s| s.speed_band_kmh == *band).map_or_else(|| "—".to_string(), spread_text);
+        cell(area, &t, (grid.sub_x(b, 0) + 6, y), text(CELL_PX).color(&INK), grid.band_width.saturating_sub(12), CELL_PX)?;
     }
     Ok(())
 }
@@ -298,7 +328,8 @@ mod tests {
         ];
         assert_eq!(classes(&lines), vec!["convex", "concave"]);
         assert_eq!(speed_bands(&lines), vec![(60.0, 160.0), (160.0, 300.0), (300.0, 450.0)]);
-        assert_eq!(table_height(0), 0);
-        assert_eq!(table_height(5) - table_height(4), ROW);
+        assert_eq!(table_height(0, true), 0);
+        assert_eq!(table_height(5, false) - table_height(4, false), ROW);
+        assert_eq!(table_height(5, true) - table_height(5, false), ROW + FOOTNOTE_ROW);
     }
 }

@@ -138,6 +138,7 @@ fn calibration() -> CalibrationReport {
             force_limit_kn: FORCE_LIMIT_KN,
             this_record: Some((240.0, 180.0)),
             class_lines: vec![],
+            spread: vec![],
         },
         critical_speed: CriticalSpeedCurve {
             points_mm_kmh: [0.1, 0.2, 0.3, 0.5]
