@@ -154,3 +154,20 @@ fn calibrate_refuses_a_bad_system_file_before_any_run() {
     assert!(run.stderr.contains("system.toml") && run.stderr.contains("vehicle.sprung_mass_kg") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
     assert!(!out.exists(), "nothing written");
 }
+
+/// A deep dip (−0.4 mm, λ 0.1 m) at 400 km/h: the wheel flies over it and the force stays
+/// within the limit (the solver: 112.6 kN at 400, 171.4 at 100 km/h), so the weld is `ok`,
+/// but the force at its height reaches the limit at a lower speed, and the side says so.
+#[test]
+fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
+    let dir = scratch();
+    let rec = dir.path().join("dip.csv");
+    weldcheck(&["simulate", "--weld", "-0.4", "--speed", "400", "--out", path_str(&rec)]).expect_code(0);
+    let run = weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(run.stdout.lines().next().unwrap()).unwrap();
+    assert_eq!((v["status"].as_str(), v["detection"]["class"].as_str()), (Some("ok"), Some("concave")), "{v}");
+    let left = &v["left"];
+    assert!(left["allowable_speed_kmh"].as_f64().unwrap() < 400.0, "{left}");
+    let codes: Vec<&str> = left["notes"].as_array().unwrap().iter().map(|n| n["code"].as_str().unwrap()).collect();
+    assert!(codes.contains(&"allowable-speed-below-running"), "{codes:?}");
+}

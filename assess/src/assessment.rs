@@ -579,26 +579,28 @@ fn assess_side_by_class(
     // margins for its ends) reaches the limit; not reached by the top swept speed: capped.
     let top = rels.def.speeds_kmh.last().copied().unwrap_or(BRACKET_KMH.1);
     let capped = std::cell::Cell::new(false);
-    let reach = |margin: f64| {
+    let reach = |margin: &dyn Fn(f64) -> f64| {
         used.iter()
             .zip(&readings)
             .map(|((w, r), (_, rd))| {
-                w * r.speed_reaching(rd.delta_mm, limit, margin + shift).unwrap_or_else(|| {
+                w * r.speed_reaching(rd.delta_mm, limit, &|v| margin(v) + shift).unwrap_or_else(|| {
                     capped.set(true);
                     top
                 })
             })
             .sum::<f64>()
     };
-    let allowable = reach(0.0);
+    let allowable = reach(&|_| 0.0);
     let was_capped = capped.get();
     // The ends: the speeds at which the force, were it the interval's margin above (below)
-    // the estimate, reaches the limit. With the spread, the solver's force may reach the limit
-    // from an estimate of limit·exp(low) (its upper end read·exp(−low)), and surely does at
-    // limit·exp(high): margins limit·(1 − exp(low)) above and limit·(exp(high) − 1) below.
-    let (above, below) =
-        spread.map_or((half, half), |(low, high)| (half.max(limit * (1.0 - low.exp())), half.max(limit * (high.exp() - 1.0))));
-    let a_int = (reach(above), reach(-below));
+    // the estimate, reaches the limit. With the spread (its band at each speed tried), the
+    // solver's force may reach the limit from an estimate of limit·exp(low) (its upper end
+    // read·exp(−low)), and surely does at limit·exp(high): margins limit·(1 − exp(low)) above
+    // and limit·(exp(high) − 1) below.
+    let quantiles_at = |v: f64| cal.spread.as_ref().and_then(|s| s.error_quantiles(v, at.load_stated));
+    let above = |v: f64| quantiles_at(v).map_or(half, |(low, _)| half.max(limit * (1.0 - low.exp())));
+    let below = |v: f64| quantiles_at(v).map_or(half, |(_, high)| half.max(limit * (high.exp() - 1.0)));
+    let a_int = (reach(&above), reach(&|v| -below(v)));
     if was_capped {
         // Read between several relations, only some of them may pass the top speed.
         let message = if allowable < top {
@@ -607,6 +609,14 @@ fn assess_side_by_class(
             format!("allowable speed above the swept {top} km/h: reported as {top}")
         };
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, message));
+    }
+    if status == Status::Ok && allowable < speed {
+        notes.push(Note::new(
+            NoteCode::AllowableSpeedBelowRunning,
+            format!(
+                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it at {allowable:.0} km/h, below that: a dip's force can fall again as the speed rises (the wheel flies over it), so a train running slower over it can exceed"
+            ),
+        ));
     }
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
     let recommendation = recommend(status, a_int.0, rels.def.speeds_kmh[0]);

@@ -310,11 +310,12 @@ impl Relation {
         (1.0 - u) * row(i0) + u * row(i1)
     }
 
-    /// The lowest speed at which the force at height δ plus `margin_kn` reaches `limit_kn`
-    /// (linear between swept speeds): `Some(v)`; `Some(0)` when reached already at the lowest
-    /// swept speed (no speed the sweep knows is safe); `None` when not reached by the top one.
-    pub fn speed_reaching(&self, delta_mm: f64, limit_kn: f64, margin_kn: f64) -> Option<f64> {
-        let f = |v: f64| self.force_at(delta_mm, v) + margin_kn - limit_kn;
+    /// The lowest speed at which the force at height δ plus the margin at that speed,
+    /// `margin_kn(v)`, reaches `limit_kn` (linear between swept speeds): `Some(v)`; `Some(0)`
+    /// when reached already at the lowest swept speed (no speed the sweep knows is safe);
+    /// `None` when not reached by the top one.
+    pub fn speed_reaching(&self, delta_mm: f64, limit_kn: f64, margin_kn: &dyn Fn(f64) -> f64) -> Option<f64> {
+        let f = |v: f64| self.force_at(delta_mm, v) + margin_kn(v) - limit_kn;
         let s = &self.speeds;
         if f(s[0]) >= 0.0 {
             return Some(0.0);
@@ -452,10 +453,14 @@ mod tests {
         let r = rel.read(30.0, 150.0);
         assert!((r.delta_mm - 0.2).abs() < 1e-12 && (r.force_kn - 130.0).abs() < 1e-12, "{r:?}");
         assert!(rel.read(5.0, 100.0).below && rel.read(80.0, 200.0).above);
-        assert_eq!(rel.speed_reaching(0.3, 155.0, 0.0), Some(150.0));
-        assert_eq!(rel.speed_reaching(0.3, 130.0, 0.0), Some(0.0));
+        assert_eq!(rel.speed_reaching(0.3, 155.0, &|_| 0.0), Some(150.0));
+        // A margin read at each swept speed (10 kN at 100 km/h, none at 200): 125 km/h, not
+        // the 116.7 a margin of 10 kN at every speed gives.
+        assert_eq!(rel.speed_reaching(0.3, 155.0, &|v| if v < 150.0 { 10.0 } else { 0.0 }), Some(125.0));
+        assert!((rel.speed_reaching(0.3, 155.0, &|_| 10.0).unwrap() - 350.0 / 3.0).abs() < 1e-9);
+        assert_eq!(rel.speed_reaching(0.3, 130.0, &|_| 0.0), Some(0.0));
         assert!((rel.delta_for_force(130.0, 100.0) - 0.25).abs() < 1e-12);
-        assert_eq!(rel.speed_reaching(0.1, 500.0, 0.0), None);
+        assert_eq!(rel.speed_reaching(0.1, 500.0, &|_| 0.0), None);
     }
 
     #[test]

@@ -71,6 +71,10 @@ pub enum NoteCode {
     HeightOutsideLaw,
     /// The allowable speed is above the solver's validated range and reported capped.
     AllowableSpeedCapped,
+    /// Within the limit at the running speed, but the force at this weld height reaches the
+    /// limit at a lower one (a dip's force is not monotonic in speed): running slower can
+    /// exceed.
+    AllowableSpeedBelowRunning,
     /// The static wheel load is outside the loads over which the force's shift with load is
     /// checked: not assessable.
     WheelLoadOutsideValidated,
