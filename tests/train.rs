@@ -105,3 +105,48 @@ fn a_set_without_every_class_is_refused() {
     assert!(line.starts_with("weldcheck: error: no training record is convex, one-sided-convex, mixed") && line.contains("i mod 6"), "{}", run.stderr);
     assert!(!model.exists());
 }
+
+/// A model records the sets it was trained on; `evaluate` on a set that draws the same records
+/// (same generator, seed, mesh and system draws: a remade or smaller one) says its figures are
+/// training figures, and on another seed says nothing. The shipped model names its three.
+#[test]
+fn evaluate_warns_on_a_set_the_model_was_trained_on() {
+    let dir = scratch();
+    let set = dir.path().join("set");
+    weldcheck(&["generate", "--count", "60", "--seed", "9", "--fast", "--out", path_str(&set)]).expect_code(0);
+    let model = dir.path().join("m.json");
+    weldcheck(&["train", path_str(&set), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0", "--rounds", "3", "--height-rounds", "2"])
+        .expect_code(0);
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let t = &m["training_sets"][0];
+    assert_eq!((t["seed"].as_u64(), t["count"].as_u64(), t["fast"].as_bool(), t["fixed_system"].as_bool()), (Some(9), Some(60), Some(true), Some(false)), "{t}");
+    // A smaller set of the same seed holds the first records of the training set.
+    let part = dir.path().join("part");
+    weldcheck(&["generate", "--count", "12", "--seed", "9", "--fast", "--out", path_str(&part)]).expect_code(0);
+    let other = dir.path().join("other");
+    weldcheck(&["generate", "--count", "12", "--seed", "10", "--fast", "--out", path_str(&other)]).expect_code(0);
+    let warned = |set: &std::path::Path, model: Option<&std::path::Path>| {
+        let mut args = vec!["evaluate", path_str(set)];
+        if let Some(m) = model {
+            args.extend(["--model", path_str(m)]);
+        }
+        let run = weldcheck(&args).expect_code(0);
+        let w = run.stdout.lines().any(|l| l.starts_with("warning: ") && l.contains("training figures, not a held-out score"));
+        assert_eq!(w, run.stderr.contains("training figures"), "{}", run.stderr);
+        w
+    };
+    assert!(warned(&part, Some(&model)));
+    assert!(!warned(&other, Some(&model)));
+    // The shipped model was trained on seeds 1, 3 and 5 (full mesh, drawn systems).
+    let shipped: Vec<u64> = serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(crate::util::repo_root().join("data/synthetic/classifier.json")).unwrap()).unwrap()["training_sets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["seed"].as_u64().unwrap())
+        .collect();
+    assert_eq!(shipped, vec![1, 3, 5]);
+    let seed3 = dir.path().join("seed3");
+    weldcheck(&["generate", "--count", "6", "--seed", "3", "--out", path_str(&seed3)]).expect_code(0);
+    assert!(warned(&seed3, None));
+    assert!(!warned(&other, None), "another seed, and a --fast set of it");
+}

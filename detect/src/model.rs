@@ -284,9 +284,32 @@ pub struct Model {
     /// model file without it is taken to cover the first generator's draws,
     /// [`TrainedDomain::DRAWS_V1`]).
     pub domain: Option<TrainedDomain>,
+    /// The generated sets it was trained on, as their `set.json` names them (empty in a model
+    /// file written before they were recorded, or trained on folders without one), so that
+    /// scoring one of them can be told apart from a held-out score.
+    pub training_sets: Vec<TrainedSet>,
     classifier: Softmax,
     delta: Regression,
     lambda: Regression,
+}
+
+/// A generated set a model was trained on: what draws its records (a set of the same
+/// generator, seed, mesh and system draws holds the same records at the same indices).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrainedSet {
+    /// `weldcheck <version> draws <n>`.
+    pub generator: String,
+    pub seed: u64,
+    pub count: u64,
+    pub fast: bool,
+    pub fixed_system: bool,
+}
+
+impl TrainedSet {
+    /// Whether a set of this generator, seed, mesh and system draws holds records of this one.
+    pub fn draws_like(&self, other: &TrainedSet) -> bool {
+        (&self.generator, self.seed, self.fast, self.fixed_system) == (&other.generator, other.seed, other.fast, other.fixed_system)
+    }
 }
 
 /// The model file's layout (trees as packed hex strings).
@@ -305,6 +328,8 @@ struct ModelFile {
     matched_filters: Option<FilterBank>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     domain: Option<TrainedDomain>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    training_sets: Vec<TrainedSet>,
     classifier: SoftmaxFile,
     delta: RegressionFile,
     lambda: RegressionFile,
@@ -433,6 +458,7 @@ impl<D: Data<Elem = f64>, T: AsSingleTargets<Elem = Truth>> Fit<ArrayBase<D, Ix2
             smooth_threshold: None,
             matched_filters: None,
             domain: None,
+            training_sets: vec![],
             classifier,
             delta,
             lambda,
@@ -623,6 +649,7 @@ impl Model {
             smooth_threshold: self.smooth_threshold.map(Some),
             matched_filters: self.matched_filters.clone(),
             domain: self.domain.clone(),
+            training_sets: self.training_sets.clone(),
             classifier: SoftmaxFile {
                 base: self.classifier.base.clone(),
                 rounds: self.classifier.rounds.iter().map(|r| r.iter().map(Tree::to_hex).collect()).collect(),
@@ -685,6 +712,7 @@ impl Model {
             smooth_threshold,
             matched_filters: f.matched_filters,
             domain: f.domain,
+            training_sets: f.training_sets,
             classifier: Softmax { base: f.classifier.base, rounds },
             delta: boosted(&f.delta, "delta")?,
             lambda: boosted(&f.lambda, "lambda")?,

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use rayon::prelude::*;
 
 use weldcheck_detect::TrainedDomain;
-use weldcheck_detect::model::{CvReport, Trainer, choose_smooth_threshold, out_of_fold, score};
+use weldcheck_detect::model::{CvReport, TrainedSet, Trainer, choose_smooth_threshold, out_of_fold, score};
 use weldcheck_detect::evaluate::{DETECTABLE_SLOPE_MM_PER_M, breakdown, score_above, sign_check};
 use weldcheck_detect::training::{Loaded, apply_filters, fit_filters, load_set_full};
 use weldcheck_detect::{ImpactOptions, Model, TrainOptions};
@@ -85,6 +85,10 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
     } else {
         test.par_iter().map(|s| model.predict(&s.values)).collect()
     };
+    if let Some(w) = trained_on_warning(model, dir)? {
+        eprintln!("{w}");
+        println!("{w}");
+    }
     let how = if as_detect { ", judged as `detect` judges them (δ and λ averaged over the sampling phases)" } else { "" };
     print_report(&format!("{what} {} ({} records){how}:", dir.display(), test.len()), &score(&test, &preds));
     let (above, n) = score_above(&test, &preds, DETECTABLE_SLOPE_MM_PER_M);
@@ -95,6 +99,34 @@ pub fn print_scores(command: &'static str, model: &Model, dir: &Path, what: &str
     print!("{}", sign_check(&test, &preds).text());
     print!("{}", breakdown(&test, &preds, &info));
     Ok(())
+}
+
+/// The generated sets among `dirs` (those with a `set.json`), as a model records them.
+fn trained_sets(dirs: &[PathBuf]) -> Result<Vec<TrainedSet>, CliError> {
+    let mut sets = vec![];
+    for dir in dirs {
+        if let Some(info) = weldcheck_set::read_set_info(dir)? {
+            sets.push(trained_set(&info));
+        }
+    }
+    Ok(sets)
+}
+
+fn trained_set(info: &weldcheck_set::SetInfo) -> TrainedSet {
+    TrainedSet { generator: info.generator.clone(), seed: info.seed, count: info.count, fast: info.fast, fixed_system: info.fixed_system }
+}
+
+/// A warning when the set in `dir` draws the records of one `model` was trained on: its
+/// figures are then training figures, not a held-out score.
+fn trained_on_warning(model: &Model, dir: &Path) -> Result<Option<String>, CliError> {
+    let Some(info) = weldcheck_set::read_set_info(dir)? else { return Ok(None) };
+    let this = trained_set(&info);
+    Ok(model.training_sets.iter().find(|t| t.draws_like(&this)).map(|t| {
+        format!(
+            "warning: {} (seed {}, {}) draws the records of a set the model was trained on (seed {}, {} records): these figures are training figures, not a held-out score",
+            dir.display(), this.seed, this.generator, t.seed, t.count
+        )
+    }))
 }
 
 /// Reads a set with its progress on stderr (`train reading DIR: 1200/24000 records …`).
@@ -237,6 +269,7 @@ fn fit_and_write(
     let mut model = Trainer { opts, progress: Some(&model_report) }.train(samples, &how)?;
     model.matched_filters = Some(filters);
     model.domain = domain;
+    model.training_sets = trained_sets(&args.dirs)?;
     if args.smooth_folds > 0 {
         // The threshold reads only the folds' class probabilities: their δ and λ regressions
         // are cut to one round (their full fits would be thrown away, five times).
