@@ -253,14 +253,18 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
     if let (Some(a), Some((side, s))) = (assessed, limiting) {
         (this_master, this_speed) = record_points(s);
         lines.push(format!(
-            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN, weld height {:.3} mm, allowable speed {:.0} km/h{}",
+            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's band), weld height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",
             file_name(&a.file),
             side,
             a.speed_kmh,
             s.max_up_aba,
             s.max_force_kn,
+            s.max_force_interval_kn.0,
+            s.max_force_interval_kn.1,
             s.weld_height_mm,
             s.allowable_speed_kmh,
+            s.allowable_speed_interval_kmh.0,
+            s.allowable_speed_interval_kmh.1,
             if this_speed.is_none() { " (no height above zero: not on the critical-speed panel)" } else { "" }
         ));
     }

@@ -170,4 +170,8 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     assert!(left["allowable_speed_kmh"].as_f64().unwrap() < 400.0, "{left}");
     let codes: Vec<&str> = left["notes"].as_array().unwrap().iter().map(|n| n["code"].as_str().unwrap()).collect();
     assert!(codes.contains(&"allowable-speed-below-running"), "{codes:?}");
+    assert!(v["recommendation"].as_str().unwrap().contains("a slower train can exceed"), "{v}");
+    // An interval's end below the lowest swept speed (60 km/h) is 0: no swept speed known safe.
+    let lower = left["allowable_speed_interval_kmh"][0].as_f64().unwrap();
+    assert!(lower == 0.0 || lower >= 60.0, "{lower}");
 }

@@ -126,8 +126,11 @@ pub struct SideAssessment {
     pub max_up_aba: f64,
     /// Estimated max contact force, kN: the estimate the verdict (`status`) is judged on.
     pub max_force_kn: f64,
-    /// Its prediction interval, kN.
+    /// Its interval, kN: the relations' own, widened to the spread (`force_spread_factors`).
     pub max_force_interval_kn: (f64, f64),
+    /// The factors on the estimate the calibration's spread sweep put the solver's force
+    /// within at this speed (with the load stated or not); None without a spread sweep.
+    pub force_spread_factors: Option<(f64, f64)>,
     /// The study's route, for comparison only (not the verdict's): the master line's force at
     /// this ABA, kN.
     pub master_line_force_kn: f64,
@@ -154,6 +157,7 @@ impl SideAssessment {
             max_up_aba,
             max_force_kn: nan,
             max_force_interval_kn: (nan, nan),
+            force_spread_factors: None,
             master_line_force_kn: nan,
             weld_height_mm: nan,
             weld_height_interval_mm: (nan, nan),
@@ -341,6 +345,15 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
             format!("static wheel load {} kN is outside the {p_lo:.1}–{p_hi:.1} kN over which the force's shift with load is checked on the solver", load.kn),
         ));
     }
+    if load.source == WheelLoadSource::Calibration && cal.spread.is_some() {
+        notes.push(Note::new(
+            NoteCode::WheelLoadNotGiven,
+            format!(
+                "static wheel load not given: read at the calibration vehicle's {:.1} kN, and the force interval is the spread's for an unknown load (wider); give --wheel-load KN or a `# wheel_load_kn` header to narrow it",
+                load.kn
+            ),
+        ));
+    }
     if limit != cal.force_limit_kn {
         notes.push(Note::new(
             NoteCode::ForceLimitDiffers,
@@ -367,7 +380,9 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     };
     let (left, right) = (side(0), side(1));
     let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
-    let mut reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).filter(|c| *c != NoteCode::ForceLimitDiffers).collect();
+    // Notes that inform, not make the record not assessable.
+    let informs = |c: &NoteCode| matches!(c, NoteCode::ForceLimitDiffers | NoteCode::WheelLoadNotGiven);
+    let mut reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).filter(|c| !informs(c)).collect();
     let record_inside = reasons.is_empty();
     for s in &sides {
         for c in s.reasons() {
@@ -388,7 +403,11 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     let worst = sides.iter().filter(|s| s.allowable_speed_kmh.is_finite()).min_by(|a, b| a.allowable_speed_kmh.total_cmp(&b.allowable_speed_kmh));
     let allowable = worst.map_or(f64::NAN, |s| s.allowable_speed_kmh);
     let recommendation = match status {
-        Status::Ok => "within limits".to_string(),
+        // A side within the limit only at this speed says so.
+        Status::Ok => sides
+            .iter()
+            .find(|s| s.notes.iter().any(|n| n.code == NoteCode::AllowableSpeedBelowRunning))
+            .map_or_else(|| "within limits".to_string(), |s| s.recommendation.clone()),
         Status::NotAssessable => NOT_ASSESSABLE.to_string(),
         Status::Exceeds => sides
             .iter()
@@ -590,6 +609,13 @@ fn assess_side_by_class(
             })
             .sum::<f64>()
     };
+    // A blend below the lowest swept speed mixes relations that reach the limit there (0: no
+    // swept speed known safe) with ones that do not: no swept speed is known safe.
+    let lowest = rels.def.speeds_kmh[0];
+    let reach = |margin: &dyn Fn(f64) -> f64| {
+        let v = reach(margin);
+        if v < lowest { 0.0 } else { v }
+    };
     let allowable = reach(&|_| 0.0);
     let was_capped = capped.get();
     // The ends: the speeds at which the force, were it the interval's margin above (below)
@@ -619,7 +645,11 @@ fn assess_side_by_class(
         ));
     }
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
-    let recommendation = recommend(status, a_int.0, rels.def.speeds_kmh[0]);
+    let recommendation = if status == Status::Ok && allowable < speed {
+        format!("within limits at {speed:.0} km/h, but a slower train can exceed (see notes): grind it")
+    } else {
+        recommend(status, a_int.0, rels.def.speeds_kmh[0])
+    };
     let master_line_force_kn = cal.master_line.line().predict(aba) + shift;
     for (quantity, value) in [
         ("the allowable speed", allowable),
@@ -641,6 +671,7 @@ fn assess_side_by_class(
         max_up_aba: aba,
         max_force_kn: force,
         max_force_interval_kn: interval,
+        force_spread_factors: spread.map(|(low, high)| ((-high).exp(), (-low).exp())),
         master_line_force_kn,
         weld_height_mm: signed(delta),
         weld_height_interval_mm: (h_lo, h_hi),
@@ -760,6 +791,7 @@ fn assess_side(
         max_up_aba: aba,
         max_force_kn: force,
         max_force_interval_kn: interval,
+        force_spread_factors: None,
         master_line_force_kn,
         weld_height_mm: delta,
         weld_height_interval_mm: (d_lo, d_hi),

@@ -6,7 +6,8 @@
 //! sample rate, clips: [`weldcheck_detect::synth`]) with the relation of their true class,
 //! side and λ, and compares the force read with the solver's. Per speed band, the equal-tailed
 //! `level` quantiles of ln(read / solver) bound where the solver's force lay about the force
-//! read for that share of the drawn rails: `assess` widens a force's interval to them
+//! read for that share of the drawn rails: `assess` widens a force's interval to them (taken
+//! at each band's middle speed, linear in speed between bands)
 //! ([`Spread::error_quantiles`], [`widen`]). Computed once for a record whose static load is
 //! stated and once read at the calibration's load (a record without its load).
 
@@ -148,17 +149,31 @@ pub fn spread_bands(points: &[SpreadPoint], cal: &Calibration) -> Vec<SpreadBand
 }
 
 impl Spread {
-    /// The error quantiles (low, high) of ln(read / solver) at speed v (the band holding v,
-    /// else the nearest), with the record's load stated or not.
+    /// The error quantiles (low, high) of ln(read / solver) at speed v, with the record's load
+    /// stated or not: each band's taken at its middle speed and linear in speed between
+    /// neighbouring bands' (held beyond the first and last), so the interval does not jump
+    /// at a band's edge.
     pub fn error_quantiles(&self, speed_kmh: f64, load_stated: bool) -> Option<(f64, f64)> {
-        let band = self.bands.iter().find(|b| speed_kmh >= b.speed_band_kmh.0 && speed_kmh <= b.speed_band_kmh.1).or_else(|| {
-            self.bands.iter().min_by(|a, b| {
-                let d = |x: &SpreadBand| (speed_kmh - x.speed_band_kmh.0).abs().min((speed_kmh - x.speed_band_kmh.1).abs());
-                d(a).total_cmp(&d(b))
+        let nodes: Vec<(f64, f64, f64)> = self
+            .bands
+            .iter()
+            .map(|b| {
+                let e = if load_stated { &b.load_stated } else { &b.load_unknown };
+                (0.5 * (b.speed_band_kmh.0 + b.speed_band_kmh.1), e.low, e.high)
             })
-        })?;
-        let e = if load_stated { &band.load_stated } else { &band.load_unknown };
-        (e.low.is_finite() && e.high.is_finite()).then_some((e.low, e.high))
+            .filter(|n| n.1.is_finite() && n.2.is_finite())
+            .collect();
+        let (first, last) = (nodes.first()?, nodes.last()?);
+        if speed_kmh <= first.0 {
+            return Some((first.1, first.2));
+        }
+        if speed_kmh >= last.0 {
+            return Some((last.1, last.2));
+        }
+        let k = nodes.windows(2).position(|w| speed_kmh <= w[1].0)?;
+        let (a, b) = (nodes[k], nodes[k + 1]);
+        let t = (speed_kmh - a.0) / (b.0 - a.0);
+        Some((a.1 + t * (b.1 - a.1), a.2 + t * (b.2 - a.2)))
     }
 }
 
@@ -197,13 +212,18 @@ mod tests {
     }
 
     #[test]
-    fn error_quantiles_are_the_band_of_the_speed_or_the_nearest() {
+    fn error_quantiles_are_linear_between_the_bands_middles() {
         let def = SpreadDefinition { seed: 1, records: 10, drawn_systems: true, draws_version: 3 };
         let s = Spread { definition: def, points: vec![], bands: vec![band(60.0, 160.0, 0.1), band(160.0, 300.0, 0.2), band(300.0, 450.0, 0.3)] };
+        // Middles 110, 230, 375 km/h; held outside them.
         assert_eq!(s.error_quantiles(100.0, true), Some((-0.1, 0.2)));
-        assert_eq!(s.error_quantiles(250.0, true), Some((-0.2, 0.4)));
-        assert_eq!(s.error_quantiles(250.0, false), Some((-0.4, 0.8)));
-        assert_eq!(s.error_quantiles(500.0, true), Some((-0.3, 0.6)));
         assert_eq!(s.error_quantiles(30.0, true), Some((-0.1, 0.2)));
+        assert_eq!(s.error_quantiles(500.0, true), Some((-0.3, 0.6)));
+        assert_eq!(s.error_quantiles(230.0, false), Some((-0.4, 0.8)));
+        let (low, high) = s.error_quantiles(170.0, true).unwrap();
+        assert!((low + 0.15).abs() < 1e-12 && (high - 0.3).abs() < 1e-12, "{low} {high}");
+        // No jump at a band's edge.
+        let (a, b) = (s.error_quantiles(299.9, true).unwrap(), s.error_quantiles(300.1, true).unwrap());
+        assert!((a.0 - b.0).abs() < 1e-3 && (a.1 - b.1).abs() < 1e-3, "{a:?} {b:?}");
     }
 }

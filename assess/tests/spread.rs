@@ -21,13 +21,18 @@ fn the_interval_is_the_spread_bands_about_the_force_read() {
     let mut bare_rec = rec.clone();
     bare_rec.metadata.retain(|(k, _)| k != "wheel_load_kn");
     let spread = cal.spread.as_ref().unwrap();
-    let band = spread.bands.iter().find(|b| b.speed_band_kmh.0 <= 300.0 && 300.0 <= b.speed_band_kmh.1).unwrap();
-    for (rec, e) in [(&rec, &band.load_stated), (&bare_rec, &band.load_unknown)] {
+    for (rec, stated) in [(&rec, true), (&bare_rec, false)] {
+        let (low, high) = spread.error_quantiles(300.0, stated).unwrap();
         let a = assess_record(rec, &model, &cal, &AssessOptions::default()).unwrap();
         let s = a.left.as_ref().unwrap();
         let (lo, hi) = s.max_force_interval_kn;
         let f = s.max_force_kn;
-        assert!((lo - f * (-e.high).exp()).abs() < 1e-9 && (hi - f * (-e.low).exp()).abs() < 1e-9, "{f} [{lo}, {hi}] {e:?}");
+        assert!((lo - f * (-high).exp()).abs() < 1e-9 && (hi - f * (-low).exp()).abs() < 1e-9, "{f} [{lo}, {hi}] {low} {high}");
+        assert_eq!(s.force_spread_factors, Some(((-high).exp(), (-low).exp())));
+        // Without the load, a note says so and how to give it; the record stays assessable.
+        let said = a.notes.iter().any(|n| n.code == weldcheck_detect::NoteCode::WheelLoadNotGiven);
+        assert_eq!(said, !stated, "{:?}", a.notes);
+        assert!(a.reasons.is_empty(), "{:?}", a.reasons);
         // The allowable speed's interval brackets it.
         let (a_lo, a_hi) = s.allowable_speed_interval_kmh;
         assert!(a_lo <= s.allowable_speed_kmh && s.allowable_speed_kmh <= a_hi, "{:?}", s.allowable_speed_interval_kmh);

@@ -78,6 +78,9 @@ pub enum NoteCode {
     /// The static wheel load is outside the loads over which the force's shift with load is
     /// checked: not assessable.
     WheelLoadOutsideValidated,
+    /// No static wheel load was given: the record is read at the calibration's, with the
+    /// spread's wider load-unknown interval (informs; the record stays assessable).
+    WheelLoadNotGiven,
     /// A scanned record with no event spans less track than its detection threshold is read
     /// over: welds crowded in it can raise the threshold above themselves.
     FloorSpanShort,

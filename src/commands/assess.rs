@@ -52,7 +52,8 @@ pub struct Args {
     /// Static vertical load of one wheel of the recording vehicle, kN (default: the record's
     /// `wheel_load_kn` header, else the calibration's vehicle, 45.0 kN). The force is the
     /// calibration's plus the difference in static load; checked on the solver over 33–84 kN,
-    /// outside that the record is not assessable.
+    /// outside that the record is not assessable. Without a load the force interval is the
+    /// calibration's wider one for an unknown load.
     #[arg(long, value_name = "KN")]
     pub wheel_load: Option<f64>,
     /// One JSON line per weld event (`file`, `event`, `time_s`, `position_m`, the assessment),
@@ -72,7 +73,8 @@ pub struct Args {
     /// per record (records of the same name are refused).
     #[arg(long, value_name = "FILE.png|DIR")]
     pub png: Option<PathBuf>,
-    /// Draw the calibration's report (master line, critical-speed curve) with this record's own
+    /// Draw the calibration's report (master line, critical-speed curve, the table of master
+    /// lines per class and speed band with the force spread's row) with this record's own
     /// point on both panels. For a folder of records or several PATHs, a folder that
     /// gets one `<record stem>.calibration.png` per record.
     #[arg(long, value_name = "FILE.png|DIR")]
@@ -315,7 +317,7 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
     let n = events.len();
     let first = &events[0].assessment;
     let load = match first.wheel_load_source {
-        WheelLoadSource::Calibration => String::new(),
+        WheelLoadSource::Calibration => format!(", wheel load not given (read at the calibration's {:.1} kN)", first.wheel_load_kn),
         WheelLoadSource::Option => format!(", wheel load {:.1} kN (--wheel-load)", first.wheel_load_kn),
         WheelLoadSource::Record => format!(", wheel load {:.1} kN (the record's)", first.wheel_load_kn),
     };
