@@ -138,6 +138,12 @@ fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
     // Outside the checked loads: not assessable, with its reason.
     let out = first(weldcheck(&["assess", EXAMPLE, "--json", "--wheel-load", "150"]).expect_code(3));
     assert!(out["reasons"].as_array().unwrap().contains(&serde_json::json!("wheel-load-outside-validated")), "{out}");
+    // Its sides keep their numbers for reference but judge nothing either.
+    for side in ["left", "right"] {
+        assert!(out[side]["max_force_kn"].is_number(), "{out}");
+        assert_eq!(out[side]["status"], "not-assessable", "{out}");
+        assert!(out[side]["recommendation"].as_str().unwrap().starts_with("not assessable"), "{out}");
+    }
     for bad in ["-3", "0", "NaN"] {
         let run = weldcheck(&["assess", EXAMPLE, "--wheel-load", bad]).expect_code(2);
         assert!(run.stderr.contains("--wheel-load") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);

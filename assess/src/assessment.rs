@@ -378,12 +378,23 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
             r.unwrap_or_else(|e| SideAssessment::unavailable(p.max_up, &e))
         })
     };
-    let (left, right) = (side(0), side(1));
-    let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
     // Notes that inform, not make the record not assessable.
     let informs = |c: &NoteCode| matches!(c, NoteCode::ForceLimitDiffers | NoteCode::WheelLoadNotGiven);
     let mut reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).filter(|c| !informs(c)).collect();
     let record_inside = reasons.is_empty();
+    // A record outside the domain judges no side: each keeps its numbers (what the
+    // calibration reads, for reference) but says not assessable, as the record does.
+    let judged = |s: Option<SideAssessment>| {
+        s.map(|mut s| {
+            if !record_inside {
+                s.status = Status::NotAssessable;
+                s.recommendation = NOT_ASSESSABLE.into();
+            }
+            s
+        })
+    };
+    let (left, right) = (judged(side(0)), judged(side(1)));
+    let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
     for s in &sides {
         for c in s.reasons() {
             if !reasons.contains(&c) {
