@@ -253,7 +253,7 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
     if let (Some(a), Some((side, s))) = (assessed, limiting) {
         (this_master, this_speed) = record_points(s);
         lines.push(format!(
-            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's band), weld height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",
+            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's factors read at this speed), weld height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",
             file_name(&a.file),
             side,
             a.speed_kmh,

@@ -174,7 +174,7 @@ pub(crate) fn draw_class_table(area: &Area, lines: &[ClassMasterLine], spread: &
         "runs' ABA: lowest–highest max upward ABA of the band's runs. On the chart below: the class's colour, thicker for faster bands, × where the runs end.".to_string(),
     ];
     if !spread.is_empty() {
-        notes.push("force spread: the solver's force lay within the force read × these factors for 95 % of the spread sweep's rails (drawn vehicles, tracks, loads, rough rail): assess's interval.".to_string());
+        notes.push("force spread: the solver's force lay within the force read × these factors for 95 % of the band's spread-sweep rails (drawn vehicles, tracks, loads, rough rail); assess reads them at each band's middle speed, linear between.".to_string());
     }
     for (i, note) in notes.iter().enumerate() {
         let y = grid.bottom() + FOOTNOTE_ROW as i32 * i as i32 + FOOTNOTE_ROW as i32 / 2 + 2;
