@@ -630,7 +630,7 @@ fn assess_side_by_class(
     let allowable = reach(&|_| 0.0);
     let was_capped = capped.get();
     // The ends: the speeds at which the force, were it the interval's margin above (below)
-    // the estimate, reaches the limit. With the spread (its band at each speed tried), the
+    // the estimate, reaches the limit. With the spread (its quantiles at each speed tried), the
     // solver's force may reach the limit from an estimate of limit·exp(low) (its upper end
     // read·exp(−low)), and surely does at limit·exp(high): margins limit·(1 − exp(low)) above
     // and limit·(exp(high) − 1) below.
@@ -647,16 +647,19 @@ fn assess_side_by_class(
         };
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, message));
     }
-    if status == Status::Ok && allowable < speed {
+    // Within the limit here but not at a lower speed: the force is not monotonic in speed.
+    let slower_exceeds = status == Status::Ok && allowable < speed;
+    if slower_exceeds {
+        let from = if allowable == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("at {allowable:.0} km/h") };
         notes.push(Note::new(
             NoteCode::AllowableSpeedBelowRunning,
             format!(
-                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it at {allowable:.0} km/h, below that: a dip's force can fall again as the speed rises (the wheel flies over it), so a train running slower over it can exceed"
+                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it {from}: the force of a weld the wheel flies over at speed (a dip) can fall again as the speed rises, so a train running slower over it can exceed"
             ),
         ));
     }
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
-    let recommendation = if status == Status::Ok && allowable < speed {
+    let recommendation = if slower_exceeds {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed (see notes): grind it")
     } else {
         recommend(status, a_int.0, rels.def.speeds_kmh[0])

@@ -108,8 +108,12 @@ fn read_point(p: &SpreadPoint, cal: &Calibration, rels: &ClassRelations, stated:
     Some(force + shift).filter(|f| f.is_finite() && *f > 0.0)
 }
 
-/// The `level` quantile of `v` (sorted in place; linear between order statistics).
+/// The `level` quantile of `v` (sorted in place; linear between order statistics); NaN when
+/// `v` is empty.
 pub fn quantile(v: &mut [f64], level: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
     v.sort_by(f64::total_cmp);
     let h = level * (v.len() - 1) as f64;
     let (i, t) = (h.floor() as usize, h.fract());
@@ -194,6 +198,7 @@ mod tests {
         assert_eq!(quantile(&mut v, 1.0), 5.0);
         assert_eq!(quantile(&mut v, 0.0), 1.0);
         assert!((quantile(&mut v, 0.95) - 4.8).abs() < 1e-12);
+        assert!(quantile(&mut [], 0.5).is_nan());
     }
 
     #[test]
