@@ -181,3 +181,19 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     let lower = left["allowable_speed_interval_kmh"][0].as_f64().unwrap();
     assert!(lower == 0.0 || lower >= 60.0, "{lower}");
 }
+
+/// A one-sided pair's smooth rail has no weld height of its own: its study's-law speed is the
+/// law's at a vanishing height (capped at 500 km/h), not the other rail's weld's.
+#[test]
+fn a_one_sided_pairs_smooth_rail_has_no_study_speed_of_the_other_rails_weld() {
+    let dir = scratch();
+    let rec = dir.path().join("one.csv");
+    weldcheck(&["simulate", "--left-weld", "0.3", "--right-weld", "0", "--speed", "300", "--out", path_str(&rec)]).expect_code(0);
+    // The welded rail exceeds (the solver: 209.3 kN).
+    let run = weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(1);
+    let v: serde_json::Value = serde_json::from_str(run.stdout.lines().next().unwrap()).unwrap();
+    assert_eq!((v["detection"]["class"].as_str(), v["detection"]["side"].as_str()), (Some("one-sided-convex"), Some("left")), "{v}");
+    assert_eq!(v["right"]["weld_height_mm"].as_f64(), Some(0.0), "{v}");
+    assert_eq!(v["right"]["reference_allowable_speed_kmh"].as_f64(), Some(500.0), "{v}");
+    assert!(v["left"]["reference_allowable_speed_kmh"].as_f64().unwrap() < 500.0, "{v}");
+}

@@ -658,7 +658,9 @@ fn assess_side_by_class(
             ),
         ));
     }
-    let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1);
+    // The study's law at this rail's own height: a one-sided pair's smooth rail has none (the
+    // law's speed at a vanishing height, capped as the law's speeds are).
+    let reference = if sign == 0.0 { BRACKET_KMH.1 } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1) };
     let recommendation = if slower_exceeds {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed (see notes): grind it")
     } else {
