@@ -598,7 +598,8 @@ fn assess_side_by_class(
         return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
     }
     // Widened to the spread over drawn systems and rough rail where the file has it.
-    let spread = cal.spread.as_ref().and_then(|s| s.error_quantiles(speed, at.load_stated));
+    let quantiles_at = |v: f64| cal.spread.as_ref().and_then(|s| s.error_quantiles(v, at.load_stated));
+    let spread = quantiles_at(speed);
     let interval = ((force - half).max(0.0), force + half);
     let interval = spread.map_or(interval, |q| crate::spread::widen(force, interval, q));
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
@@ -634,7 +635,6 @@ fn assess_side_by_class(
     // solver's force may reach the limit from an estimate of limit·exp(low) (its upper end
     // read·exp(−low)), and surely does at limit·exp(high): margins limit·(1 − exp(low)) above
     // and limit·(exp(high) − 1) below.
-    let quantiles_at = |v: f64| cal.spread.as_ref().and_then(|s| s.error_quantiles(v, at.load_stated));
     let above = |v: f64| quantiles_at(v).map_or(half, |(low, _)| half.max(limit * (1.0 - low.exp())));
     let below = |v: f64| quantiles_at(v).map_or(half, |(_, high)| half.max(limit * (high.exp() - 1.0)));
     let a_int = (reach(&above), reach(&|v| -below(v)));

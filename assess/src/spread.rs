@@ -14,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::assessment::rate_covered;
-use crate::calibration::Calibration;
+use crate::calibration::{Calibration, Coverage};
 use crate::relation::{ClassRelations, SPEED_BANDS_KMH, run_rail};
 use weldcheck_detect::{Class, DefectSide};
 
@@ -91,12 +91,11 @@ pub struct Spread {
     pub bands: Vec<SpreadBand>,
 }
 
-/// The force a point's rail reads, kN: its true class's relation, plus its static load less
-/// the calibration's when the load is `stated` (as `assess` reads it); None where `assess`
-/// would not (a sample rate or a channel count outside the calibration's coverage, as
+/// The force a point's rail reads at the calibration's load, kN, and its static load less
+/// the calibration's (what `assess` adds when the load is stated); None where `assess` would
+/// not read it (a sample rate or a channel count outside `cov`, the calibration's coverage, as
 /// [`crate::assessment::outside_coverage`] judges) or no relation reads it.
-fn read_point(p: &SpreadPoint, cal: &Calibration, rels: &ClassRelations, stated: bool) -> Option<f64> {
-    let cov = cal.coverage();
+fn read_point(p: &SpreadPoint, cal: &Calibration, cov: &Coverage, rels: &ClassRelations) -> Option<(f64, f64)> {
     if p.channels < cov.channels || !rate_covered(p.sample_rate_hz, &cov.sample_rates_hz) {
         return None;
     }
@@ -104,8 +103,7 @@ fn read_point(p: &SpreadPoint, cal: &Calibration, rels: &ClassRelations, stated:
     let side = DefectSide::parse(&p.side)?;
     let rail = run_rail(class, side, p.rail);
     let force = rels.force_kn(class.as_str(), rail, p.wavelength_m, p.sample_rate_hz, p.max_up_aba, p.speed_kmh)?;
-    let shift = if stated { p.wheel_load_kn - cal.wheel_load_kn(1.0) } else { 0.0 };
-    Some(force + shift).filter(|f| f.is_finite() && *f > 0.0)
+    Some((force, p.wheel_load_kn - cal.wheel_load_kn(1.0)))
 }
 
 /// The `level` quantile of `v` (sorted in place; linear between order statistics); NaN when
@@ -124,11 +122,14 @@ pub fn quantile(v: &mut [f64], level: f64) -> f64 {
 /// without a class sweep).
 pub fn spread_bands(points: &[SpreadPoint], cal: &Calibration) -> Vec<SpreadBand> {
     let Some(rels) = cal.class_relations() else { return vec![] };
-    let level = cal.level;
+    let (level, cov) = (cal.level, cal.coverage());
+    let read: Vec<(&SpreadPoint, f64, f64)> = points.iter().filter_map(|p| read_point(p, cal, &cov, &rels).map(|(f, shift)| (p, f, shift))).collect();
+    // ln(read / solver) per rail with a positive finite force read, at the speed of its record.
     let errors = |stated: bool| -> Vec<(f64, f64)> {
-        points
-            .iter()
-            .filter_map(|p| read_point(p, cal, &rels, stated).map(|f| (p.speed_kmh, (f / p.max_force_kn).ln())))
+        read.iter()
+            .map(|(p, f, shift)| (p, f + if stated { *shift } else { 0.0 }))
+            .filter(|(_, f)| f.is_finite() && *f > 0.0)
+            .map(|(p, f)| (p.speed_kmh, (f / p.max_force_kn).ln()))
             .collect()
     };
     let (stated, unknown) = (errors(true), errors(false));
