@@ -610,8 +610,12 @@ fn assess_side_by_class(
     // margins for its ends) reaches the limit; not reached by the top swept speed: capped.
     let top = rels.def.speeds_kmh.last().copied().unwrap_or(BRACKET_KMH.1);
     let capped = std::cell::Cell::new(false);
+    // A blend below the lowest swept speed mixes relations that reach the limit there (0: no
+    // swept speed known safe) with ones that do not: no swept speed is known safe.
+    let lowest = rels.def.speeds_kmh[0];
     let reach = |margin: &dyn Fn(f64) -> f64| {
-        used.iter()
+        let v = used
+            .iter()
             .zip(&readings)
             .map(|((w, r), (_, rd))| {
                 w * r.speed_reaching(rd.delta_mm, limit, &|v| margin(v) + shift).unwrap_or_else(|| {
@@ -619,13 +623,7 @@ fn assess_side_by_class(
                     top
                 })
             })
-            .sum::<f64>()
-    };
-    // A blend below the lowest swept speed mixes relations that reach the limit there (0: no
-    // swept speed known safe) with ones that do not: no swept speed is known safe.
-    let lowest = rels.def.speeds_kmh[0];
-    let reach = |margin: &dyn Fn(f64) -> f64| {
-        let v = reach(margin);
+            .sum::<f64>();
         if v < lowest { 0.0 } else { v }
     };
     let allowable = reach(&|_| 0.0);
@@ -687,7 +685,7 @@ fn assess_side_by_class(
         max_up_aba: aba,
         max_force_kn: force,
         max_force_interval_kn: interval,
-        force_spread_factors: spread.map(|(low, high)| ((-high).exp(), (-low).exp())),
+        force_spread_factors: spread.map(crate::spread::factors),
         master_line_force_kn,
         weld_height_mm: signed(delta),
         weld_height_interval_mm: (h_lo, h_hi),

@@ -71,6 +71,19 @@ pub struct LogError {
     pub high: f64,
 }
 
+/// The factors on the force read between which the solver's force lay for error quantiles
+/// (low, high) of ln(read / solver): (exp(−high), exp(−low)).
+pub fn factors((low, high): (f64, f64)) -> (f64, f64) {
+    ((-high).exp(), (-low).exp())
+}
+
+impl LogError {
+    /// Its quantiles as [`factors`] on the force read.
+    pub fn factors(&self) -> (f64, f64) {
+        factors((self.low, self.high))
+    }
+}
+
 /// One speed band's spread.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpreadBand {
@@ -95,7 +108,7 @@ pub struct Spread {
 /// the calibration's (what `assess` adds when the load is stated); None where `assess` would
 /// not read it (a sample rate or a channel count outside `cov`, the calibration's coverage, as
 /// [`crate::assessment::outside_coverage`] judges) or no relation reads it.
-fn read_point(p: &SpreadPoint, cal: &Calibration, cov: &Coverage, rels: &ClassRelations) -> Option<(f64, f64)> {
+fn read_point(p: &SpreadPoint, calibration_load_kn: f64, cov: &Coverage, rels: &ClassRelations) -> Option<(f64, f64)> {
     if p.channels < cov.channels || !rate_covered(p.sample_rate_hz, &cov.sample_rates_hz) {
         return None;
     }
@@ -103,7 +116,7 @@ fn read_point(p: &SpreadPoint, cal: &Calibration, cov: &Coverage, rels: &ClassRe
     let side = DefectSide::parse(&p.side)?;
     let rail = run_rail(class, side, p.rail);
     let force = rels.force_kn(class.as_str(), rail, p.wavelength_m, p.sample_rate_hz, p.max_up_aba, p.speed_kmh)?;
-    Some((force, p.wheel_load_kn - cal.wheel_load_kn(1.0)))
+    Some((force, p.wheel_load_kn - calibration_load_kn))
 }
 
 /// The `level` quantile of `v` (sorted in place; linear between order statistics); NaN when
@@ -122,8 +135,8 @@ pub fn quantile(v: &mut [f64], level: f64) -> f64 {
 /// without a class sweep).
 pub fn spread_bands(points: &[SpreadPoint], cal: &Calibration) -> Vec<SpreadBand> {
     let Some(rels) = cal.class_relations() else { return vec![] };
-    let (level, cov) = (cal.level, cal.coverage());
-    let read: Vec<(&SpreadPoint, f64, f64)> = points.iter().filter_map(|p| read_point(p, cal, &cov, &rels).map(|(f, shift)| (p, f, shift))).collect();
+    let (level, cov, load_kn) = (cal.level, cal.coverage(), cal.wheel_load_kn(1.0));
+    let read: Vec<(&SpreadPoint, f64, f64)> = points.iter().filter_map(|p| read_point(p, load_kn, &cov, &rels).map(|(f, shift)| (p, f, shift))).collect();
     // ln(read / solver) per rail with a positive finite force read, at the speed of its record.
     let errors = |stated: bool| -> Vec<(f64, f64)> {
         read.iter()
@@ -185,7 +198,8 @@ impl Spread {
 /// A force interval (kN) widened to hold where the spread puts the solver's force,
 /// read·exp(−high) … read·exp(−low); the lower end not below 0.
 pub fn widen(force_kn: f64, (lo, hi): (f64, f64), (low, high): (f64, f64)) -> (f64, f64) {
-    ((lo.min(force_kn * (-high).exp())).max(0.0), hi.max(force_kn * (-low).exp()))
+    let (below, above) = factors((low, high));
+    ((lo.min(force_kn * below)).max(0.0), hi.max(force_kn * above))
 }
 
 #[cfg(test)]

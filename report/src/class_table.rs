@@ -50,7 +50,10 @@ pub(crate) fn table_height(classes: usize, spread: bool) -> u32 {
 /// The spread row's text in a band: the factors on the force read that held the solver's
 /// force, with the load stated and (in brackets) unknown.
 pub(crate) fn spread_text(b: &SpreadBand) -> String {
-    let f = |e: &weldcheck_assess::spread::LogError| format!("×{:.2}–{:.2}", (-e.high).exp(), (-e.low).exp());
+    let f = |e: &weldcheck_assess::spread::LogError| {
+        let (lo, hi) = e.factors();
+        format!("×{lo:.2}–{hi:.2}")
+    };
     format!("{} (load unknown {}), {} rails", f(&b.load_stated), f(&b.load_unknown), b.n)
 }
 

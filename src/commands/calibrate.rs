@@ -129,7 +129,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             s.definition.records, s.definition.seed, s.points.len(), cal.level * 100.0
         );
         for b in &s.bands {
-            let f = |e: &weldcheck_assess::spread::LogError| format!("×[{:.3}, {:.3}] rms {:.1} %", (-e.high).exp(), (-e.low).exp(), 100.0 * e.rms);
+            let f = |e: &weldcheck_assess::spread::LogError| {
+                let (lo, hi) = e.factors();
+                format!("×[{lo:.3}, {hi:.3}] rms {:.1} %", 100.0 * e.rms)
+            };
             println!("  {:.0}–{:.0} km/h: {} rails, {} ({})", b.speed_band_kmh.0, b.speed_band_kmh.1, b.n, f(&b.load_stated), f(&b.load_unknown));
         }
     }
