@@ -606,28 +606,21 @@ fn assess_side_by_class(
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest { aba: blend(&|r| r.smallest_weld_aba(speed)), delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") };
     let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit, smooth: at.verdict.label.class == Class::Smooth }, &smallest, &mut notes);
-    // Allowable speed: where the relation's force at this height (with the interval's
-    // margins for its ends) reaches the limit; not reached by the top swept speed: capped.
+    // Allowable speed: where the force at this height reaches the limit (with the interval's
+    // margins for its ends); not reached by the top swept speed: capped. The force at speed v
+    // is the relations' blend, each at the height it reads, moved by what the reading at the
+    // running speed adds to its own table (an ABA above the largest swept weld extrapolates
+    // the force, where the table holds at its largest height): the curve passes through the
+    // estimate, so a side over the limit has its allowable speed at or below its own.
     let top = rels.def.speeds_kmh.last().copied().unwrap_or(BRACKET_KMH.1);
-    let capped = std::cell::Cell::new(false);
-    // A blend below the lowest swept speed mixes relations that reach the limit there (0: no
-    // swept speed known safe) with ones that do not: no swept speed is known safe.
-    let lowest = rels.def.speeds_kmh[0];
-    let reach = |margin: &dyn Fn(f64) -> f64| {
-        let v = used
-            .iter()
-            .zip(&readings)
-            .map(|((w, r), (_, rd))| {
-                w * r.speed_reaching(rd.delta_mm, limit, &|v| margin(v) + shift).unwrap_or_else(|| {
-                    capped.set(true);
-                    top
-                })
-            })
-            .sum::<f64>();
-        if v < lowest { 0.0 } else { v }
-    };
+    let tables = |v: f64| readings.iter().zip(&used).map(|((w, rd), (_, r))| w * r.force_at(rd.delta_mm, v)).sum::<f64>();
+    let beyond = force - shift - tables(speed);
+    let force_at = |v: f64| tables(v) + beyond + shift;
+    let reach = |margin: &dyn Fn(f64) -> f64| crate::relation::first_speed_reaching(&rels.def.speeds_kmh, &|v| force_at(v) + margin(v) - limit);
     let allowable = reach(&|_| 0.0);
-    let was_capped = capped.get();
+    let was_capped = allowable.is_none();
+    let allowable = allowable.unwrap_or(top);
+    let lowest = rels.def.speeds_kmh[0];
     // The ends: the speeds at which the force, were it the interval's margin above (below)
     // the estimate, reaches the limit. With the spread (its quantiles at each speed tried), the
     // solver's force may reach the limit from an estimate of limit·exp(low) (its upper end
@@ -635,18 +628,21 @@ fn assess_side_by_class(
     // and limit·(exp(high) − 1) below.
     let above = |v: f64| quantiles_at(v).map_or(half, |(low, _)| half.max(limit * (1.0 - low.exp())));
     let below = |v: f64| quantiles_at(v).map_or(half, |(_, high)| half.max(limit * (high.exp() - 1.0)));
-    let a_int = (reach(&above), reach(&|v| -below(v)));
+    let a_int = (reach(&above).unwrap_or(top), reach(&|v| -below(v)).unwrap_or(top));
     if was_capped {
-        // Read between several relations, only some of them may pass the top speed.
-        let message = if allowable < top {
-            format!("allowable speed above the swept {top} km/h on some of the swept weld lengths and sample rates it is read between: counted there as {top}")
-        } else {
-            format!("allowable speed above the swept {top} km/h: reported as {top}")
-        };
-        notes.push(Note::new(NoteCode::AllowableSpeedCapped, message));
+        notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));
     }
     // Within the limit here but not at a lower speed: the force is not monotonic in speed.
     let slower_exceeds = status == Status::Ok && allowable < speed;
+    let interval_noted = notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit);
+    if status == Status::Ok && !slower_exceeds && !interval_noted && a_int.0 < speed {
+        // The interval reaches the limit only at a lower speed (a dip read at speed).
+        let from = if a_int.0 == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("from {:.0} km/h", a_int.0) };
+        notes.push(Note::new(
+            NoteCode::ForceIntervalReachesLimit,
+            format!("{side} rail: the force interval at this weld height reaches the {limit} kN limit at lower speeds ({from}): a slower train may exceed; re-measure or watch this weld"),
+        ));
+    }
     if slower_exceeds {
         let from = if allowable == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("at {allowable:.0} km/h") };
         notes.push(Note::new(

@@ -248,6 +248,16 @@ fn bracket(axis: &[f64], x: f64) -> (usize, usize, f64) {
     (j, j + 1, (x - axis[j]) / (axis[j + 1] - axis[j]))
 }
 
+/// Linear interpolation weight of `x` between the nodes of increasing `axis`, continued along
+/// the first and last segments beyond the ends (a weight below 0 or above 1 there).
+fn segment(axis: &[f64], x: f64) -> (usize, usize, f64) {
+    if axis.len() == 1 {
+        return (0, 0, 0.0);
+    }
+    let j = axis.windows(2).position(|w| x <= w[1]).unwrap_or(axis.len() - 2);
+    (j, j + 1, (x - axis[j]) / (axis[j + 1] - axis[j]))
+}
+
 /// The least-squares slope of force against ABA through a relation's (δ, ABA, force) nodes at
 /// one speed, kN per m/s² (0 when the ABA does not vary).
 fn master_slope(nodes: &[(f64, f64, f64)]) -> f64 {
@@ -302,28 +312,21 @@ impl Relation {
         (1.0 - w) * self.aba[0][j0] + w * self.aba[0][j1]
     }
 
-    /// The force at height δ and speed v (bilinear, held at the swept ends), kN.
+    /// The force at height δ and speed v, kN: bilinear, the speeds held at the swept ends and
+    /// the heights beyond them continued along the end segments (as [`Relation::read`]
+    /// continues the height of an ABA above the largest swept weld's: the force read there
+    /// is the force at that height).
     pub fn force_at(&self, delta_mm: f64, speed_kmh: f64) -> f64 {
-        let (i0, i1, u) = bracket(&self.deltas, delta_mm);
+        let (i0, i1, u) = segment(&self.deltas, delta_mm);
         let (j0, j1, w) = bracket(&self.speeds, speed_kmh);
         let row = |i: usize| (1.0 - w) * self.force[i][j0] + w * self.force[i][j1];
         (1.0 - u) * row(i0) + u * row(i1)
     }
 
     /// The lowest speed at which the force at height δ plus the margin at that speed,
-    /// `margin_kn(v)`, reaches `limit_kn` (linear between swept speeds): `Some(v)`; `Some(0)`
-    /// when reached already at the lowest swept speed (no speed the sweep knows is safe);
-    /// `None` when not reached by the top one.
+    /// `margin_kn(v)`, reaches `limit_kn` ([`first_speed_reaching`] over the swept speeds).
     pub fn speed_reaching(&self, delta_mm: f64, limit_kn: f64, margin_kn: &dyn Fn(f64) -> f64) -> Option<f64> {
-        let f = |v: f64| self.force_at(delta_mm, v) + margin_kn(v) - limit_kn;
-        let s = &self.speeds;
-        if f(s[0]) >= 0.0 {
-            return Some(0.0);
-        }
-        s.windows(2).find(|w| f(w[1]) >= 0.0).map(|w| {
-            let (a, b) = (f(w[0]), f(w[1]));
-            w[0] + (w[1] - w[0]) * (-a / (b - a))
-        })
+        first_speed_reaching(&self.speeds, &|v| self.force_at(delta_mm, v) + margin_kn(v) - limit_kn)
     }
 
     /// The height whose force at speed v is `force_kn` (piecewise linear in δ, the end
@@ -358,6 +361,20 @@ impl Relation {
         }
         resid
     }
+}
+
+/// The lowest of the increasing swept `speeds` (km/h) at which `excess(v)` (a force over a
+/// limit, kN, read at each swept speed and linear between them) reaches 0: `Some(v)`;
+/// `Some(0)` when reached already at the lowest swept speed (no speed the sweep knows is
+/// safe); `None` when not reached by the top one.
+pub fn first_speed_reaching(speeds: &[f64], excess: &dyn Fn(f64) -> f64) -> Option<f64> {
+    if excess(*speeds.first()?) >= 0.0 {
+        return Some(0.0);
+    }
+    speeds.windows(2).find(|w| excess(w[1]) >= 0.0).map(|w| {
+        let (a, b) = (excess(w[0]), excess(w[1]));
+        w[0] + (w[1] - w[0]) * (-a / (b - a))
+    })
 }
 
 /// Which rail of the swept class's run a record's rail `k` (0 left, 1 right) is: the run's
@@ -482,6 +499,10 @@ mod tests {
         assert!(r.force_kn < 95.0);
         // The height whose force, continued along the last segment (50 kN/mm), is that force.
         assert!((r.delta_mm - (0.3 + (r.force_kn - 85.0) / 50.0)).abs() < 1e-9, "{r:?}");
+        // The force at that height is the force read (the allowable speed's curve passes
+        // through it), and below the smallest height the first segment is continued too.
+        assert!((rel.force_at(r.delta_mm, 300.0) - r.force_kn).abs() < 1e-9);
+        assert!((rel.force_at(0.05, 300.0) - 65.0).abs() < 1e-9);
     }
 
     #[test]

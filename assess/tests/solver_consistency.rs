@@ -118,3 +118,52 @@ fn record_without_speed_says_how_to_give_one() {
     assert!(e.contains("sim.csv") && e.contains("--speed KMH") && e.contains("speed_kmh"), "{e}");
     assert!(!e.contains('\n'));
 }
+
+/// The allowable speed is where the force the assessment gives reaches the limit: a side over
+/// the limit at its own speed has its allowable speed at or below that speed, one within has it
+/// above or says a slower train can exceed. Convex and concave welds, small to well above the
+/// largest swept (0.4 mm: the height and force extrapolated), at 150–400 km/h.
+#[test]
+fn the_status_and_the_allowable_speed_agree() {
+    let cal = shipped_calibration().unwrap();
+    for delta in [0.1, 0.3, 0.6, -0.2, -0.5] {
+        for speed in [150.0, 300.0, 400.0] {
+            let (rec, _) = record_of(delta, speed);
+            let a = assess_record(&rec, &cal, &AssessOptions::default()).unwrap();
+            for (side, s) in a.sides() {
+                let (v, status) = (s.allowable_speed_kmh, s.status.as_str());
+                let slower = s.notes.iter().any(|n| n.code == weldcheck_detect::NoteCode::AllowableSpeedBelowRunning);
+                match status {
+                    "exceeds" => assert!(v <= speed, "δ {delta} at {speed}, {side}: exceeds, allowable {v:.1}"),
+                    "ok" => assert!(v >= speed || slower, "δ {delta} at {speed}, {side}: ok, allowable {v:.1}, no note"),
+                    other => panic!("δ {delta} at {speed}, {side}: {other}"),
+                }
+            }
+        }
+    }
+}
+
+/// A weld above the largest swept (0.6 mm against 0.4): its height and force are extrapolated,
+/// and its allowable speed is still where the solver's force at that height reaches the limit:
+/// below it 10 % slower, above it 10 % faster. Read at the true weld length as in
+/// `estimates_match_the_solver`. The force at the height read continues the relation's last
+/// segment at every speed, as the reading itself does (before, held at the largest swept
+/// weld's force, it gave 133–134 km/h; the solver's critical speed is about 83).
+#[test]
+fn a_weld_above_the_sweep_has_the_solvers_critical_speed() {
+    let cal = shipped_calibration().unwrap();
+    let delta = 0.6;
+    let solver_force = |v: f64| weldcheck_assess::root::max_force_kn(&cal.solver.base, delta, v).unwrap();
+    for speed in [150.0, 300.0] {
+        let (rec, _) = record_of(delta, speed);
+        let mut v = weldcheck_detect::judge(&rec, &shipped_model().unwrap()).unwrap();
+        (v.left_lambda_m, v.right_lambda_m) = (Some(0.1), Some(0.1));
+        let a = weldcheck_assess::assess_verdict(&rec, v, &cal, &AssessOptions::default()).unwrap();
+        for (side, s) in a.sides() {
+            assert!((s.weld_height_mm - delta).abs() / delta < 0.10, "at {speed}, {side}: height {}", s.weld_height_mm);
+            let v = s.allowable_speed_kmh;
+            let (slower, faster) = (solver_force(0.9 * v), solver_force(1.1 * v));
+            assert!(slower < cal.force_limit_kn && faster > cal.force_limit_kn, "at {speed}, {side}: allowable {v:.1}, solver {slower:.1} kN at −10 %, {faster:.1} at +10 %");
+        }
+    }
+}

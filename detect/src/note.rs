@@ -65,7 +65,8 @@ pub enum NoteCode {
     HeightExtrapolated,
     /// The force limit differs from the calibration's: the allowable speed is scaled.
     ForceLimitDiffers,
-    /// The force is within the limit but its interval reaches it.
+    /// The force is within the limit but its interval reaches it (at the running speed, or at
+    /// a lower one: the allowable speed interval's lower end below the running speed).
     ForceIntervalReachesLimit,
     /// The weld height is outside the range the critical-speed law was fitted on.
     HeightOutsideLaw,
