@@ -209,4 +209,11 @@ fn a_one_sided_pairs_smooth_rail_has_no_study_speed_of_the_other_rails_weld() {
     assert_eq!(v["right"]["weld_height_mm"].as_f64(), Some(0.0), "{v}");
     assert_eq!(v["right"]["reference_allowable_speed_kmh"].as_f64(), Some(500.0), "{v}");
     assert!(v["left"]["reference_allowable_speed_kmh"].as_f64().unwrap() < 500.0, "{v}");
+    // A 0.6 mm one (the sweep's largest is 0.4 mm): the smooth rail's extrapolation note names
+    // what its relation is, the rail beside the weld, not a weld of its own.
+    weldcheck(&["simulate", "--left-weld", "0.6", "--right-weld", "0", "--speed", "300", "--out", path_str(&rec)]).expect_code(0);
+    let run = weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(1);
+    let v: serde_json::Value = serde_json::from_str(run.stdout.lines().next().unwrap()).unwrap();
+    let note = v["right"]["notes"].as_array().unwrap().iter().find(|n| n["code"] == "height-extrapolated").expect("the smooth rail's note");
+    assert!(note["message"].as_str().unwrap().contains("the smooth rail's beside the largest swept one-sided-convex weld"), "{note}");
 }

@@ -319,3 +319,36 @@ fn notes_are_codes_and_messages() {
     let text = weldcheck(&["detect", "data/synthetic/example_weld.csv", "--speed", "40"]).expect_code(3).stdout;
     assert!(text.contains(&format!("note: {}", n["message"].as_str().unwrap())), "{text}");
 }
+
+/// A record in g read as m/s² (its header says m/s²): a +0.3 mm weld at 300 km/h looks like a
+/// weld of under 0.1 mm, its ABA peak (43 m/s²) below the smallest calibrated weld's (60.6).
+/// `detect` says not assessable (exit 3) with `aba-below-calibrated` on both rails, as
+/// `assess` says of each side; read in g (`--units g`) it is judged, +0.3 mm or more.
+#[test]
+fn a_record_in_g_read_as_m_s2_is_not_assessable_and_says_check_the_units() {
+    let dir = scratch();
+    let rec = crate::util::simulated(dir.path(), "weld.csv", &["--weld", "0.3", "--speed", "300"]);
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let mut lines = text.lines();
+    let mut out: Vec<String> = lines.by_ref().take_while(|l| l.starts_with('#')).map(str::to_string).collect();
+    let header: Vec<&str> = text.lines().find(|l| !l.starts_with('#')).unwrap().split(',').collect();
+    out.push(header.join(","));
+    for l in lines {
+        let v: Vec<String> = l.split(',').zip(&header).map(|(x, h)| if h.starts_with("aba_") { format!("{}", x.parse::<f64>().unwrap() / 9.81) } else { x.to_string() }).collect();
+        out.push(v.join(","));
+    }
+    let in_g = dir.path().join("in_g.csv");
+    std::fs::write(&in_g, out.join("\n") + "\n").unwrap();
+    let v = &crate::util::events(&weldcheck(&["detect", path_str(&in_g), "--json"]).expect_code(3).stdout)[0];
+    assert_eq!(v["status"], "not-assessable", "{v}");
+    let notes: Vec<&str> = v["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "aba-below-calibrated").map(|n| n["message"].as_str().unwrap()).collect();
+    assert_eq!(notes.len(), 2, "{v}");
+    assert!(notes.iter().all(|m| m.contains("check the units")), "{notes:?}");
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&in_g), "--json"]).expect_code(3).stdout)[0];
+    for side in ["left", "right"] {
+        assert_eq!(a[side]["status"], "not-assessable", "{a}");
+    }
+    let v = &crate::util::events(&weldcheck(&["detect", path_str(&in_g), "--json", "--units", "g"]).expect_code(0).stdout)[0];
+    assert_eq!(v["status"], "judged", "{v}");
+    assert!(v["left_delta_mm"].as_f64().unwrap() > 0.25, "{v}");
+}

@@ -478,6 +478,79 @@ struct Smallest {
     what: String,
 }
 
+impl Smallest {
+    /// The smallest swept weld of the relations `used` (blended by their weights) at speed v.
+    fn of(used: &[(f64, Relation)], speed_kmh: f64, rels: &ClassRelations, class: Class) -> Smallest {
+        let aba = used.iter().map(|(w, r)| w * r.smallest_weld_aba(speed_kmh)).sum();
+        Smallest { aba, delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") }
+    }
+
+    /// The note for a rail whose ABA peak `aba` (m/s²) is below this weld's.
+    fn note(&self, side: &str, aba: f64, smooth: bool) -> Note {
+        let why = if smooth {
+            "the detector calls the record smooth, and no calibrated weld is this quiet, so there is no force to read (or check the units: a record in g read as m/s² is 9.81 times too small and looks like this too)"
+        } else {
+            "check the units (a record in g read as m/s² is 9.81 times too small and looks like this)"
+        };
+        Note::new(
+            NoteCode::AbaBelowCalibrated,
+            format!("{side} rail: ABA peak {aba:.1} m/s² is below the {:.1} m/s² of the smallest {} weld ({} mm) at this speed: {why}", self.aba, self.what, self.delta_mm),
+        )
+    }
+}
+
+/// The class relations a record's rail `k` (0 left, 1 right) is read on.
+struct RailRelations {
+    /// The detected class; a smooth verdict is read as a convex pair.
+    class: Class,
+    /// The class's sign on this rail's run rail (0 on a one-sided pair's smooth rail).
+    sign: f64,
+    /// The swept relations around the rail's λ (the detector's, else the other rail's, else
+    /// the convex sweep's) and the record's rate, with their weights.
+    used: Vec<(f64, Relation)>,
+}
+
+fn rail_relations(verdict: &Verdict, k: usize, rate_hz: f64, cal: &Calibration, rels: &ClassRelations) -> RailRelations {
+    let (class, det_side) = match verdict.label.class {
+        Class::Smooth => (Class::Convex, DefectSide::Both),
+        c => (c, verdict.label.side),
+    };
+    let rail = run_rail(class, det_side, k);
+    let sign = class_signs(class).map_or(1.0, |s| s[rail]);
+    let lambdas = verdict.lambda_m();
+    let lambda = lambdas[k].or(lambdas[1 - k]).unwrap_or(cal.sweep_definition.wavelength_m);
+    RailRelations { class, sign, used: rels.around(class.as_str(), rail, lambda, rate_hz) }
+}
+
+/// The detector's side of the ABA-level check `assess` makes (a record in g read as m/s² looks
+/// like a smaller weld): for each rail `verdict` names a weld on, its max upward ABA over the
+/// weld's passage against the smallest swept weld's of the detected class at the record's
+/// speed, weld length and rate; a note (`aba-below-calibrated`) per rail when every such rail
+/// is below it (units read wrong scale both channels; one quiet rail beside a loud one is a
+/// small weld, which `assess` judges per side). None where the speed is unknown, the verdict
+/// is smooth or the calibration has no class sweep.
+pub fn aba_level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) -> Vec<Note> {
+    let (Some(speed), Some(rels)) = (record.speed_kmh, cal.class_relations()) else { return vec![] };
+    if verdict.label.class == Class::Smooth || !(speed.is_finite() && speed > 0.0) {
+        return vec![];
+    }
+    let peaks = passage_peaks(record, &verdict.impact, cal.solver.base.end_after_weld_m, speed);
+    let (mut notes, mut welded) = (vec![], 0);
+    for (k, name) in ["left", "right"].into_iter().enumerate() {
+        let Some(p) = peaks[k] else { continue };
+        let RailRelations { class, sign, used } = rail_relations(verdict, k, record.sample_rate_hz(), cal, &rels);
+        if sign == 0.0 || used.is_empty() {
+            continue;
+        }
+        welded += 1;
+        let smallest = Smallest::of(&used, speed, &rels, class);
+        if p.max_up < smallest.aba {
+            notes.push(smallest.note(name, p.max_up, false));
+        }
+    }
+    if notes.len() < welded { vec![] } else { notes }
+}
+
 /// A side's status: exceeds above the limit; not assessable below the smallest weld's ABA (no
 /// relation reaches there, and units read wrong look like this); else ok, with a note when the
 /// force interval reaches the limit.
@@ -487,18 +560,7 @@ fn side_status(r: SideReading, smallest: &Smallest, notes: &mut Vec<Note>) -> St
         return Status::Exceeds;
     }
     if aba < smallest.aba {
-        let why = if smooth {
-            "the detector calls the record smooth, and no calibrated weld is this quiet, so there is no force to read (or check the units: a record in g read as m/s² is 9.81 times too small and looks like this too)"
-        } else {
-            "check the units (a record in g read as m/s² is 9.81 times too small and looks like this)"
-        };
-        notes.push(Note::new(
-            NoteCode::AbaBelowCalibrated,
-            format!(
-                "{side} rail: ABA peak {aba:.1} m/s² is below the {:.1} m/s² of the smallest {} weld ({} mm) at this speed: {why}",
-                smallest.aba, smallest.what, smallest.delta_mm
-            ),
-        ));
+        notes.push(smallest.note(side, aba, smooth));
         return Status::NotAssessable;
     }
     if interval_hi > limit {
@@ -549,15 +611,7 @@ fn assess_side_by_class(
     if !(aba.is_finite() && aba >= 0.0) {
         return Err(out("the max upward ABA", aba, "a finite peak ≥ 0 m/s²"));
     }
-    let (class, det_side) = match at.verdict.label.class {
-        Class::Smooth => (Class::Convex, DefectSide::Both),
-        c => (c, at.verdict.label.side),
-    };
-    let rail = run_rail(class, det_side, at.rail);
-    let sign = class_signs(class).map_or(1.0, |s| s[rail]);
-    let lambdas = at.verdict.lambda_m();
-    let lambda = lambdas[at.rail].or(lambdas[1 - at.rail]).unwrap_or(cal.sweep_definition.wavelength_m);
-    let used = rels.around(class.as_str(), rail, lambda, at.rate_hz);
+    let RailRelations { class, sign, used } = rail_relations(at.verdict, at.rail, at.rate_hz, cal, rels);
     if used.is_empty() {
         return Err(out("the number of class relations around this weld", 0.0, "at least one swept relation"));
     }
@@ -576,10 +630,12 @@ fn assess_side_by_class(
             p if p < 0.5 => "under 1".to_string(),
             p => format!("{p:.0}"),
         };
+        // A one-sided pair's smooth rail carries no weld: its relation is the rail beside one.
+        let whose = if sign == 0.0 { format!("the smooth rail's beside the largest swept {class} weld") } else { format!("the largest swept {class} weld's") };
         let how = if extrapolated < 1.0 { format!("in {share} % of the reading (the swept weld lengths and sample rates it is read between)") } else { String::new() };
         notes.push(Note::new(
             NoteCode::HeightExtrapolated,
-            format!("{side} rail: ABA {aba:.0} m/s² is above the largest swept {class} weld's at this speed{}{how}: height and force extrapolated", if how.is_empty() { "" } else { " " }),
+            format!("{side} rail: ABA {aba:.0} m/s² is above {whose} at this speed{}{how}: height and force extrapolated", if how.is_empty() { "" } else { " " }),
         ));
     }
     if !(delta <= MAX_WELD_MM) {
@@ -604,7 +660,7 @@ fn assess_side_by_class(
     let interval = spread.map_or(interval, |q| crate::spread::widen(force, interval, q));
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
-    let smallest = Smallest { aba: blend(&|r| r.smallest_weld_aba(speed)), delta_mm: rels.def.deltas_mm[0], what: format!("swept {class}") };
+    let smallest = Smallest::of(&used, speed, rels, class);
     let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit, smooth: at.verdict.label.class == Class::Smooth }, &smallest, &mut notes);
     // Allowable speed: where the force at this height reaches the limit (with the interval's
     // margins for its ends); not reached by the top swept speed: capped. The force at speed v

@@ -196,6 +196,19 @@ impl Verdict {
     pub fn lambda_m(&self) -> [Option<f64>; 2] {
         [self.left_lambda_m, self.right_lambda_m]
     }
+
+    /// Makes the verdict not assessable for `reasons`, notes of a domain check made outside
+    /// the model (the ABA level against the calibration's smallest weld, in
+    /// `weldcheck_assess::assessment::aba_level_notes`); none leaves it as it is.
+    pub fn add_reasons(&mut self, reasons: Vec<Note>) {
+        for n in reasons {
+            if !self.reasons.contains(&n.code) {
+                self.reasons.push(n.code);
+            }
+            self.status = Judgement::NotAssessable;
+            self.notes.push(n);
+        }
+    }
 }
 
 /// The least probability the model must give a rail's sign for the verdict to rely on it: the

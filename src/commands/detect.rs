@@ -14,7 +14,7 @@ use std::process::ExitCode;
 
 use weldcheck_detect::verdict::shipped_model;
 use weldcheck_detect::{Judgement, Model, Note, Verdict};
-use weldcheck_assess::shipped_calibration;
+use weldcheck_assess::{Calibration, shipped_calibration};
 use weldcheck_record::{ReadOptions, Record, Units, check_speed_kmh};
 use weldcheck_report::Caption;
 
@@ -35,7 +35,8 @@ pub struct Args {
     /// above 64 MiB is read as a stream, without a size cap). Exit status, over every event:
     /// 0 when every event is judged; 3 when any is `not-assessable` (outside the trained speeds
     /// or sample rates, speed unknown, one ABA channel, a sign the model is unsure of, a
-    /// scanned event only likelier a weld than not); 2 when any record (or a folder's entry
+    /// scanned event only likelier a weld than not, a weld's ABA below the shipped calibration's
+    /// smallest weld's on every rail it is named on: check the units); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
     /// cannot be read: each is one error line on stderr, and the other records are still
     /// judged.
@@ -111,12 +112,18 @@ pub struct Detected {
 /// Judges one event: a scanned event on its window ([`weldcheck_detect::judge_window`]), a
 /// record judged whole ([`weldcheck_detect::judge`]); placed at the weld centre the matched
 /// filters find, else where the scan located it ([`EventInput::place`]).
-pub fn judge_event(e: &EventInput, model: &Model) -> Result<Detected, CliError> {
+/// A weld whose ABA is below the shipped calibration's smallest weld of its class is not
+/// assessable, as `assess` says of its side (`aba_level_notes`: units read wrong look like this).
+pub fn judge_event(e: &EventInput, model: &Model, cal: Option<&Calibration>) -> Result<Detected, CliError> {
     let verdict = match e.scan_onset_s() {
         Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
         None => weldcheck_detect::judge(&e.record, model),
     };
-    let mut d = detected(&e.record, verdict.map_err(|err| CliError::file(e.record.name(), err))?);
+    let mut verdict = verdict.map_err(|err| CliError::file(e.record.name(), err))?;
+    if let Some(cal) = cal {
+        verdict.add_reasons(weldcheck_assess::assessment::aba_level_notes(&e.record, &verdict, cal));
+    }
+    let mut d = detected(&e.record, verdict);
     (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
     Ok(d)
 }
@@ -136,13 +143,13 @@ fn detected(rec: &Record, verdict: weldcheck_detect::Verdict) -> Detected {
 }
 
 /// Every event of a record as `detect` judges it ([`judge_events`] with [`judge_event`]), in
-/// order along it, scanned with `opts`.
-pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model) -> Result<Judged<Detected>, CliError> {
+/// order along it, scanned with `opts`, the ABA level checked against `cal`.
+pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: Option<&Calibration>) -> Result<Judged<Detected>, CliError> {
     judge_events(
         input,
         opts,
         model.matched_filters.as_ref(),
-        |e| judge_event(e, model),
+        |e| judge_event(e, model, cal),
         |d| (d.verdict.impact_time_s, d.position_m),
         |d| d.verdict.label.class != weldcheck_detect::label::Class::Smooth,
     )
@@ -150,8 +157,8 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model) -> Result<J
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`:
 /// the events, and what to say of a record without any (`scan::no_event_notes`).
-fn detect_record(input: Input, model: &Model, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
-    let judged = judge_record(input, &ScanOptions::default(), model)?;
+fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
+    let judged = judge_record(input, &ScanOptions::default(), model, Some(cal))?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
         d.event = k + 1;
@@ -330,16 +337,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if let Some(t) = &png {
         t.make()?;
     }
-    // The ABA limit drawn on the pictures: the shipped calibration's.
-    let aba_limit = match &png {
-        Some(_) => shipped_calibration()
-            .map_err(CliError::from)
-            .map(|c| Some(c.master_line.aba_limit_ms2).filter(|l| l.is_finite() && *l > 0.0))?,
-        None => None,
-    };
+    // The ABA level is checked, and the ABA limit drawn on the pictures, by the shipped
+    // calibration.
+    let cal = shipped_calibration()?;
+    let aba_limit = png.as_ref().and(Some(cal.master_line.aba_limit_ms2).filter(|l| l.is_finite() && *l > 0.0));
     let results = records.judge_each(&opts, |input, key| {
         let target = png.as_ref().map(|t| t.claim(key)).transpose()?;
-        detect_record(input, &model, target.as_deref(), aba_limit)
+        detect_record(input, &model, &cal, target.as_deref(), aba_limit)
     });
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {

@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use weldcheck_assess::Calibration;
 use weldcheck_detect::Model;
 use weldcheck_detect::label::{Class, DefectSide};
 use weldcheck_detect::scan::ScanOptions;
@@ -253,9 +254,9 @@ pub fn score_run(sites: &[Site], events: &[Detected], length_m: f64) -> RunScore
 }
 
 /// The events `detect` gives on a run's record.
-pub fn run_events(row: &RunRow, model: &Model, opts: &ScanOptions) -> Result<Vec<Detected>, CliError> {
+pub fn run_events(row: &RunRow, model: &Model, cal: &Calibration, opts: &ScanOptions) -> Result<Vec<Detected>, CliError> {
     let input = events::open(&row.file, &Default::default(), false)?;
-    let judged = judge_record(input, opts, model)?;
+    let judged = judge_record(input, opts, model, Some(cal))?;
     Ok(judged.events)
 }
 
@@ -280,12 +281,13 @@ fn pct(n: usize, d: usize) -> String {
 /// Prints the report of the runs in `speeds` (km/h), and of all of them.
 pub fn report(dir: &Path, model: &Model, speeds: (f64, f64), opts: &ScanOptions, list: bool) -> Result<(), CliError> {
     let runs = read_runs(dir)?;
+    let cal = weldcheck_assess::shipped_calibration()?;
     use rayon::prelude::*;
     let scores: Vec<(RunRow, RunScore)> = runs
         .par_iter()
         .map(|row| {
             let sites = read_sites(&row.welds_file)?;
-            let events = run_events(row, model, opts)?;
+            let events = run_events(row, model, &cal, opts)?;
             Ok((row.clone(), score_run(&sites, &events, row.length_m)))
         })
         .collect::<Result<_, CliError>>()?;
