@@ -29,6 +29,9 @@ fn example_record_exceeds_with_the_contract_keys() {
         let iv = s["max_force_interval_kn"].as_array().unwrap();
         assert!(iv[0].as_f64().unwrap() < s["max_force_kn"].as_f64().unwrap());
         assert_eq!(s["status"], "exceeds");
+        // A convex weld's force rises with speed: over the limit from the allowable speed up.
+        assert_eq!(s["over_limit_kmh"][0], s["allowable_speed_kmh"], "{side}: {v}");
+        assert_eq!(s["over_limit_kmh"][1].as_f64(), Some(450.0), "{side}: {v}");
         assert!(s["master_line_force_kn"].as_f64().is_some_and(|x| x > 0.0), "the comparison force, named: {v}");
     }
 }
@@ -184,15 +187,22 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
         (v, left, codes)
     };
     let (v, left, codes) = side_of("-0.6");
-    assert!(left["allowable_speed_kmh"].as_f64().unwrap() < 400.0, "{left}");
+    let allowable = left["allowable_speed_kmh"].as_f64().unwrap();
+    assert!(allowable < 400.0, "{left}");
     assert!(codes.iter().any(|c| c == "allowable-speed-below-running"), "{codes:?}");
-    assert!(v["recommendation"].as_str().unwrap().contains("a slower train can exceed"), "{v}");
+    // The speeds it is over the limit at: from the allowable speed to below the running one.
+    let over = &left["over_limit_kmh"];
+    let (from, to) = (over[0].as_f64().unwrap(), over[1].as_f64().unwrap());
+    assert!(from == allowable && from < to && to < 400.0, "{over}");
+    let range = format!("{from:.0}–{to:.0} km/h");
+    assert!(v["recommendation"].as_str().unwrap().contains(&format!("a slower train can exceed ({range})")), "{v}");
     let (v, left, codes) = side_of("-0.4");
     assert!(left["allowable_speed_interval_kmh"][0].as_f64().unwrap() < 400.0, "{left}");
     assert!(left["max_force_interval_kn"][1].as_f64().unwrap() < 170.0, "{left}");
     let note = left["notes"].as_array().unwrap().iter().find(|n| n["code"] == "force-interval-reaches-limit").expect("the interval's note");
     assert!(note["message"].as_str().unwrap().contains("at lower speeds"), "{note}");
     assert!(!codes.iter().any(|c| c == "allowable-speed-below-running") && v["recommendation"] == "within limits", "{v}");
+    assert!(left["over_limit_kmh"].is_null(), "{left}");
 }
 
 /// A one-sided pair's smooth rail has no weld height of its own: its study's-law speed is the

@@ -142,6 +142,10 @@ pub struct SideAssessment {
     /// solver's validated top).
     pub allowable_speed_kmh: f64,
     pub allowable_speed_interval_kmh: (f64, f64),
+    /// The first speeds over which the estimated force at this height is above the limit,
+    /// km/h: from the allowable speed to where it falls back under it (a dip flown over at
+    /// speed) or the top speed; None when it stays within the limit at every speed.
+    pub over_limit_kmh: Option<(f64, f64)>,
     /// The reference study's law at this height, km/h.
     pub reference_allowable_speed_kmh: f64,
     pub status: Status,
@@ -163,6 +167,7 @@ impl SideAssessment {
             weld_height_interval_mm: (nan, nan),
             allowable_speed_kmh: nan,
             allowable_speed_interval_kmh: (nan, nan),
+            over_limit_kmh: None,
             reference_allowable_speed_kmh: nan,
             status: Status::NotAssessable,
             recommendation: NOT_ASSESSABLE.into(),
@@ -674,6 +679,10 @@ fn assess_side_by_class(
     let force_at = |v: f64| tables(v) + beyond + shift;
     let reach = |margin: &dyn Fn(f64) -> f64| crate::relation::first_speed_reaching(&rels.def.speeds_kmh, &|v| force_at(v) + margin(v) - limit);
     let allowable = reach(&|_| 0.0);
+    let over_limit_kmh = allowable.map(|from| {
+        let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) - limit, from);
+        (from, to.unwrap_or(top))
+    });
     let was_capped = allowable.is_none();
     let allowable = allowable.unwrap_or(top);
     let lowest = rels.def.speeds_kmh[0];
@@ -699,20 +708,25 @@ fn assess_side_by_class(
             format!("{side} rail: the force interval at this weld height reaches the {limit} kN limit at lower speeds ({from}): a slower train may exceed; re-measure or watch this weld"),
         ));
     }
-    if slower_exceeds {
+    // The speeds a slower train exceeds at (the first range over the limit, which ends below
+    // the running speed since the side is within it there), as "93–230 km/h".
+    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|(from, to)| {
+        if from == 0.0 { format!("up to {to:.0} km/h") } else { format!("{from:.0}–{to:.0} km/h") }
+    });
+    if let Some(range) = &slower_range {
         let from = if allowable == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("at {allowable:.0} km/h") };
         notes.push(Note::new(
             NoteCode::AllowableSpeedBelowRunning,
             format!(
-                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it {from}: the force of a weld the wheel flies over at speed (a dip) can fall again as the speed rises, so a train running slower over it can exceed"
+                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it {from} and is over it at {range}: the force of a weld the wheel flies over at speed (a dip) can fall again as the speed rises, so a train running slower over it can exceed"
             ),
         ));
     }
     // The study's law at this rail's own height: a one-sided pair's smooth rail has none (the
     // law's speed at a vanishing height, capped as the law's speeds are).
     let reference = if sign == 0.0 { BRACKET_KMH.1 } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1) };
-    let recommendation = if slower_exceeds {
-        format!("within limits at {speed:.0} km/h, but a slower train can exceed (see notes): grind it")
+    let recommendation = if let Some(range) = &slower_range {
+        format!("within limits at {speed:.0} km/h, but a slower train can exceed ({range}): grind it")
     } else {
         recommend(status, a_int.0, rels.def.speeds_kmh[0])
     };
@@ -743,6 +757,7 @@ fn assess_side_by_class(
         weld_height_interval_mm: (h_lo, h_hi),
         allowable_speed_kmh: allowable,
         allowable_speed_interval_kmh: a_int,
+        over_limit_kmh,
         reference_allowable_speed_kmh: reference,
         status,
         recommendation,
@@ -863,6 +878,8 @@ fn assess_side(
         weld_height_interval_mm: (d_lo, d_hi),
         allowable_speed_kmh: allowable,
         allowable_speed_interval_kmh: a_int,
+        // The fitted law's force rises with speed: over the limit from the allowable speed on.
+        over_limit_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)),
         reference_allowable_speed_kmh: reference,
         status,
         recommendation,

@@ -377,6 +377,17 @@ pub fn first_speed_reaching(speeds: &[f64], excess: &dyn Fn(f64) -> f64) -> Opti
     })
 }
 
+/// The lowest of the increasing swept `speeds` (km/h) above `from_kmh`, a speed at which
+/// `excess` has reached 0 ([`first_speed_reaching`]), where it falls back below 0 (linear
+/// between the swept speeds): `None` when it stays at or above 0 to the top swept speed.
+pub fn first_speed_leaving(speeds: &[f64], excess: &dyn Fn(f64) -> f64, from_kmh: f64) -> Option<f64> {
+    let j = (1..speeds.len()).find(|&j| speeds[j] > from_kmh && excess(speeds[j]) < 0.0)?;
+    let (a, b) = (excess(speeds[j - 1]), excess(speeds[j]));
+    // The crossing up lies at or before speeds[j - 1], so a ≥ 0 > b.
+    let v = if a > b { speeds[j - 1] + (speeds[j] - speeds[j - 1]) * (a / (a - b)) } else { speeds[j - 1] };
+    Some(v.max(from_kmh))
+}
+
 /// Which rail of the swept class's run a record's rail `k` (0 left, 1 right) is: the run's
 /// own rail for the classes on both rails, else the run's left (the weld, or the convex
 /// weld of a mixed pair) for the detected side and its right for the other.
@@ -478,6 +489,20 @@ mod tests {
         assert_eq!(rel.speed_reaching(0.3, 130.0, &|_| 0.0), Some(0.0));
         assert!((rel.delta_for_force(130.0, 100.0) - 0.25).abs() < 1e-12);
         assert_eq!(rel.speed_reaching(0.1, 500.0, &|_| 0.0), None);
+    }
+
+    #[test]
+    fn a_force_over_the_limit_between_two_speeds_is_left_where_it_falls_back() {
+        // Over 0 from 150 km/h (half way from −10 at 100 to +10 at 200) to 250 (half way back
+        // from +10 at 200 to −10 at 300): a dip's force, rising then falling with speed.
+        let speeds = [100.0, 200.0, 300.0, 400.0];
+        let excess = |v: f64| 10.0 - (v - 200.0).abs() / 5.0;
+        let from = first_speed_reaching(&speeds, &excess).unwrap();
+        assert!((from - 150.0).abs() < 1e-9, "{from}");
+        assert!((first_speed_leaving(&speeds, &excess, from).unwrap() - 250.0).abs() < 1e-9);
+        // Over from the lowest speed on and never back: reached at 0, not left.
+        assert_eq!(first_speed_reaching(&speeds, &|_| 1.0), Some(0.0));
+        assert_eq!(first_speed_leaving(&speeds, &|_| 1.0, 0.0), None);
     }
 
     #[test]
