@@ -569,7 +569,7 @@ fn side_status(r: SideReading, smallest: &Smallest, notes: &mut Vec<Note>) -> St
         return Status::NotAssessable;
     }
     if interval_hi > limit {
-        notes.push(Note::new(NoteCode::ForceIntervalReachesLimit, format!("the force interval reaches the {limit} kN limit: re-measure or watch this weld")));
+        notes.push(Note::new(NoteCode::ForceIntervalReachesLimit, format!("{side} rail: the force interval reaches the {limit} kN limit: re-measure or watch this weld")));
     }
     Status::Ok
 }
@@ -678,13 +678,19 @@ fn assess_side_by_class(
     let beyond = force - shift - tables(speed);
     let force_at = |v: f64| tables(v) + beyond + shift;
     let reach = |margin: &dyn Fn(f64) -> f64| crate::relation::first_speed_reaching(&rels.def.speeds_kmh, &|v| force_at(v) + margin(v) - limit);
-    let allowable = reach(&|_| 0.0);
-    let over_limit_kmh = allowable.map(|from| {
+    // The status compares the force read with the limit, the curve its recomputed blend: at
+    // the limit they may differ in the last bits, and a side over it reaches it by its speed.
+    let reached = match reach(&|_| 0.0) {
+        Some(v) if status == Status::Exceeds => Some(v.min(speed)),
+        None if status == Status::Exceeds => Some(speed),
+        v => v,
+    };
+    let over_limit_kmh = reached.map(|from| {
         let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) - limit, from);
         (from, to.unwrap_or(top))
     });
-    let was_capped = allowable.is_none();
-    let allowable = allowable.unwrap_or(top);
+    let was_capped = reached.is_none();
+    let allowable = reached.unwrap_or(top);
     let lowest = rels.def.speeds_kmh[0];
     // The ends: the speeds at which the force, were it the interval's margin above (below)
     // the estimate, reaches the limit. With the spread (its quantiles at each speed tried), the
@@ -698,7 +704,7 @@ fn assess_side_by_class(
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));
     }
     // Within the limit here but not at a lower speed: the force is not monotonic in speed.
-    let slower_exceeds = status == Status::Ok && allowable < speed;
+    let slower_exceeds = status == Status::Ok && over_limit_kmh.is_some_and(|(from, to)| from < to && to < speed);
     let interval_noted = notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit);
     if status == Status::Ok && !slower_exceeds && !interval_noted && a_int.0 < speed {
         // The interval reaches the limit only at a lower speed (a dip read at speed).

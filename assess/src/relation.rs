@@ -315,12 +315,14 @@ impl Relation {
     /// The force at height δ and speed v, kN: bilinear, the speeds held at the swept ends and
     /// the heights beyond them continued along the end segments (as [`Relation::read`]
     /// continues the height of an ABA above the largest swept weld's: the force read there
-    /// is the force at that height).
+    /// is the force at that height); above the largest, a segment whose force falls with δ
+    /// (a dip flown over) is held instead, so a deeper weld is never read as a gentler one.
     pub fn force_at(&self, delta_mm: f64, speed_kmh: f64) -> f64 {
         let (i0, i1, u) = segment(&self.deltas, delta_mm);
         let (j0, j1, w) = bracket(&self.speeds, speed_kmh);
         let row = |i: usize| (1.0 - w) * self.force[i][j0] + w * self.force[i][j1];
-        (1.0 - u) * row(i0) + u * row(i1)
+        let (f0, f1) = (row(i0), row(i1));
+        if u > 1.0 { f1 + (f1 - f0).max(0.0) * (u - 1.0) } else { (1.0 - u) * f0 + u * f1 }
     }
 
     /// The lowest speed at which the force at height δ plus the margin at that speed,
@@ -528,6 +530,9 @@ mod tests {
         // through it), and below the smallest height the first segment is continued too.
         assert!((rel.force_at(r.delta_mm, 300.0) - r.force_kn).abs() < 1e-9);
         assert!((rel.force_at(0.05, 300.0) - 65.0).abs() < 1e-9);
+        // Where the last segment's force falls with δ it is held above the largest height.
+        let falling = Relation { force: vec![vec![70.0], vec![90.0], vec![85.0]], ..rel.clone() };
+        assert_eq!(falling.force_at(0.5, 300.0), 85.0);
     }
 
     #[test]
