@@ -115,6 +115,11 @@ fn out_of_range_calibration_values_and_speeds_are_refused_naming_them() {
     assert!(v["reasons"].as_array().unwrap().contains(&serde_json::json!("speed-outside-calibrated")), "{v}");
     assert!(v["left"]["max_force_kn"].is_null(), "{v}");
     assert!(v["left"]["notes"][0]["message"].as_str().unwrap().contains("validated to 500 km/h"), "{v}");
+    // Nor a record-level allowable speed, and the text has no NaN or infinity in it.
+    assert!(v["allowable_speed_kmh"].is_null(), "{v}");
+    let text = weldcheck(&["assess", EXAMPLE, "--speed", "550"]).expect_code(3).stdout;
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    assert!(text.contains("no force estimate"), "{text}");
 }
 
 #[test]
@@ -195,12 +200,18 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     let (from, to) = (over[0].as_f64().unwrap(), over[1].as_f64().unwrap());
     assert!(from == allowable && from < to && to < 400.0, "{over}");
     let range = format!("{from:.0}–{to:.0} km/h");
-    assert!(v["recommendation"].as_str().unwrap().contains(&format!("a slower train can exceed ({range})")), "{v}");
+    assert!(v["recommendation"].as_str().unwrap().contains(&format!("a slower train can exceed ({range};")), "{v}");
+    // Within the force interval it may be over the limit over every speed the solver puts
+    // it over at (199 kN at 60 km/h, 173.0 at 170, 168.4 at 180), and the recommendation says so.
+    let may = &left["may_exceed_kmh"];
+    assert!(may[0].as_f64().unwrap() <= 60.0 && may[1].as_f64().unwrap() >= 175.0, "{may}");
+    assert!(v["recommendation"].as_str().unwrap().contains("within the force interval"), "{v}");
     let (v, left, codes) = side_of("-0.4");
     assert!(left["allowable_speed_interval_kmh"][0].as_f64().unwrap() < 400.0, "{left}");
     assert!(left["max_force_interval_kn"][1].as_f64().unwrap() < 170.0, "{left}");
     let note = left["notes"].as_array().unwrap().iter().find(|n| n["code"] == "force-interval-reaches-limit").expect("the interval's note");
-    assert!(note["message"].as_str().unwrap().contains("at lower speeds"), "{note}");
+    assert!(note["message"].as_str().unwrap().contains("at lower speeds (up to "), "{note}");
+    assert!(left["may_exceed_kmh"][1].as_f64().unwrap() >= 100.0, "{left}");
     assert!(!codes.iter().any(|c| c == "allowable-speed-below-running") && v["recommendation"] == "within limits", "{v}");
     assert!(left["over_limit_kmh"].is_null(), "{left}");
 }

@@ -134,6 +134,12 @@ fn a_record_in_g_read_as_ms2_is_not_assessable() {
     assert_eq!(a["status"], "not-assessable", "{a}");
     assert!(reasons(&a).contains(&"aba-below-calibrated".to_string()), "{a}");
     assert!(a["left"]["notes"].to_string().contains("check the units"), "{a}");
+    // The detection inside says what `detect` says of the file, and the record gives no
+    // allowable speed to clear it by.
+    assert_eq!(a["detection"]["status"], "not-assessable", "{a}");
+    assert!(a["allowable_speed_kmh"].is_null(), "{a}");
+    let d = event(&["detect", path_str(&f), "--json"], 3);
+    assert_eq!((&d["status"], &d["reasons"]), (&a["detection"]["status"], &a["detection"]["reasons"]), "{d}");
     // Read as g, it is the example again.
     event(&["assess", path_str(&f), "--json", "--units", "g"], 1);
 }

@@ -93,7 +93,8 @@ pub const MAX_WELD_MM: f64 = 2.0;
 pub enum OutOfDomain {
     #[error("train speed {} km/h: the force surface is validated to {top} km/h, the solver's range the calibration is made for", Num(*speed_kmh))]
     Speed { speed_kmh: f64, top: f64 },
-    #[error("{side} rail: {quantity} would be {}: expected {expected}", Num(*value))]
+    // A computed value: four decimals say what went wrong.
+    #[error("{side} rail: {quantity} would be {value:.4}: expected {expected}")]
     Value { side: &'static str, quantity: &'static str, value: f64, expected: &'static str },
     #[error("{side} rail: force limit {limit_kn} kN: at δ {} mm the calibrated limit is passed at any speed, so the law cannot be scaled to it; assess with the calibration's limit", Num(*delta_mm))]
     Scaling { side: &'static str, limit_kn: f64, delta_mm: f64 },
@@ -146,6 +147,9 @@ pub struct SideAssessment {
     /// km/h: from the allowable speed to where it falls back under it (a dip flown over at
     /// speed) or the top speed; None when it stays within the limit at every speed.
     pub over_limit_kmh: Option<(f64, f64)>,
+    /// The same for the force interval's upper end, km/h: the speeds at which the force may
+    /// be over the limit (from `allowable_speed_interval_kmh`'s lower end).
+    pub may_exceed_kmh: Option<(f64, f64)>,
     /// The reference study's law at this height, km/h.
     pub reference_allowable_speed_kmh: f64,
     pub status: Status,
@@ -168,6 +172,7 @@ impl SideAssessment {
             allowable_speed_kmh: nan,
             allowable_speed_interval_kmh: (nan, nan),
             over_limit_kmh: None,
+            may_exceed_kmh: None,
             reference_allowable_speed_kmh: nan,
             status: Status::NotAssessable,
             recommendation: NOT_ASSESSABLE.into(),
@@ -240,7 +245,9 @@ fn assess_judged(
     judge: impl FnOnce(&Record) -> Result<Verdict, weldcheck_detect::DetectError>,
 ) -> Result<RecordAssessment, AssessError> {
     check_speed(record)?;
-    let verdict = judge(record).map_err(|source| AssessError::Detect { file: record.name(), source })?;
+    let mut verdict = judge(record).map_err(|source| AssessError::Detect { file: record.name(), source })?;
+    // The verdict as `detect` gives it, its ABA level checked by this calibration.
+    verdict.add_reasons(aba_level_notes(record, &verdict, cal));
     assess_verdict(record, verdict, cal, opts)
 }
 
@@ -417,7 +424,9 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         Status::Ok
     };
     let worst = sides.iter().filter(|s| s.allowable_speed_kmh.is_finite()).min_by(|a, b| a.allowable_speed_kmh.total_cmp(&b.allowable_speed_kmh));
-    let allowable = worst.map_or(f64::NAN, |s| s.allowable_speed_kmh);
+    // The record's is its worst side's; not known when the record or a side is not
+    // assessable (the sides keep theirs for reference).
+    let allowable = if status == Status::NotAssessable { f64::NAN } else { worst.map_or(f64::NAN, |s| s.allowable_speed_kmh) };
     let recommendation = match status {
         // A side within the limit only at this speed says so.
         Status::Ok => sides
@@ -635,12 +644,21 @@ fn assess_side_by_class(
             p if p < 0.5 => "under 1".to_string(),
             p => format!("{p:.0}"),
         };
-        // A one-sided pair's smooth rail carries no weld: its relation is the rail beside one.
-        let whose = if sign == 0.0 { format!("the smooth rail's beside the largest swept {class} weld") } else { format!("the largest swept {class} weld's") };
-        let how = if extrapolated < 1.0 { format!("in {share} % of the reading (the swept weld lengths and sample rates it is read between)") } else { String::new() };
+        // A one-sided pair's smooth rail carries no weld (no height): its relation is the rail
+        // beside one.
+        let (whose, what) = if sign == 0.0 {
+            (format!("the smooth rail's beside the largest swept {class} weld"), "force")
+        } else {
+            (format!("the largest swept {class} weld's"), "height and force")
+        };
+        let how = if extrapolated < 1.0 {
+            format!("on some of the swept weld lengths and sample rates the reading is blended from ({share} % of its weight)")
+        } else {
+            String::new()
+        };
         notes.push(Note::new(
             NoteCode::HeightExtrapolated,
-            format!("{side} rail: ABA {aba:.0} m/s² is above {whose} at this speed{}{how}: height and force extrapolated", if how.is_empty() { "" } else { " " }),
+            format!("{side} rail: ABA {aba:.0} m/s² is above {whose} at this speed{}{how}: {what} extrapolated", if how.is_empty() { "" } else { " " }),
         ));
     }
     if !(delta <= MAX_WELD_MM) {
@@ -699,40 +717,50 @@ fn assess_side_by_class(
     // and limit·(exp(high) − 1) below.
     let above = |v: f64| quantiles_at(v).map_or(half, |(low, _)| half.max(limit * (1.0 - low.exp())));
     let below = |v: f64| quantiles_at(v).map_or(half, |(_, high)| half.max(limit * (high.exp() - 1.0)));
-    let a_int = (reach(&above).unwrap_or(top), reach(&|v| -below(v)).unwrap_or(top));
+    let reached_above = reach(&above);
+    let a_int = (reached_above.unwrap_or(top), reach(&|v| -below(v)).unwrap_or(top));
+    // The first speeds at which the force, were it the interval's margin above the estimate,
+    // is over the limit: where the force may exceed.
+    let may_exceed_kmh = reached_above.map(|from| {
+        let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) + above(v) - limit, from);
+        (from, to.unwrap_or(top))
+    });
     if was_capped {
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));
     }
+    // "93–113 km/h", "up to 113 km/h" (from the lowest swept speed).
+    let range = |(from, to): (f64, f64)| if from == 0.0 { format!("up to {to:.0} km/h") } else { format!("{from:.0}–{to:.0} km/h") };
     // Within the limit here but not at a lower speed: the force is not monotonic in speed.
     let slower_exceeds = status == Status::Ok && over_limit_kmh.is_some_and(|(from, to)| from < to && to < speed);
     let interval_noted = notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit);
     if status == Status::Ok && !slower_exceeds && !interval_noted && a_int.0 < speed {
         // The interval reaches the limit only at a lower speed (a dip read at speed).
-        let from = if a_int.0 == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("from {:.0} km/h", a_int.0) };
+        let at = may_exceed_kmh.map_or_else(String::new, |r| format!(" ({})", range(r)));
         notes.push(Note::new(
             NoteCode::ForceIntervalReachesLimit,
-            format!("{side} rail: the force interval at this weld height reaches the {limit} kN limit at lower speeds ({from}): a slower train may exceed; re-measure or watch this weld"),
+            format!("{side} rail: the force interval at this weld height reaches the {limit} kN limit at lower speeds{at}: a slower train may exceed; re-measure or watch this weld"),
         ));
     }
     // The speeds a slower train exceeds at (the first range over the limit, which ends below
-    // the running speed since the side is within it there), as "93–230 km/h".
-    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|(from, to)| {
-        if from == 0.0 { format!("up to {to:.0} km/h") } else { format!("{from:.0}–{to:.0} km/h") }
+    // the running speed since the side is within it there), and those it may exceed at.
+    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|r| {
+        let may = may_exceed_kmh.map_or_else(String::new, |m| format!("; within the force interval {}", range(m)));
+        format!("{}{may}", range(r))
     });
-    if let Some(range) = &slower_range {
+    if let Some(ranges) = &slower_range {
         let from = if allowable == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("at {allowable:.0} km/h") };
         notes.push(Note::new(
             NoteCode::AllowableSpeedBelowRunning,
             format!(
-                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it {from} and is over it at {range}: the force of a weld the wheel flies over at speed (a dip) can fall again as the speed rises, so a train running slower over it can exceed"
+                "{side} rail: within the limit at {speed:.0} km/h, but the force at this weld height reaches it {from} and is over it at {ranges}: the force of a weld the wheel flies over at speed (a dip) can fall again as the speed rises, so a train running slower over it can exceed; the height read at speed, where a dip's ABA saturates with depth, can be short of the dip's, so the interval's speeds are the safer ones to go by"
             ),
         ));
     }
     // The study's law at this rail's own height: a one-sided pair's smooth rail has none (the
     // law's speed at a vanishing height, capped as the law's speeds are).
     let reference = if sign == 0.0 { BRACKET_KMH.1 } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1) };
-    let recommendation = if let Some(range) = &slower_range {
-        format!("within limits at {speed:.0} km/h, but a slower train can exceed ({range}): grind it")
+    let recommendation = if let Some(ranges) = &slower_range {
+        format!("within limits at {speed:.0} km/h, but a slower train can exceed ({ranges}): grind it")
     } else {
         recommend(status, a_int.0, rels.def.speeds_kmh[0])
     };
@@ -764,6 +792,7 @@ fn assess_side_by_class(
         allowable_speed_kmh: allowable,
         allowable_speed_interval_kmh: a_int,
         over_limit_kmh,
+        may_exceed_kmh,
         reference_allowable_speed_kmh: reference,
         status,
         recommendation,
@@ -886,6 +915,7 @@ fn assess_side(
         allowable_speed_interval_kmh: a_int,
         // The fitted law's force rises with speed: over the limit from the allowable speed on.
         over_limit_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)),
+        may_exceed_kmh: (a_int.0 < BRACKET_KMH.1).then_some((a_int.0, BRACKET_KMH.1)),
         reference_allowable_speed_kmh: reference,
         status,
         recommendation,

@@ -251,7 +251,9 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
 fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
     let r = &a.assessment;
     let v = &r.detection;
-    let force = r.sides().map(|(_, s)| s.max_force_kn).filter(|f| f.is_finite()).reduce(f64::max);
+    // The larger side's force; none where a side has no estimate (its worst is not known).
+    let forces: Vec<f64> = r.sides().map(|(_, s)| s.max_force_kn).collect();
+    let force = forces.iter().copied().reduce(f64::max).filter(|_| forces.iter().all(|f| f.is_finite()));
     // The detector's reasons say why it could not judge; `detector-not-assessable` only that.
     let reasons: Vec<NoteCode> = v.reasons.iter().chain(r.reasons.iter().filter(|c| **c != NoteCode::DetectorNotAssessable)).copied().collect();
     crate::commands::run_map::MapEvent {
@@ -335,9 +337,9 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
     for e in &rows {
         let a = &e.assessment;
         let d = &a.detection;
-        let force = a.sides().map(|(_, s)| s.max_force_kn).fold(f64::NEG_INFINITY, f64::max);
+        let force = a.sides().map(|(_, s)| s.max_force_kn).filter(|f| f.is_finite()).reduce(f64::max);
         println!(
-            "  {:>5} {:>10.5} {:>10} {:<18} {:<5} {:>8} {:>8} {:>9.1} {:>9.0}  {:<14}  {}",
+            "  {:>5} {:>10.5} {:>10} {:<18} {:<5} {:>8} {:>8} {:>9} {:>9}  {:<14}  {}",
             e.event,
             e.time_s,
             e.position_m.map_or("-".to_string(), |p| format!("{p:.2}")),
@@ -345,8 +347,8 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
             d.side,
             mm(d.left_delta_mm),
             mm(d.right_delta_mm),
-            force,
-            a.allowable_speed_kmh,
+            number(force, 1),
+            number(Some(a.allowable_speed_kmh), 0),
             a.status.as_str(),
             a.recommendation
         );
@@ -354,6 +356,14 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
     for e in &rows {
         let a = &e.assessment;
         for (side, s) in a.sides() {
+            if !s.max_force_kn.is_finite() {
+                // No estimate (the notes say why): no numbers to print.
+                println!("  event {} {:5}: max upward ABA {:.0} m/s² → no force estimate: {}; {}", e.event, side.as_str(), s.max_up_aba, s.status.as_str(), s.recommendation);
+                for n in &s.notes {
+                    println!("  event {} {:5} note: {n}", e.event, side.as_str());
+                }
+                continue;
+            }
             println!(
                 "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; weld height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
                 e.event,
@@ -381,4 +391,9 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
             println!("  event {} note: {n}", e.event);
         }
     }
+}
+
+/// A number for the text table with `decimals` digits, `-` when there is none (not finite).
+fn number(x: Option<f64>, decimals: usize) -> String {
+    x.filter(|v| v.is_finite()).map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
 }

@@ -56,7 +56,8 @@ pub(super) fn caption_lines(map: &RunMap) -> Vec<String> {
     if let Some(&w) = worst_events(&map.events, 1).first() {
         let e = &map.events[w];
         facts.push(format!(
-            "Worst: #1 at {}, {}, {}{}",
+            "Worst: #{} at {}, {}, {}{}",
+            w + 1,
             position_text(e.position_m, km),
             e.rail.name(),
             status_name(e.status),
@@ -117,7 +118,7 @@ struct Page<'a> {
     x_range: (f64, f64),
     km: bool,
     aba_range: (f64, f64),
-    /// Event indices of the labelled events, worst first (rank = position + 1).
+    /// Event indices of the labelled events, worst first.
     labelled: Vec<usize>,
 }
 
@@ -145,11 +146,10 @@ impl<'a> Page<'a> {
         }
     }
 
-    fn rank(&self, event: usize) -> Option<usize> {
-        self.labelled
-            .iter()
-            .position(|&i| i == event)
-            .map(|r| r + 1)
+    /// The number a labelled event is shown by: its number along the record (the index of
+    /// [`RunMap::events`] plus one, as the text and JSON number events).
+    fn number(&self, event: usize) -> Option<usize> {
+        self.labelled.contains(&event).then_some(event + 1)
     }
 
     fn x_desc(&self) -> &'static str {
@@ -205,7 +205,7 @@ fn drawing_order(events: &[RunEvent]) -> Vec<usize> {
 }
 
 /// The legend row: a marker and a count per status, the rails' colours, and what the numbers
-/// mean (naming the ranks that found no room for a label).
+/// mean (naming the events that found no room for a label).
 fn draw_legend(root: &Area, rect: Rect, map: &RunMap, unlabelled: &[usize]) -> DrawResult {
     let y = rect.y as i32 + rect.height as i32 / 2;
     let mut x = rect.x as i32 + 4;
@@ -247,10 +247,14 @@ fn draw_legend(root: &Area, rect: Rect, map: &RunMap, unlabelled: &[usize]) -> D
         ))?;
         x += 32 + text_width(&label, AXIS_DESC_PX) as i32 + 26;
     }
-    let mut key = format!("#n: rank of the {LABELLED_EVENTS} worst (status, then severity)");
+    let mut key = if map.events.len() > LABELLED_EVENTS {
+        format!("#n: event n along the record; the {LABELLED_EVENTS} worst labelled (status, then severity)")
+    } else {
+        "#n: event n along the record".to_string()
+    };
     if !unlabelled.is_empty() {
-        let ranks: Vec<String> = unlabelled.iter().map(|r| format!("#{r}")).collect();
-        key = format!("{key}; no room for {}", ranks.join(", "));
+        let numbers: Vec<String> = unlabelled.iter().map(|n| format!("#{n}")).collect();
+        key = format!("{key}; no room for {}", numbers.join(", "));
     }
     root.draw(&Text::new(
         fit(&key, AXIS_DESC_PX, (rect.right() as i32 - x).max(0) as u32),
@@ -269,7 +273,7 @@ struct Lane {
     strip_top: i32,
 }
 
-/// Draws the lanes, markers and labels; returns the ranks whose label found no room.
+/// Draws the lanes, markers and labels; returns the event numbers whose label found no room.
 fn draw_overview(
     root: &Area,
     rect: Rect,
@@ -321,14 +325,14 @@ fn draw_overview(
         .labelled
         .iter()
         .enumerate()
-        .map(|(r, &i)| {
+        .map(|(_, &i)| {
             let e = &events[i];
             let s = if e.label.is_empty() {
-                format!("#{} {}", r + 1, position_text(e.position_m, page.km))
+                format!("#{} {}", i + 1, position_text(e.position_m, page.km))
             } else {
                 format!(
                     "#{} {}  {}",
-                    r + 1,
+                    i + 1,
                     position_text(e.position_m, page.km),
                     e.label
                 )
@@ -382,7 +386,7 @@ fn draw_overview(
     }
     Ok((0..placed.len())
         .filter(|&k| placed[k].is_none())
-        .map(|k| k + 1)
+        .map(|k| page.labelled[k] + 1)
         .collect())
 }
 
@@ -570,15 +574,15 @@ fn draw_detail(
         ],
         colour.stroke_width(2),
     ))?;
-    // Header: rank, place and rail in bold; the status as a coloured badge; the label.
+    // Header: event number, place and rail in bold; the status as a coloured badge; the label.
     let head_y = rect.y as i32 + DETAIL_HEADER as i32 / 2 + 2;
     let mut x = rect.x as i32 + 10;
-    let rank = page
-        .rank(detail.event)
-        .map(|r| format!("#{r}  "))
+    let number = page
+        .number(detail.event)
+        .map(|n| format!("#{n}  "))
         .unwrap_or_default();
     let place = format!(
-        "{rank}{}, {}",
+        "{number}{}, {}",
         position_text(e.position_m, page.km),
         e.rail.name()
     );
