@@ -387,7 +387,8 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
                 println!("  event {} {:5} note: {n}", e.event, side.as_str());
             }
         }
-        for n in a.detection.notes.iter().chain(&a.notes) {
+        // The load not given is said once, in the header line.
+        for n in a.detection.notes.iter().chain(a.notes.iter().filter(|n| n.code != NoteCode::WheelLoadNotGiven)) {
             println!("  event {} note: {n}", e.event);
         }
     }
