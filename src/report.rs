@@ -188,6 +188,11 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
     caption.allowable_speed_kmh = finite_nonneg(a.allowable_speed_kmh);
     caption.lines.push(format!("Verdict: {}", a.recommendation));
     for (side, s) in a.sides() {
+        if !s.max_force_kn.is_finite() {
+            // No estimate (the notes say why): no numbers to show.
+            caption.lines.push(format!("{}: max upward ABA {:.0} m/s² → no force estimate ({})", capitalised(side.as_str()), s.max_up_aba, s.status.as_str()));
+            continue;
+        }
         caption.lines.push(format!(
             "{}: max upward ABA {:.0} m/s² → force {:.0} kN [{:.0}, {:.0}] ({}); weld height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
             capitalised(side.as_str()),
@@ -250,7 +255,7 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
     }
     // The class sweep's master lines are the table under this caption (drawn by the report).
     let (mut this_master, mut this_speed) = (None, None);
-    if let (Some(a), Some((side, s))) = (assessed, limiting) {
+    if let (Some(a), Some((side, s))) = (assessed, limiting.filter(|(_, s)| s.max_force_kn.is_finite())) {
         (this_master, this_speed) = record_points(s);
         lines.push(format!(
             "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's factors read at this speed), weld height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",

@@ -140,6 +140,11 @@ fn a_record_in_g_read_as_ms2_is_not_assessable() {
     assert!(a["allowable_speed_kmh"].is_null(), "{a}");
     let d = event(&["detect", path_str(&f), "--json"], 3);
     assert_eq!((&d["status"], &d["reasons"]), (&a["detection"]["status"], &a["detection"]["reasons"]), "{d}");
+    // A side over the limit stays `exceeds` whatever its ABA (here a limit of 50 kN, under the
+    // 58.6 kN this whisper reads): the ABA level is judged per side, not by the detector's word.
+    let low = event(&["assess", path_str(&f), "--json", "--force-limit", "50"], 1);
+    assert_eq!((&low["status"], &low["left"]["status"]), (&"exceeds".into(), &"exceeds".into()), "{low}");
+    assert_eq!(low["detection"]["status"], "not-assessable", "{low}");
     // Read as g, it is the example again.
     event(&["assess", path_str(&f), "--json", "--units", "g"], 1);
 }

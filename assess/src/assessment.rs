@@ -268,8 +268,10 @@ fn check_speed(record: &Record) -> Result<f64, AssessError> {
 pub fn outside_coverage(record: &Record, verdict: &Verdict, cal: &Calibration, speed: f64) -> Vec<Note> {
     let cov = cal.coverage();
     let mut reasons = vec![];
-    if verdict.status == Judgement::NotAssessable {
-        let codes: Vec<String> = verdict.reasons.iter().map(|c| c.to_string()).collect();
+    // The ABA level (`aba_level_notes`) is each side's to judge here: a side over the limit
+    // stays `exceeds` whatever its ABA, and a quieter one is not assessable on its own.
+    let codes: Vec<String> = verdict.reasons.iter().filter(|c| **c != NoteCode::AbaBelowCalibrated).map(|c| c.to_string()).collect();
+    if verdict.status == Judgement::NotAssessable && !codes.is_empty() {
         reasons.push(Note::new(
             NoteCode::DetectorNotAssessable,
             format!("the detector cannot judge this record ({}): its class is not relied on", codes.join(", ")),
@@ -423,7 +425,10 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     } else {
         Status::Ok
     };
-    let worst = sides.iter().filter(|s| s.allowable_speed_kmh.is_finite()).min_by(|a, b| a.allowable_speed_kmh.total_cmp(&b.allowable_speed_kmh));
+    let worst = sides
+        .iter()
+        .filter(|s| s.status != Status::NotAssessable && s.allowable_speed_kmh.is_finite())
+        .min_by(|a, b| a.allowable_speed_kmh.total_cmp(&b.allowable_speed_kmh));
     // The record's is its worst side's; not known when the record or a side is not
     // assessable (the sides keep theirs for reference).
     let allowable = if status == Status::NotAssessable { f64::NAN } else { worst.map_or(f64::NAN, |s| s.allowable_speed_kmh) };
@@ -721,9 +726,12 @@ fn assess_side_by_class(
     let a_int = (reached_above.unwrap_or(top), reach(&|v| -below(v)).unwrap_or(top));
     // The first speeds at which the force, were it the interval's margin above the estimate,
     // is over the limit: where the force may exceed.
+    // (The margin varies with speed, so its first range could end before the estimate's:
+    // it is taken to cover that at least.)
     let may_exceed_kmh = reached_above.map(|from| {
         let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) + above(v) - limit, from);
-        (from, to.unwrap_or(top))
+        let to = to.unwrap_or(top).max(over_limit_kmh.map_or(0.0, |o| o.1));
+        (from, to)
     });
     if was_capped {
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));

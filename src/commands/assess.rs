@@ -251,9 +251,8 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
 fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
     let r = &a.assessment;
     let v = &r.detection;
-    // The larger side's force; none where a side has no estimate (its worst is not known).
-    let forces: Vec<f64> = r.sides().map(|(_, s)| s.max_force_kn).collect();
-    let force = forces.iter().copied().reduce(f64::max).filter(|_| forces.iter().all(|f| f.is_finite()));
+    // The larger force of the sides that have one, as the text table shows it.
+    let force = r.sides().map(|(_, s)| s.max_force_kn).filter(|f| f.is_finite()).reduce(f64::max);
     // The detector's reasons say why it could not judge; `detector-not-assessable` only that.
     let reasons: Vec<NoteCode> = v.reasons.iter().chain(r.reasons.iter().filter(|c| **c != NoteCode::DetectorNotAssessable)).copied().collect();
     crate::commands::run_map::MapEvent {
@@ -388,7 +387,9 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
             }
         }
         // The load not given is said once, in the header line.
-        for n in a.detection.notes.iter().chain(a.notes.iter().filter(|n| n.code != NoteCode::WheelLoadNotGiven)) {
+        // The ABA level is said under each side it concerns.
+        let detection = a.detection.notes.iter().filter(|n| n.code != NoteCode::AbaBelowCalibrated);
+        for n in detection.chain(a.notes.iter().filter(|n| n.code != NoteCode::WheelLoadNotGiven)) {
             println!("  event {} note: {n}", e.event);
         }
     }

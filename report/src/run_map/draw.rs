@@ -324,8 +324,7 @@ fn draw_overview(
     let texts: Vec<String> = page
         .labelled
         .iter()
-        .enumerate()
-        .map(|(_, &i)| {
+        .map(|&i| {
             let e = &events[i];
             let s = if e.label.is_empty() {
                 format!("#{} {}", i + 1, position_text(e.position_m, page.km))
@@ -384,10 +383,12 @@ fn draw_overview(
             )?;
         }
     }
-    Ok((0..placed.len())
+    let mut unplaced: Vec<usize> = (0..placed.len())
         .filter(|&k| placed[k].is_none())
         .map(|k| page.labelled[k] + 1)
-        .collect())
+        .collect();
+    unplaced.sort_unstable();
+    Ok(unplaced)
 }
 
 /// Draws one lane: its marker strip's frame, the chart with the envelope; returns its geometry.
