@@ -194,7 +194,7 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
             continue;
         }
         caption.lines.push(format!(
-            "{}: max upward ABA {:.0} m/s² → force {:.0} kN [{:.0}, {:.0}] ({}); weld height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
+            "{}: max upward ABA {:.0} m/s² → force {:.0} kN [{:.0}, {:.0}] ({}); the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
             capitalised(side.as_str()),
             s.max_up_aba,
             s.max_force_kn,
@@ -258,7 +258,7 @@ pub fn calibration_report(cal: &Calibration, title: String, assessed: Option<&Re
     if let (Some(a), Some((side, s))) = (assessed, limiting.filter(|(_, s)| s.max_force_kn.is_finite())) {
         (this_master, this_speed) = record_points(s);
         lines.push(format!(
-            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's factors read at this speed), weld height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",
+            "This record ({}, {} rail, the limiting side, at {} km/h): max upward ABA {:.0} m/s², estimated force {:.0} kN [{:.0}, {:.0}] (the force spread row's factors read at this speed), the relation's height {:.3} mm, allowable speed {:.0} km/h [{:.0}, {:.0}]{}",
             file_name(&a.file),
             side,
             a.speed_kmh,

@@ -364,7 +364,7 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
                 continue;
             }
             println!(
-                "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; weld height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
+                "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
                 e.event,
                 side.as_str(),
                 s.max_up_aba,
