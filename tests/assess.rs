@@ -212,7 +212,7 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     let note = left["notes"].as_array().unwrap().iter().find(|n| n["code"] == "force-interval-reaches-limit").expect("the interval's note");
     assert!(note["message"].as_str().unwrap().contains("at lower speeds (up to "), "{note}");
     assert!(left["may_exceed_kmh"][1].as_f64().unwrap() >= 100.0, "{left}");
-    assert!(!codes.iter().any(|c| c == "allowable-speed-below-running") && v["recommendation"] == "within limits", "{v}");
+    assert!(!codes.iter().any(|c| c == "allowable-speed-below-running") && v["recommendation"].as_str().unwrap().starts_with("within limits, but the force interval reaches the limit"), "{v}");
     assert!(left["over_limit_kmh"].is_null(), "{left}");
 }
 

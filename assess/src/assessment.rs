@@ -437,6 +437,7 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         Status::Ok => sides
             .iter()
             .find(|s| s.notes.iter().any(|n| n.code == NoteCode::AllowableSpeedBelowRunning))
+            .or_else(|| sides.iter().find(|s| s.recommendation == WATCH))
             .map_or_else(|| "within limits".to_string(), |s| s.recommendation.clone()),
         Status::NotAssessable => NOT_ASSESSABLE.to_string(),
         Status::Exceeds => sides
@@ -599,10 +600,16 @@ fn non_negative(
     if value.is_finite() && value >= 0.0 { Ok(()) } else { Err(out(quantity, value, expected)) }
 }
 
-/// What to do about a side: for an exceedance, the conservative end of the allowable speed
-/// interval rounded down to 5 km/h, or grinding alone below `lowest_kmh`.
-fn recommend(status: Status, allowable_lo_kmh: f64, lowest_kmh: f64) -> String {
+/// What to do with a side within the limit whose force interval reaches it (at this speed or,
+/// for a dip, a lower one): the note (`force-interval-reaches-limit`) says where.
+const WATCH: &str = "within limits, but the force interval reaches the limit: re-measure or watch it";
+
+/// What to do with a side: within limits (or watch it, when `watch`: its interval reaches the
+/// limit), not assessable, or grind with the speed restricted to the allowable speed
+/// interval's lower end rounded down to 5 km/h (grind alone below `lowest_kmh`).
+fn recommend(status: Status, watch: bool, allowable_lo_kmh: f64, lowest_kmh: f64) -> String {
     match status {
+        Status::Ok if watch => WATCH.to_string(),
         Status::Ok => "within limits".to_string(),
         Status::NotAssessable => NOT_ASSESSABLE.to_string(),
         Status::Exceeds => {
@@ -770,7 +777,7 @@ fn assess_side_by_class(
     let recommendation = if let Some(ranges) = &slower_range {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed ({ranges}): grind it")
     } else {
-        recommend(status, a_int.0, rels.def.speeds_kmh[0])
+        recommend(status, notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit), a_int.0, rels.def.speeds_kmh[0])
     };
     let master_line_force_kn = cal.master_line.line().predict(aba) + shift;
     for (quantity, value) in [
@@ -889,7 +896,7 @@ fn assess_side(
     }
     a_int = (a_int.0.min(top), a_int.1.min(top));
     let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(top);
-    let recommendation = recommend(status, a_int.0, BRACKET_KMH.0);
+    let recommendation = recommend(status, notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit), a_int.0, BRACKET_KMH.0);
     let master_line_force_kn = cal.master_line.line().predict(aba);
     for (quantity, value) in [
         ("the allowable speed", allowable),
