@@ -270,4 +270,10 @@ fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
     }
     assert!(read_welds >= 40, "{read_welds} welds read");
     assert!(held as f64 >= 0.9 * read_welds as f64, "the interval held the solver's force on {held} of {read_welds} welds");
+    // `evaluate --runs --assess` scores the same, each run read at its header's static load.
+    let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--assess"]).expect_code(0).stdout;
+    assert!(text.contains("(a `wheel_load_kn` header): 12 of 12"), "{text}");
+    let line = text.lines().find(|l| l.contains("the solver's force within the interval:")).expect("the interval's line");
+    let (k, n) = line.rsplit_once('(').and_then(|(_, r)| r.trim_end_matches(')').split_once('/')).map(|(a, b)| (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap())).unwrap();
+    assert!(n >= 40.0 && k >= 0.9 * n, "{line}");
 }

@@ -12,7 +12,7 @@ use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 
 use crate::commands::Records;
 use crate::commands::detect::Order;
-use crate::commands::events::{Input, judge_events};
+use crate::commands::events::{Input, Judged, judge_events};
 use weldcheck_detect::scan::ScanOptions;
 use crate::commands::detect::load_model;
 use crate::error::CliError;
@@ -200,12 +200,10 @@ fn print_summary(tally: &Tally, json: bool) {
     }
 }
 
-/// Assesses every event of one record and draws its pictures, named after `path`: the
-/// record's report with the worst event's window, and that event against the calibration.
-fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Vec<Note>), CliError> {
-    let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
-    let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
-    let judged = judge_events(
+/// Every event of a record as `assess` judges it ([`judge_events`]: detected, then its force
+/// and allowable speed), numbered in order along it.
+pub fn assess_events(input: Input, model: &Model, cal: &Calibration, opts: &AssessOptions) -> Result<Judged<Assessed>, CliError> {
+    let mut judged = judge_events(
         input,
         &ScanOptions::default(),
         model.matched_filters.as_ref(),
@@ -220,10 +218,19 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         |a| (a.assessment.impact_time_s, a.position_m),
         |a| a.assessment.detection.label.class != weldcheck_detect::label::Class::Smooth,
     )?;
-    let mut events = judged.events;
-    for (k, a) in events.iter_mut().enumerate() {
+    for (k, a) in judged.events.iter_mut().enumerate() {
         a.event = k + 1;
     }
+    Ok(judged)
+}
+
+/// Assesses every event of one record and draws its pictures, named after `path`: the
+/// record's report with the worst event's window, and that event against the calibration.
+fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Vec<Note>), CliError> {
+    let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
+    let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
+    let judged = assess_events(input, model, cal, opts)?;
+    let events = &judged.events;
     let worst = worst_first(&events).into_iter().next();
     if let (Some(target), Some(a)) = (&record_png, worst) {
         match &judged.record {
@@ -244,7 +251,7 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
         crate::report::write_calibration_png(target, &report)?;
     }
-    Ok((events, judged.notes))
+    Ok((judged.events, judged.notes))
 }
 
 /// An event as the run map shows it: its status, ranked by the larger side's max force.
@@ -288,20 +295,20 @@ const COMMAND: &str = "assess";
 /// An `event` line's body: the assessment as its type serializes it, with the record's sample
 /// rate beside the speed it already carries.
 #[derive(serde::Serialize)]
-struct Assessed {
+pub struct Assessed {
     /// 1, 2, … in order along the record.
-    event: usize,
+    pub event: usize,
     /// Where the event lies, s (the record's time base): as `detect` places it (the weld
     /// centre the matched filters find, else a scanned event's onset or a whole record's
     /// impact time).
-    time_s: f64,
+    pub time_s: f64,
     /// That time's distance from the record's first sample, m; `None` without a speed or
     /// odometer.
-    position_m: Option<f64>,
+    pub position_m: Option<f64>,
     #[serde(flatten)]
-    assessment: RecordAssessment,
+    pub assessment: RecordAssessment,
     /// The record's sample rate, Hz.
-    sample_rate_hz: f64,
+    pub sample_rate_hz: f64,
 }
 
 /// One record's events as a table, a row per event, then each event's per-side detail and

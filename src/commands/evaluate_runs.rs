@@ -33,6 +33,18 @@ pub struct Site {
     pub height_mm: [f64; 2],
     /// Weld length per rail [left, right], m (0 on a rail without a weld).
     pub wavelength_m: [f64; 2],
+    /// The welds file's rows with the solver's max force over the weld's passage (its
+    /// `max_force_kn` column; none without it).
+    pub forces: Vec<RowForce>,
+}
+
+/// One row of a welds file with the solver's force: its rails (a `both` row's force is the
+/// larger of the two), its signed height (mm) and the max force over the passage (kN).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowForce {
+    pub rails: Vec<usize>,
+    pub height_mm: f64,
+    pub max_force_kn: f64,
 }
 
 impl Site {
@@ -76,6 +88,7 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
     let col = |name: &str| names.iter().position(|n| *n == name).ok_or_else(|| CliError::file(path, format!("no column {name}: expected a welds file of `generate --runs`")));
     let (pos, rail, height, class, event) = (col("position_m")?, col("rail")?, col("height_mm")?, col("class")?, col("event")?);
     let length = col("wavelength_m")?;
+    let force = names.iter().position(|n| *n == "max_force_kn");
     let mut sites: BTreeMap<u64, Site> = BTreeMap::new();
     for (i, line) in lines {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -87,7 +100,7 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
         let class = Class::parse(f[class]).ok_or_else(|| bad(&format!("class {}: not a defect class", f[class])))?;
         let k: u64 = f[event].parse().map_err(|_| bad(&format!("event {}: not a whole number", f[event])))?;
         let (h, l) = (num(height)?, num(length)?);
-        let site = sites.entry(k).or_insert(Site { position_m: num(pos)?, class, height_mm: [0.0; 2], wavelength_m: [0.0; 2] });
+        let site = sites.entry(k).or_insert(Site { position_m: num(pos)?, class, height_mm: [0.0; 2], wavelength_m: [0.0; 2], forces: vec![] });
         let rails: &[usize] = match f[rail] {
             "left" => &[0],
             "right" => &[1],
@@ -96,6 +109,9 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
         };
         for &r in rails {
             (site.height_mm[r], site.wavelength_m[r]) = (h, l);
+        }
+        if let Some(j) = force {
+            site.forces.push(RowForce { rails: rails.to_vec(), height_mm: h, max_force_kn: num(j)? });
         }
     }
     Ok(sites.into_values().collect())

@@ -15,6 +15,7 @@ pub mod assess;
 pub mod calibrate;
 pub mod detect;
 pub mod evaluate;
+pub mod evaluate_assess;
 pub mod evaluate_runs;
 pub mod events;
 pub mod run_map;
