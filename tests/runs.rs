@@ -228,6 +228,15 @@ fn evaluate_runs_reports_an_empty_speed_band_without_numbers() {
     assert!(band.iter().any(|l| l.contains("position error (event − weld centre): - (no weld found)")), "{text}");
     assert!(band.iter().any(|l| l.contains("δ error (event − truth, welded rails of found sites): - (no welded rail found)")), "{text}");
     assert!(!text.contains("NaN") && !text.contains("-0.000"), "{text}");
+    // `--assess` reads the run at its header's load; a welds file without the solver's force
+    // (a run made before the column) is refused, naming it, rather than scored as no weld.
+    let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--assess"]).expect_code(0).stdout;
+    assert!(text.contains("(a `wheel_load_kn` header): 1 of the 1 with events") && !text.contains("NaN"), "{text}");
+    let welds = out.join("run_000000_welds.csv");
+    let stripped: Vec<String> = std::fs::read_to_string(&welds).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect();
+    std::fs::write(&welds, stripped.join("\n") + "\n").unwrap();
+    let run = weldcheck(&["evaluate", "--runs", path_str(&out), "--assess"]).expect_code(2);
+    assert!(run.stderr.contains("run_000000_welds.csv") && run.stderr.contains("max_force_kn"), "{}", run.stderr);
 }
 
 /// On rough rail the assessed force's 95 % interval holds the solver's force for about 95 %
@@ -272,7 +281,7 @@ fn on_rough_rail_the_force_interval_holds_the_solvers_force() {
     assert!(held as f64 >= 0.9 * read_welds as f64, "the interval held the solver's force on {held} of {read_welds} welds");
     // `evaluate --runs --assess` scores the same, each run read at its header's static load.
     let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--assess"]).expect_code(0).stdout;
-    assert!(text.contains("(a `wheel_load_kn` header): 12 of 12"), "{text}");
+    assert!(text.contains("(a `wheel_load_kn` header): 12 of the 12 with events"), "{text}");
     let line = text.lines().find(|l| l.contains("the solver's force within the interval:")).expect("the interval's line");
     let (k, n) = line.rsplit_once('(').and_then(|(_, r)| r.trim_end_matches(')').split_once('/')).map(|(a, b)| (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap())).unwrap();
     assert!(n >= 40.0 && k >= 0.9 * n, "{line}");

@@ -200,12 +200,12 @@ fn print_summary(tally: &Tally, json: bool) {
     }
 }
 
-/// Every event of a record as `assess` judges it ([`judge_events`]: detected, then its force
-/// and allowable speed), numbered in order along it.
-pub fn assess_events(input: Input, model: &Model, cal: &Calibration, opts: &AssessOptions) -> Result<Judged<Assessed>, CliError> {
+/// Every event of a record as `assess` judges it ([`judge_events`] scanned with `scan`:
+/// detected, then its force and allowable speed), numbered in order along it.
+pub fn assess_events(input: Input, scan: &ScanOptions, model: &Model, cal: &Calibration, opts: &AssessOptions) -> Result<Judged<Assessed>, CliError> {
     let mut judged = judge_events(
         input,
-        &ScanOptions::default(),
+        scan,
         model.matched_filters.as_ref(),
         |e| {
             let a = match e.scan_onset_s() {
@@ -229,7 +229,7 @@ pub fn assess_events(input: Input, model: &Model, cal: &Calibration, opts: &Asse
 fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Vec<Note>), CliError> {
     let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
     let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
-    let judged = assess_events(input, model, cal, opts)?;
+    let judged = assess_events(input, &ScanOptions::default(), model, cal, opts)?;
     let events = &judged.events;
     let worst = worst_first(&events).into_iter().next();
     if let (Some(target), Some(a)) = (&record_png, worst) {

@@ -38,10 +38,10 @@ pub struct Args {
     /// position, class, heights and lengths) and each false event (its position, class and status).
     #[arg(long, requires = "runs")]
     list: bool,
-    /// With --runs: also score `assess` on the runs against the solver's force at each weld
-    /// (its welds file's `max_force_kn`): the force error, how often the 95 % interval holds
-    /// the solver's force (per speed band), and the status against the limit, by the shipped
-    /// calibration.
+    /// With --runs: also score `assess` on every run (scanned with the thresholds given)
+    /// against the solver's force at each weld rail (its welds file's `max_force_kn`): the
+    /// force error, how often the 95 % interval holds the solver's force (per speed band), and
+    /// each rail's status against the limit, by the shipped calibration.
     #[arg(long, requires = "runs")]
     assess: bool,
     /// Model file (default: the built-in one, data/synthetic/classifier.json).
@@ -76,7 +76,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         scan.validate().map_err(|e| CliError::Usage(e.to_string()))?;
         crate::commands::evaluate_runs::report(dir, &model, (lo, hi), &scan, args.list)?;
         if args.assess {
-            crate::commands::evaluate_assess::report(dir, &model, &weldcheck_assess::shipped_calibration()?)?;
+            crate::commands::evaluate_assess::report(dir, &scan, &model, &weldcheck_assess::shipped_calibration()?)?;
         }
         return Ok(ExitCode::SUCCESS);
     }

@@ -81,6 +81,12 @@ impl Site {
 /// Reads a run's welds file (`position_m,rail,height_mm,wavelength_m,class,event,…`) into its
 /// sites, by event number.
 pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
+    read_sites_with(path, false)
+}
+
+/// [`read_sites`], refusing a welds file without the solver's `max_force_kn` (runs made before
+/// `generate --runs` wrote it) where `forces` are asked for.
+pub fn read_sites_with(path: &Path, forces: bool) -> Result<Vec<Site>, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| CliError::file(path, format!("cannot read: {e}")))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
     let (_, header) = lines.next().ok_or_else(|| CliError::file(path, "empty welds file"))?;
@@ -89,6 +95,9 @@ pub fn read_sites(path: &Path) -> Result<Vec<Site>, CliError> {
     let (pos, rail, height, class, event) = (col("position_m")?, col("rail")?, col("height_mm")?, col("class")?, col("event")?);
     let length = col("wavelength_m")?;
     let force = names.iter().position(|n| *n == "max_force_kn");
+    if forces && force.is_none() {
+        return Err(CliError::file(path, "no column max_force_kn: the solver's force at each weld, which `generate --runs` writes (remake the runs)"));
+    }
     let mut sites: BTreeMap<u64, Site> = BTreeMap::new();
     for (i, line) in lines {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
