@@ -715,10 +715,10 @@ fn assess_side_by_class(
         None if status == Status::Exceeds => Some(speed),
         v => v,
     };
-    let over_limit_kmh = reached.map(|from| {
-        let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) - limit, from);
-        (from, to.unwrap_or(top))
-    });
+    // The first range over the limit from `from`: to where `excess` falls back under it, or the
+    // top swept speed.
+    let range_from = |from: f64, excess: &dyn Fn(f64) -> f64| (from, crate::relation::first_speed_leaving(&rels.def.speeds_kmh, excess, from).unwrap_or(top));
+    let over_limit_kmh = reached.map(|from| range_from(from, &|v| force_at(v) - limit));
     let was_capped = reached.is_none();
     let allowable = reached.unwrap_or(top);
     let lowest = rels.def.speeds_kmh[0];
@@ -736,9 +736,8 @@ fn assess_side_by_class(
     // (The margin varies with speed, so its first range could end before the estimate's:
     // it is taken to cover that at least.)
     let may_exceed_kmh = reached_above.map(|from| {
-        let to = crate::relation::first_speed_leaving(&rels.def.speeds_kmh, &|v| force_at(v) + above(v) - limit, from);
-        let to = to.unwrap_or(top).max(over_limit_kmh.map_or(0.0, |o| o.1));
-        (from, to)
+        let (from, to) = range_from(from, &|v| force_at(v) + above(v) - limit);
+        (from, to.max(over_limit_kmh.map_or(0.0, |o| o.1)))
     });
     if was_capped {
         notes.push(Note::new(NoteCode::AllowableSpeedCapped, format!("allowable speed above the swept {top} km/h: reported as {top}")));
@@ -747,8 +746,9 @@ fn assess_side_by_class(
     let range = |(from, to): (f64, f64)| if from == 0.0 { format!("up to {to:.0} km/h") } else { format!("{from:.0}–{to:.0} km/h") };
     // Within the limit here but not at a lower speed: the force is not monotonic in speed.
     let slower_exceeds = status == Status::Ok && over_limit_kmh.is_some_and(|(from, to)| from < to && to < speed);
-    let interval_noted = notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit);
-    if status == Status::Ok && !slower_exceeds && !interval_noted && a_int.0 < speed {
+    let mut watch = notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit);
+    if status == Status::Ok && !slower_exceeds && !watch && a_int.0 < speed {
+        watch = true;
         // The interval reaches the limit only at a lower speed (a dip read at speed).
         let at = may_exceed_kmh.map_or_else(String::new, |r| format!(" ({})", range(r)));
         notes.push(Note::new(
@@ -777,7 +777,7 @@ fn assess_side_by_class(
     let recommendation = if let Some(ranges) = &slower_range {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed ({ranges}): grind it")
     } else {
-        recommend(status, notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit), a_int.0, rels.def.speeds_kmh[0])
+        recommend(status, watch, a_int.0, lowest)
     };
     let master_line_force_kn = cal.master_line.line().predict(aba) + shift;
     for (quantity, value) in [
