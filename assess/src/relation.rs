@@ -325,12 +325,6 @@ impl Relation {
         if u > 1.0 { f1 + (f1 - f0).max(0.0) * (u - 1.0) } else { (1.0 - u) * f0 + u * f1 }
     }
 
-    /// The lowest speed at which the force at height δ plus the margin at that speed,
-    /// `margin_kn(v)`, reaches `limit_kn` ([`first_speed_reaching`] over the swept speeds).
-    pub fn speed_reaching(&self, delta_mm: f64, limit_kn: f64, margin_kn: &dyn Fn(f64) -> f64) -> Option<f64> {
-        first_speed_reaching(&self.speeds, &|v| self.force_at(delta_mm, v) + margin_kn(v) - limit_kn)
-    }
-
     /// The height whose force at speed v is `force_kn` (piecewise linear in δ, the end
     /// segments extended), mm, not below 0.
     pub fn delta_for_force(&self, force_kn: f64, speed_kmh: f64) -> f64 {
@@ -483,14 +477,16 @@ mod tests {
         let r = rel.read(30.0, 150.0);
         assert!((r.delta_mm - 0.2).abs() < 1e-12 && (r.force_kn - 130.0).abs() < 1e-12, "{r:?}");
         assert!(rel.read(5.0, 100.0).below && rel.read(80.0, 200.0).above);
-        assert_eq!(rel.speed_reaching(0.3, 155.0, &|_| 0.0), Some(150.0));
+        // The lowest speed at which the force at height δ plus a margin reaches a limit.
+        let speed_reaching = |d: f64, limit: f64, margin: &dyn Fn(f64) -> f64| first_speed_reaching(&rel.speeds, &|v| rel.force_at(d, v) + margin(v) - limit);
+        assert_eq!(speed_reaching(0.3, 155.0, &|_| 0.0), Some(150.0));
         // A margin read at each swept speed (10 kN at 100 km/h, none at 200): 125 km/h, not
         // the 116.7 a margin of 10 kN at every speed gives.
-        assert_eq!(rel.speed_reaching(0.3, 155.0, &|v| if v < 150.0 { 10.0 } else { 0.0 }), Some(125.0));
-        assert!((rel.speed_reaching(0.3, 155.0, &|_| 10.0).unwrap() - 350.0 / 3.0).abs() < 1e-9);
-        assert_eq!(rel.speed_reaching(0.3, 130.0, &|_| 0.0), Some(0.0));
+        assert_eq!(speed_reaching(0.3, 155.0, &|v| if v < 150.0 { 10.0 } else { 0.0 }), Some(125.0));
+        assert!((speed_reaching(0.3, 155.0, &|_| 10.0).unwrap() - 350.0 / 3.0).abs() < 1e-9);
+        assert_eq!(speed_reaching(0.3, 130.0, &|_| 0.0), Some(0.0));
         assert!((rel.delta_for_force(130.0, 100.0) - 0.25).abs() < 1e-12);
-        assert_eq!(rel.speed_reaching(0.1, 500.0, &|_| 0.0), None);
+        assert_eq!(speed_reaching(0.1, 500.0, &|_| 0.0), None);
     }
 
     #[test]
