@@ -54,18 +54,25 @@ fn a_bad_manifest_row_names_file_line_and_column() {
     assert!(run.one_line_error().contains(&want), "{}", run.stderr);
 }
 
+/// A generated set of `count` records (seed 9, fast) in `dir` and a model trained on it in a
+/// few rounds: the set's folder, the model's file and its JSON.
+fn tiny_model(dir: &std::path::Path, count: u32) -> (std::path::PathBuf, std::path::PathBuf, serde_json::Value) {
+    let set = dir.join("set");
+    weldcheck(&["generate", "--count", &count.to_string(), "--seed", "9", "--fast", "--out", path_str(&set)]).expect_code(0);
+    let model = dir.join("m.json");
+    weldcheck(&["train", path_str(&set), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0", "--rounds", "3", "--height-rounds", "2"])
+        .expect_code(0);
+    let m = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    (set, model, m)
+}
+
 /// A trained model records the speeds, sample rates and channels of its training records, and
 /// `detect` judges by them: a record inside the set's speeds is not refused for its speed, one
 /// outside them is.
 #[test]
 fn a_model_records_the_domain_it_was_trained_on() {
     let dir = scratch();
-    let set = dir.path().join("set");
-    weldcheck(&["generate", "--count", "80", "--seed", "9", "--fast", "--out", path_str(&set)]).expect_code(0);
-    let model = dir.path().join("m.json");
-    weldcheck(&["train", path_str(&set), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0", "--rounds", "3", "--height-rounds", "2"])
-        .expect_code(0);
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let (set, model, m) = tiny_model(dir.path(), 80);
     let manifest = std::fs::read_to_string(set.join("manifest.csv")).unwrap();
     let rows: Vec<&str> = manifest.lines().filter(|l| !l.starts_with('#')).collect();
     let col = rows[0].split(',').position(|c| c == "speed_kmh").unwrap();
@@ -112,12 +119,7 @@ fn a_set_without_every_class_is_refused() {
 #[test]
 fn evaluate_warns_on_a_set_the_model_was_trained_on() {
     let dir = scratch();
-    let set = dir.path().join("set");
-    weldcheck(&["generate", "--count", "60", "--seed", "9", "--fast", "--out", path_str(&set)]).expect_code(0);
-    let model = dir.path().join("m.json");
-    weldcheck(&["train", path_str(&set), "--out", path_str(&model), "--folds", "0", "--smooth-folds", "0", "--rounds", "3", "--height-rounds", "2"])
-        .expect_code(0);
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let (_, model, m) = tiny_model(dir.path(), 60);
     let t = &m["training_sets"][0];
     assert_eq!((t["seed"].as_u64(), t["count"].as_u64(), t["fast"].as_bool(), t["fixed_system"].as_bool()), (Some(9), Some(60), Some(true), Some(false)), "{t}");
     // A smaller set of the same seed holds the first records of the training set.

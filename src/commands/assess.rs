@@ -365,30 +365,9 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
             if !s.max_force_kn.is_finite() {
                 // No estimate (the notes say why): no numbers to print.
                 println!("  event {} {:5}: max upward ABA {:.0} m/s² → no force estimate: {}; {}", e.event, side.as_str(), s.max_up_aba, s.status.as_str(), s.recommendation);
-                for n in &s.notes {
-                    println!("  event {} {:5} note: {n}", e.event, side.as_str());
-                }
-                continue;
+            } else {
+                print_side_numbers(e.event, side.as_str(), s, a.force_limit_kn);
             }
-            println!(
-                "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
-                e.event,
-                side.as_str(),
-                s.max_up_aba,
-                s.max_force_kn,
-                s.max_force_interval_kn.0,
-                s.max_force_interval_kn.1,
-                a.force_limit_kn,
-                s.status.as_str(),
-                s.weld_height_mm,
-                s.weld_height_interval_mm.0,
-                s.weld_height_interval_mm.1,
-                s.allowable_speed_kmh,
-                s.allowable_speed_interval_kmh.0,
-                s.allowable_speed_interval_kmh.1,
-                s.reference_allowable_speed_kmh,
-                s.recommendation
-            );
             for n in &s.notes {
                 println!("  event {} {:5} note: {n}", e.event, side.as_str());
             }
@@ -405,4 +384,28 @@ fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
 /// A number for the text table with `decimals` digits, `-` when there is none (not finite).
 fn number(x: Option<f64>, decimals: usize) -> String {
     x.filter(|v| v.is_finite()).map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
+/// A side's numbers, one line: force and interval against the limit, status, the relation's
+/// height, allowable speed and interval, the study's law and what to do.
+fn print_side_numbers(event: usize, side: &str, s: &weldcheck_assess::SideAssessment, limit_kn: f64) {
+    println!(
+        "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
+        event,
+        side,
+        s.max_up_aba,
+        s.max_force_kn,
+        s.max_force_interval_kn.0,
+        s.max_force_interval_kn.1,
+        limit_kn,
+        s.status.as_str(),
+        s.weld_height_mm,
+        s.weld_height_interval_mm.0,
+        s.weld_height_interval_mm.1,
+        s.allowable_speed_kmh,
+        s.allowable_speed_interval_kmh.0,
+        s.allowable_speed_interval_kmh.1,
+        s.reference_allowable_speed_kmh,
+        s.recommendation
+    );
 }

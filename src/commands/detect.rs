@@ -114,15 +114,13 @@ pub struct Detected {
 /// filters find, else where the scan located it ([`EventInput::place`]).
 /// A weld whose ABA is below the shipped calibration's smallest weld of its class is not
 /// assessable, as `assess` says of its side (`aba_level_notes`: units read wrong look like this).
-pub fn judge_event(e: &EventInput, model: &Model, cal: Option<&Calibration>) -> Result<Detected, CliError> {
+pub fn judge_event(e: &EventInput, model: &Model, cal: &Calibration) -> Result<Detected, CliError> {
     let verdict = match e.scan_onset_s() {
         Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
         None => weldcheck_detect::judge(&e.record, model),
     };
     let mut verdict = verdict.map_err(|err| CliError::file(e.record.name(), err))?;
-    if let Some(cal) = cal {
-        verdict.add_reasons(weldcheck_assess::assessment::aba_level_notes(&e.record, &verdict, cal));
-    }
+    verdict.add_reasons(weldcheck_assess::assessment::aba_level_notes(&e.record, &verdict, cal));
     let mut d = detected(&e.record, verdict);
     (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
     Ok(d)
@@ -144,7 +142,7 @@ fn detected(rec: &Record, verdict: weldcheck_detect::Verdict) -> Detected {
 
 /// Every event of a record as `detect` judges it ([`judge_events`] with [`judge_event`]), in
 /// order along it, scanned with `opts`, the ABA level checked against `cal`.
-pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: Option<&Calibration>) -> Result<Judged<Detected>, CliError> {
+pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: &Calibration) -> Result<Judged<Detected>, CliError> {
     judge_events(
         input,
         opts,
@@ -158,7 +156,7 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: Option
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`:
 /// the events, and what to say of a record without any (`scan::no_event_notes`).
 fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
-    let judged = judge_record(input, &ScanOptions::default(), model, Some(cal))?;
+    let judged = judge_record(input, &ScanOptions::default(), model, cal)?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
         d.event = k + 1;

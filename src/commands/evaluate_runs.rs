@@ -281,7 +281,7 @@ pub fn score_run(sites: &[Site], events: &[Detected], length_m: f64) -> RunScore
 /// The events `detect` gives on a run's record.
 pub fn run_events(row: &RunRow, model: &Model, cal: &Calibration, opts: &ScanOptions) -> Result<Vec<Detected>, CliError> {
     let input = events::open(&row.file, &Default::default(), false)?;
-    let judged = judge_record(input, opts, model, Some(cal))?;
+    let judged = judge_record(input, opts, model, cal)?;
     Ok(judged.events)
 }
 
