@@ -7,7 +7,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 use weldcheck_assess::assessment::Status;
 use weldcheck_record::Side;
 
-use super::envelope::column_extremes;
+use super::envelope::{column_extremes, joined};
 use super::labels::{LabelRequest, LabelRoom, PlacedLabel, place_labels};
 use super::{EventDetail, LABELLED_EVENTS, RunEvent, RunMap, RunMapLayout, worst_events};
 use crate::style::HouseMesh;
@@ -451,7 +451,7 @@ fn draw_lane(
     match page.map.envelope(side) {
         Some(env) => {
             let columns = (lane.px.1 - lane.px.0).max(1) as usize;
-            for (c, cell) in column_extremes(env, page.x_range, columns)
+            for (c, cell) in joined(&column_extremes(env, page.x_range, columns))
                 .into_iter()
                 .enumerate()
             {

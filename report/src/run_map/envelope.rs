@@ -258,6 +258,31 @@ pub(crate) fn column_extremes(
     out
 }
 
+/// The columns drawn as one continuous trace: each column's range widened, where it and the
+/// column before do not overlap, to reach that column's nearest extreme (the ABA passes
+/// through every value between two samples). A dense envelope's neighbouring columns overlap
+/// and are left as they are; a record with fewer samples than the plot has columns (a short
+/// record, a low sample rate) would otherwise draw each sample as a level dash, unconnected.
+pub(crate) fn joined(cells: &[Option<(f64, f64)>]) -> Vec<Option<(f64, f64)>> {
+    let mut prev: Option<(f64, f64)> = None;
+    cells
+        .iter()
+        .map(|cell| {
+            let (mut lo, mut hi) = (*cell)?;
+            if let Some((p_lo, p_hi)) = prev {
+                if lo > p_hi {
+                    lo = p_hi;
+                }
+                if hi < p_lo {
+                    hi = p_lo;
+                }
+            }
+            prev = *cell;
+            Some((lo, hi))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -358,5 +383,22 @@ mod tests {
         assert_eq!(cols[80], Some((-5.0, 5.0)));
         // The last stretch ends at its start: nothing beyond it is invented.
         assert!(cols[81..].iter().all(|c| c.is_none()));
+    }
+
+    #[test]
+    fn joined_columns_reach_their_neighbour_and_keep_overlapping_ones() {
+        // Single samples, one a column (min = max): each column reaches back to the one
+        // before, so the trace has no breaks; a column's own extremes are always inside it.
+        let cells = [None, Some((1.0, 1.0)), Some((5.0, 5.0)), Some((-2.0, -2.0)), Some((-1.0, 3.0)), None, Some((4.0, 4.0))];
+        let j = joined(&cells);
+        assert_eq!(j, [None, Some((1.0, 1.0)), Some((1.0, 5.0)), Some((-2.0, 5.0)), Some((-2.0, 3.0)), None, Some((3.0, 4.0))]);
+        for (c, (a, b)) in cells.iter().zip(&j).enumerate() {
+            if let (Some((lo, hi)), Some((jl, jh))) = (a, b) {
+                assert!(jl <= lo && jh >= hi, "{c}");
+            }
+        }
+        // Dense columns that overlap are drawn as they are.
+        let dense = [Some((-3.0, 2.0)), Some((-1.0, 4.0)), Some((-5.0, 0.5))];
+        assert_eq!(joined(&dense), dense);
     }
 }
