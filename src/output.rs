@@ -30,8 +30,10 @@ pub struct NoEventLine<'a> {
     pub file: &'a str,
     /// Always 0: no weld event was found along the record.
     pub events: usize,
-    /// What to know of that answer (`scan::no_event_notes`); empty for most records.
-    pub notes: &'a [weldcheck_detect::Note],
+    /// `judged`, or `not-assessable` with its `reasons` where the record lies outside what the
+    /// detector was trained on, and what to know of the answer (`scan::no_event_verdict`).
+    #[serde(flatten)]
+    pub verdict: &'a weldcheck_detect::scan::NoEventVerdict,
 }
 
 /// One line: the envelope and its body's fields, flattened.
@@ -44,10 +46,16 @@ struct Line<'a, T: Serialize> {
     body: T,
 }
 
-/// A record without events as text output says it: the line, then each of its notes.
-pub fn print_no_event_text(file: &str, notes: &[weldcheck_detect::Note]) {
-    println!("{file}: no weld event found");
-    for note in notes {
+/// A record without events as text output says it: the line (with the status where it is not
+/// assessable), then each of its notes.
+pub fn print_no_event_text(file: &str, verdict: &weldcheck_detect::scan::NoEventVerdict) {
+    match verdict.status {
+        weldcheck_detect::Judgement::Judged => println!("{file}: no weld event found"),
+        weldcheck_detect::Judgement::NotAssessable => {
+            println!("{file}: no weld event found, but not assessable: the record lies outside what the detector was trained on (see the notes), so a weld may have been missed")
+        }
+    }
+    for note in &verdict.notes {
         println!("  note: {note}");
     }
 }
@@ -97,7 +105,7 @@ pub struct Tally {
     pub ok: usize,
     /// `assess`: events `exceeds`.
     pub exceeds: usize,
-    /// Events `not-assessable`.
+    /// Events `not-assessable`, and records without events answered so.
     pub not_assessable: usize,
     /// Records that could not be read or judged, and refused entries.
     pub failed: usize,
@@ -117,13 +125,19 @@ impl Tally {
         }
     }
 
+    /// Counts a record answered without events: as a not-assessable answer where it is one.
+    pub fn count_no_event(&mut self, verdict: Option<&weldcheck_detect::scan::NoEventVerdict>) {
+        self.not_assessable += usize::from(verdict.is_some_and(|v| v.status == weldcheck_detect::Judgement::NotAssessable));
+    }
+
     /// `detect`'s summary.
     pub fn summary(&self) -> Summary {
         self.summary_with(false)
     }
 
     /// 2 when any record was not judged (the run is incomplete, whatever the others say),
-    /// else 1 when any weld event exceeds, else 3 when any event is not assessable, else 0.
+    /// else 1 when any weld event exceeds, else 3 when any event (or a record without events)
+    /// is not assessable, else 0.
     pub fn exit_code(&self) -> std::process::ExitCode {
         use std::process::ExitCode;
         if self.failed > 0 {

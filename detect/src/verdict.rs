@@ -85,10 +85,17 @@ impl TrainedDomain {
     /// The notes of every way `record` lies outside this domain, and the factor its
     /// confidence is lowered by (1 inside).
     pub fn check(&self, record: &Record) -> (Vec<Note>, f64) {
+        let channels = usize::from(record.aba_left.is_some()) + usize::from(record.aba_right.is_some());
+        self.check_values(record.speed_kmh, record.sample_rate_hz(), channels)
+    }
+
+    /// [`TrainedDomain::check`] of a record's speed (km/h; None when unknown), sample rate (Hz)
+    /// and number of ABA channels.
+    pub fn check_values(&self, speed_kmh: Option<f64>, fs: f64, channels: usize) -> (Vec<Note>, f64) {
         let mut reasons = vec![];
         let mut factor = 1.0;
         let (lo, hi) = self.speed_kmh;
-        match record.speed_kmh {
+        match speed_kmh {
             None => {
                 reasons.push(Note::new(NoteCode::SpeedUnknown, "speed unknown (give --speed): outside what the model can judge"));
                 factor *= 0.25;
@@ -102,7 +109,6 @@ impl TrainedDomain {
             }
             Some(_) => {}
         }
-        let fs = record.sample_rate_hz();
         let (r_lo, r_hi) = self.sample_rate_hz;
         if fs < r_lo * (1.0 - RATE_TOLERANCE) {
             reasons.push(Note::new(
@@ -117,7 +123,6 @@ impl TrainedDomain {
             ));
             factor *= 0.5;
         }
-        let channels = usize::from(record.aba_left.is_some()) + usize::from(record.aba_right.is_some());
         if channels < self.channels {
             reasons.push(Note::new(
                 NoteCode::ChannelsFewer,

@@ -7,13 +7,13 @@ use std::process::ExitCode;
 
 use weldcheck_assess::assessment::{Status, WheelLoadSource};
 use weldcheck_assess::{AssessOptions, Calibration, RecordAssessment, assess_record, assess_window, shipped_calibration};
-use weldcheck_detect::{Model, Note, NoteCode};
+use weldcheck_detect::{Model, NoteCode};
 use weldcheck_record::{ReadOptions, Units, check_speed_kmh};
 
 use crate::commands::Records;
 use crate::commands::detect::Order;
 use crate::commands::events::{Input, Judged, judge_events};
-use weldcheck_detect::scan::ScanOptions;
+use weldcheck_detect::scan::{NoEventVerdict, ScanOptions};
 use crate::commands::detect::load_model;
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
@@ -30,7 +30,9 @@ pub struct Args {
     /// weld is within limits; 1 when any exceeds; else 3 when any is `not-assessable`
     /// (outside what the calibration and the detector cover: speed, sample rate, class and
     /// sign, weld length, channels, an ABA below the smallest calibrated weld's — see the
-    /// reason codes); 2 for a usage or input error. For a folder or several PATHs, a record
+    /// reason codes), or a record without a weld event lies outside the detector's trained
+    /// speeds, sample rates or channels (finding none there clears nothing); 2 for a usage or
+    /// input error. For a folder or several PATHs, a record
     /// that cannot be read (or a `*.csv` entry that is not a regular file) makes it 2 even
     /// when another exceeds: the run is incomplete. Every exceedance is still printed and
     /// counted.
@@ -150,20 +152,22 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok((events, notes)) => {
+            Ok((events, no_event)) => {
                 tally.judged += 1;
                 for a in &events {
                     count(&mut tally, &a.assessment);
                 }
+                let no_event = no_event.filter(|_| events.is_empty());
+                tally.count_no_event(no_event.as_ref());
                 if args.json {
-                    if events.is_empty() {
-                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, notes: &notes }));
+                    if let Some(nv) = &no_event {
+                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, verdict: nv }));
                     }
                     for a in &events {
                         println!("{}", output::line(COMMAND, Kind::Event, a));
                     }
                 } else {
-                    print_text(&file, &events, &notes, args.order);
+                    print_text(&file, &events, no_event.as_ref(), args.order);
                 }
             }
             Err(e) if !records.folder => return Err(e),
@@ -206,7 +210,7 @@ pub fn assess_events(input: Input, scan: &ScanOptions, model: &Model, cal: &Cali
     let mut judged = judge_events(
         input,
         scan,
-        model.matched_filters.as_ref(),
+        model,
         |e| {
             let a = match e.scan_onset_s() {
                 Some(onset_s) => assess_window(&e.record, model, cal, opts, onset_s)?,
@@ -226,23 +230,24 @@ pub fn assess_events(input: Input, scan: &ScanOptions, model: &Model, cal: &Cali
 
 /// Assesses every event of one record and draws its pictures, named after `path`: the
 /// record's report with the worst event's window, and that event against the calibration.
-fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Vec<Note>), CliError> {
+fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Option<NoEventVerdict>), CliError> {
     let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
     let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
     let judged = assess_events(input, &ScanOptions::default(), model, cal, opts)?;
     let events = &judged.events;
     let worst = worst_first(&events).into_iter().next();
-    if let (Some(target), Some(a)) = (&record_png, worst) {
-        match &judged.record {
-            Some(rec) if judged.trace.is_empty() => {
+    if let Some(target) = &record_png {
+        match (&judged.record, worst) {
+            (Some(rec), Some(a)) if judged.trace.is_empty() => {
                 let w = a.assessment.aba_window_s;
                 let end = w.1.min(rec.time_s.last().copied().unwrap_or(w.1));
                 let report = crate::report::assessment_report(rec, &a.assessment, cal, (w.0, end));
                 crate::report::write_record_png(target, &report)?;
             }
-            rec => {
-                let name = crate::report::file_name(&a.assessment.file);
-                crate::commands::run_map::draw(target, &name, rec.as_ref(), &judged.trace, events.iter().map(map_event).collect())?;
+            // A scanned record, with its events or without any.
+            (rec, worst) => {
+                let name = crate::report::file_name(&worst.map_or_else(|| path.to_string_lossy().into_owned(), |a| a.assessment.file.clone()));
+                crate::commands::run_map::draw(target, &name, rec.as_ref(), &judged.trace, events.iter().map(map_event).collect(), judged.no_event.as_ref())?;
             }
         }
     }
@@ -251,7 +256,7 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
         crate::report::write_calibration_png(target, &report)?;
     }
-    Ok((judged.events, judged.notes))
+    Ok((judged.events, judged.no_event))
 }
 
 /// An event as the run map shows it: its status, ranked by the larger side's max force.
@@ -312,10 +317,10 @@ pub struct Assessed {
 }
 
 /// One record's events as a table, a row per event, then each event's per-side detail and
-/// notes.
-fn print_text(file: &str, events: &[Assessed], notes: &[Note], order: Order) {
-    if events.is_empty() {
-        output::print_no_event_text(file, notes);
+/// notes (or the answer for a record without any).
+fn print_text(file: &str, events: &[Assessed], no_event: Option<&NoEventVerdict>, order: Order) {
+    if let Some(nv) = no_event.filter(|_| events.is_empty()) {
+        output::print_no_event_text(file, nv);
         return;
     }
     let rows: Vec<&Assessed> = match order {

@@ -13,14 +13,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use weldcheck_detect::verdict::shipped_model;
-use weldcheck_detect::{Judgement, Model, Note, Verdict};
+use weldcheck_detect::{Judgement, Model, Verdict};
 use weldcheck_assess::{Calibration, shipped_calibration};
 use weldcheck_record::{ReadOptions, Record, Units, check_speed_kmh};
 use weldcheck_report::Caption;
 
 use crate::commands::Records;
 use crate::commands::events::{EventInput, Input, Judged, judge_events};
-use weldcheck_detect::scan::ScanOptions;
+use weldcheck_detect::scan::{NoEventVerdict, ScanOptions};
 use crate::error::CliError;
 use crate::output::{self, Kind, Tally};
 use crate::report::PngTarget;
@@ -36,7 +36,9 @@ pub struct Args {
     /// 0 when every event is judged; 3 when any is `not-assessable` (outside the trained speeds
     /// or sample rates, speed unknown, one ABA channel, a sign the model is unsure of, a
     /// scanned event only likelier a weld than not, a weld's ABA below the shipped calibration's
-    /// smallest weld's on every rail it is named on: check the units); 2 when any record (or a folder's entry
+    /// smallest weld's on every rail it is named on: check the units), or when a record
+    /// without a weld event lies outside the trained speeds, sample rates or channels (finding
+    /// none there clears nothing); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
     /// cannot be read: each is one error line on stderr, and the other records are still
     /// judged.
@@ -146,7 +148,7 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: &Calib
     judge_events(
         input,
         opts,
-        model.matched_filters.as_ref(),
+        model,
         |e| judge_event(e, model, cal),
         |d| (d.verdict.impact_time_s, d.position_m),
         |d| d.verdict.label.class != weldcheck_detect::label::Class::Smooth,
@@ -154,8 +156,8 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: &Calib
 }
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`:
-/// the events, and what to say of a record without any (`scan::no_event_notes`).
-fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Vec<Note>), CliError> {
+/// the events, and the answer for a record without any (`scan::no_event_verdict`).
+fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Option<NoEventVerdict>), CliError> {
     let judged = judge_record(input, &ScanOptions::default(), model, cal)?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
@@ -166,11 +168,11 @@ fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Pa
             Some(rec) if judged.trace.is_empty() => draw(rec, &events, png, aba_limit_ms2)?,
             rec => {
                 let name = rec.as_ref().map_or_else(|| rec_name(&events), |r| r.name());
-                crate::commands::run_map::draw(png, &crate::report::file_name(&name), rec.as_ref(), &judged.trace, events.iter().map(map_event).collect())?;
+                crate::commands::run_map::draw(png, &crate::report::file_name(&name), rec.as_ref(), &judged.trace, events.iter().map(map_event).collect(), judged.no_event.as_ref())?;
             }
         }
     }
-    Ok((events, judged.notes))
+    Ok((events, judged.no_event))
 }
 
 /// An event as the run map shows it: no status (detect gives no force), ranked by the larger |δ|.
@@ -270,10 +272,11 @@ fn worst_delta_mm(v: &Verdict) -> f64 {
     v.delta_mm().iter().flatten().fold(0.0f64, |m, d| m.max(d.abs()))
 }
 
-/// One record's events as a table, a row per event, then each event's notes.
-fn print_text(file: &str, events: &[Detected], notes: &[Note], order: Order) {
-    if events.is_empty() {
-        output::print_no_event_text(file, notes);
+/// One record's events as a table, a row per event, then each event's notes (or the answer for
+/// a record without any).
+fn print_text(file: &str, events: &[Detected], no_event: Option<&NoEventVerdict>, order: Order) {
+    if let Some(nv) = no_event.filter(|_| events.is_empty()) {
+        output::print_no_event_text(file, nv);
         return;
     }
     let mut rows: Vec<&Detected> = events.iter().collect();
@@ -346,13 +349,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok((mut events, notes)) => {
+            Ok((mut events, no_event)) => {
                 tally.judged += 1;
                 tally.events += events.len();
                 tally.not_assessable += events.iter().filter(|d| d.verdict.status == Judgement::NotAssessable).count();
+                let no_event = no_event.filter(|_| events.is_empty());
+                tally.count_no_event(no_event.as_ref());
                 if args.json {
-                    if events.is_empty() {
-                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, notes: &notes }));
+                    if let Some(nv) = &no_event {
+                        println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, verdict: nv }));
                     }
                     for d in &mut events {
                         if args.features {
@@ -361,7 +366,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                         println!("{}", output::line(COMMAND, Kind::Event, &*d));
                     }
                 } else {
-                    print_text(&file, &events, &notes, args.order);
+                    print_text(&file, &events, no_event.as_ref(), args.order);
                 }
             }
             Err(e) => {

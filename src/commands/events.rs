@@ -7,8 +7,8 @@
 use std::path::Path;
 
 use rayon::prelude::*;
-use weldcheck_detect::features::matched::FilterBank;
-use weldcheck_detect::scan::{MERGE_M, ScanEvent, ScanOptions, Scanner, TracePoint, is_one_window, scan_record};
+use weldcheck_detect::scan::{MERGE_M, NoEventVerdict, ScanEvent, ScanOptions, Scanned, Scanner, TracePoint, is_one_window, no_event_verdict, scan_record};
+use weldcheck_detect::{Model, TrainedDomain};
 use weldcheck_record::{ReadOptions, Record, RecordError, RecordStream, read_record};
 
 use crate::error::CliError;
@@ -118,8 +118,8 @@ pub struct Judged<T> {
     pub trace: Vec<TracePoint>,
     /// The record as held, when it was held whole (for its picture).
     pub record: Option<Record>,
-    /// What to say of a record without events (`scan::no_event_notes`); empty when it has any.
-    pub notes: Vec<weldcheck_detect::Note>,
+    /// The answer for a record without events (`scan::no_event_verdict`); None when it has any.
+    pub no_event: Option<NoEventVerdict>,
 }
 
 /// Judges every event of `input` with `judge` (in parallel), in order along the record.
@@ -128,28 +128,31 @@ pub struct Judged<T> {
 /// distance for one impact), are one weld, and the first is kept (a weld's ring-down, whose
 /// lobes a second window may settle on, comes after it). `is_weld`: whether an answer names a
 /// weld (a class other than smooth); a scanned event that does not is dropped — the candidate
-/// was the track's roughness, not a weld — while a record judged whole is always answered.
+/// was the track's roughness, not a weld — while a record judged whole is always answered. A
+/// record without events is answered against `model`'s trained domain (`scan::no_event_verdict`).
 pub fn judge_events<T: Send>(
     input: Input,
     opts: &ScanOptions,
-    bank: Option<&FilterBank>,
+    model: &Model,
     judge: impl Fn(&EventInput) -> Result<T, CliError> + Sync,
     place_of: impl Fn(&T) -> (f64, Option<f64>),
     is_weld: impl Fn(&T) -> bool,
 ) -> Result<Judged<T>, CliError> {
+    let bank = model.matched_filters.as_ref();
     let mut whole = false;
-    let (raw, trace, record): (Vec<Result<T, CliError>>, Vec<TracePoint>, Option<Record>) = match input {
+    type Raw<T> = (Vec<Result<T, CliError>>, Vec<TracePoint>, Option<Record>, Option<Scanned>);
+    let (raw, trace, record, scanned): Raw<T> = match input {
         Input::Record(rec) if is_one_window(&rec) => {
             let e = EventInput::whole(rec);
             let r = judge(&e);
             whole = true;
-            (vec![r], vec![], Some(e.record))
+            (vec![r], vec![], Some(e.record), None)
         }
         Input::Record(rec) => {
-            let (events, trace, distance) = scan_record(&rec, opts, bank)?;
-            let known = distance.known();
+            let (events, trace, scanned) = scan_record(&rec, opts, bank)?;
+            let known = scanned.distance.known();
             let inputs: Vec<EventInput> = events.into_iter().map(|e| EventInput::window(e, known)).collect();
-            (inputs.par_iter().map(&judge).collect(), trace, Some(rec))
+            (inputs.par_iter().map(&judge).collect(), trace, Some(rec), Some(scanned))
         }
         Input::Stream(mut stream) => {
             let mut template = Record::new(vec![]);
@@ -173,7 +176,7 @@ pub fn judge_events<T: Send>(
             let events = scanner.finish()?;
             let known = scanner.distance().is_some_and(|d| d.known());
             judge_batch(events, known, &mut out);
-            (out, scanner.take_trace(), None)
+            (out, scanner.take_trace(), None, Some(scanner.scanned()))
         }
     };
     let mut events: Vec<T> = Vec::with_capacity(raw.len());
@@ -187,8 +190,9 @@ pub fn judge_events<T: Send>(
         }
         events.push(a);
     }
-    let notes = if events.is_empty() { weldcheck_detect::scan::no_event_notes(&trace) } else { Vec::new() };
-    Ok(Judged { events, trace, record, notes })
+    let domain = TrainedDomain::of(model);
+    let no_event = scanned.filter(|_| events.is_empty()).map(|s| no_event_verdict(&trace, &s, &domain));
+    Ok(Judged { events, trace, record, no_event })
 }
 
 /// Whether two events, each (impact time s, placed position m), are one weld: the same impact,

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use weldcheck_assess::assessment::Status;
 use weldcheck_detect::NoteCode;
-use weldcheck_detect::scan::TracePoint;
+use weldcheck_detect::scan::{NoEventVerdict, TracePoint};
 use weldcheck_record::Record;
 use weldcheck_report::run_map::{DEFAULT_ENVELOPE_BINS, DETAIL_PANELS, EnvelopeBuilder};
 use weldcheck_report::{EventDetail, EventRail, RailEnvelope, RunEvent, RunMap, draw_run_map, worst_events};
@@ -58,7 +58,7 @@ impl MapEvent {
 const DETAIL_HALF_M: f64 = 0.6;
 
 /// Draws the run map of one scanned record to `path`.
-pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoint], events: Vec<MapEvent>) -> Result<(), CliError> {
+pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoint], events: Vec<MapEvent>, no_event: Option<&NoEventVerdict>) -> Result<(), CliError> {
     let speed_kmh = speed_of(record, trace);
     // A streamed record is not held: its events say whether the scan knew the speed.
     let speed_assumed = match record {
@@ -102,6 +102,16 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
     };
     if speed_assumed {
         notes.push("Positions assume the scan's speed: the record gives none".to_string());
+    }
+    // A record without events: what its answer is worth (docs/output.md, `no-event`).
+    if let Some(v) = no_event {
+        if v.status == weldcheck_detect::Judgement::NotAssessable {
+            let why: Vec<String> = v.reasons.iter().map(ToString::to_string).collect();
+            notes.push(format!("No weld event found, but not assessable ({}): a weld may have been missed", why.join(", ")));
+        }
+        if v.notes.iter().any(|n| n.code == NoteCode::FloorSpanShort) {
+            notes.push(format!("The record spans less track than the {:.0} m its detection threshold is read over: a weld may have been missed", weldcheck_detect::scan::floor::FLOOR_SPAN_M));
+        }
     }
     let map = RunMap { name: name.to_string(), speed_kmh, left, right, events, details, notes };
     Ok(draw_run_map(path, &map)?)

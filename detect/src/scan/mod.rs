@@ -39,10 +39,11 @@ use crate::features::matched::FilterBank;
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::ImpactOptions;
 use crate::note::{Note, NoteCode};
+use crate::verdict::{Judgement, TrainedDomain};
 use crate::signal::{high_pass_settled, moving_rms};
 use candidates::{SideSignal, candidates};
 use floor::Blocks;
-pub use track::{Distance, Track, record_blocks};
+pub use track::{Distance, Scanned, Track, record_blocks};
 
 /// Track before an event's onset in its window, m: where the solver starts a training run
 /// (`RunParams::start_before_weld_m`).
@@ -172,6 +173,31 @@ pub fn no_event_notes(trace: &[TracePoint]) -> Vec<Note> {
     )]
 }
 
+/// The answer for a scanned record in which no event was found ([`no_event_verdict`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct NoEventVerdict {
+    /// `judged` where the scan covered a record inside the model's trained domain, else
+    /// `not-assessable`.
+    pub status: Judgement,
+    /// Why it is not assessable (the codes of the domain's notes).
+    pub reasons: Vec<NoteCode>,
+    /// The domain's notes, then [`no_event_notes`].
+    pub notes: Vec<Note>,
+}
+
+/// The answer for a record in which the scan found no event: finding none is an answer only
+/// where the detector could have found one, so a record outside `domain` (speed unknown or
+/// outside the trained speeds, sample rate outside the trained rates, fewer channels: the
+/// checks of every event, [`TrainedDomain::check_values`]) is `not-assessable` with those
+/// reasons, not cleared; `scanned`: what the scan covered, `trace`: its blocks.
+pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &TrainedDomain) -> NoEventVerdict {
+    let (mut notes, _) = domain.check_values(scanned.speed_kmh, scanned.sample_rate_hz, scanned.channels);
+    let reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).collect();
+    let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
+    notes.extend(no_event_notes(trace));
+    NoEventVerdict { status, reasons, notes }
+}
+
 /// Whether a record is one event window long (see the module doc): judged whole, not scanned.
 pub fn is_one_window(record: &Record) -> bool {
     let span_s = match (record.time_s.first(), record.time_s.last()) {
@@ -233,6 +259,12 @@ impl<'a> Scanner<'a> {
     /// How the scan measures distance (known after the first block).
     pub fn distance(&self) -> Option<Distance> {
         self.track.source
+    }
+
+    /// What the samples fed so far span: the distance's source, mean speed, sample rate and
+    /// channels.
+    pub fn scanned(&self) -> Scanned {
+        self.track.scanned()
     }
 
     /// The blocks scanned so far, in order.
@@ -354,7 +386,7 @@ impl<'a> Scanner<'a> {
 }
 
 /// Scans a whole record held in memory (see [`Scanner`]); the events in order and the trace.
-pub fn scan_record(record: &Record, opts: &ScanOptions, bank: Option<&FilterBank>) -> Result<(Vec<ScanEvent>, Vec<TracePoint>, Distance), DetectError> {
+pub fn scan_record(record: &Record, opts: &ScanOptions, bank: Option<&FilterBank>) -> Result<(Vec<ScanEvent>, Vec<TracePoint>, Scanned), DetectError> {
     crate::impact::check_record(record)?;
     let mut s = Scanner::new(record, opts.clone(), bank)?;
     let mut events = Vec::new();
@@ -362,8 +394,7 @@ pub fn scan_record(record: &Record, opts: &ScanOptions, bank: Option<&FilterBank
         events.extend(s.push(block)?);
     }
     events.extend(s.finish()?);
-    let distance = s.distance().unwrap_or(Distance::Assumed(FALLBACK_SPEED_KMH));
-    Ok((events, s.take_trace(), distance))
+    Ok((events, s.take_trace(), s.scanned()))
 }
 
 #[cfg(test)]
@@ -420,8 +451,12 @@ mod tests {
         at.sort_unstable();
         at.retain(|&a| a + 30_000 < n);
         let rec = impacts(n, &at);
-        let (events, trace, distance) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
-        assert_eq!(distance, Distance::Speed(300.0));
+        let (events, trace, scanned) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
+        assert_eq!(scanned.distance, Distance::Speed(300.0));
+        // What it covered: the record's speed, sample rate and channels.
+        let channels = usize::from(rec.aba_left.is_some()) + usize::from(rec.aba_right.is_some());
+        assert!((scanned.speed_kmh.unwrap() - 300.0).abs() < 1e-6 && scanned.channels == channels, "{scanned:?}");
+        assert!((scanned.sample_rate_hz / rec.sample_rate_hz() - 1.0).abs() < 1e-9, "{scanned:?}");
         assert_eq!(events.len(), at.len(), "{:?}", events.iter().map(|e| e.time_s).collect::<Vec<_>>());
         for (e, &a) in events.iter().zip(&at) {
             let want_m = a as f64 / 25_600.0 * 300.0 / 3.6;

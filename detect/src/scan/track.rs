@@ -26,6 +26,18 @@ impl Distance {
     }
 }
 
+/// What a scan covered, from its first sample to its last: how it measured distance, the
+/// mean speed (km/h; None where the distance is not known: the record has no speed and no
+/// odometer), the sample rate (Hz: samples less one over the time span; NaN for one sample) and
+/// the ABA channels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scanned {
+    pub distance: Distance,
+    pub speed_kmh: Option<f64>,
+    pub sample_rate_hz: f64,
+    pub channels: usize,
+}
+
 /// A held stretch of samples. Index `i` of the vectors is sample `start + i` of the record.
 #[derive(Debug, Default)]
 pub struct Track {
@@ -45,6 +57,8 @@ pub struct Track {
     pub source: Option<Distance>,
     /// Channels present, fixed by the first block.
     channels: Option<[bool; 2]>,
+    /// The first sample's time, s.
+    first_time_s: Option<f64>,
 }
 
 impl Track {
@@ -80,6 +94,9 @@ impl Track {
             Distance::Assumed(assumed_kmh)
         });
         let n = block.len();
+        if self.first_time_s.is_none() {
+            self.first_time_s = block.time_s.first().copied();
+        }
         for i in 0..n {
             let t = block.time_s[i];
             // The sample's speed: the record's one speed, else its column, else unknown.
@@ -107,6 +124,18 @@ impl Track {
             }
         }
         Ok(())
+    }
+
+    /// What the samples fed so far span (see [`Scanned`]).
+    pub fn scanned(&self) -> Scanned {
+        let distance = self.source.unwrap_or(Distance::Assumed(f64::NAN));
+        let channels = self.channels.map_or(0, |c| c.iter().filter(|&&x| x).count());
+        let (Some(t0), Some((t1, _, d1))) = (self.first_time_s, self.last) else {
+            return Scanned { distance, speed_kmh: None, sample_rate_hz: f64::NAN, channels };
+        };
+        let span_s = t1 - t0;
+        let speed_kmh = Some(d1 / span_s * 3.6).filter(|v| distance.known() && v.is_finite() && *v > 0.0);
+        Scanned { distance, speed_kmh, sample_rate_hz: (self.end() - 1) as f64 / span_s, channels }
     }
 
     /// Drops the samples before record index `keep_from`.
