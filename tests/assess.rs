@@ -32,6 +32,8 @@ fn example_record_exceeds_with_the_contract_keys() {
         // A convex weld's force rises with speed: over the limit from the allowable speed up.
         assert_eq!(s["over_limit_kmh"][0], s["allowable_speed_kmh"], "{side}: {v}");
         assert_eq!(s["over_limit_kmh"][1].as_f64(), Some(450.0), "{side}: {v}");
+        // Every range over the limit: that one alone.
+        assert_eq!(s["over_limit_ranges_kmh"], serde_json::json!([s["over_limit_kmh"]]), "{side}: {v}");
         assert!(s["master_line_force_kn"].as_f64().is_some_and(|x| x > 0.0), "the comparison force, named: {v}");
     }
 }
@@ -199,6 +201,7 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     let over = &left["over_limit_kmh"];
     let (from, to) = (over[0].as_f64().unwrap(), over[1].as_f64().unwrap());
     assert!(from == allowable && from < to && to < 400.0, "{over}");
+    assert_eq!(left["over_limit_ranges_kmh"][0], *over, "{left}");
     let range = format!("{from:.0}–{to:.0} km/h");
     assert!(v["recommendation"].as_str().unwrap().contains(&format!("a slower train can exceed ({range};")), "{v}");
     // Within the force interval it may be over the limit over every speed the solver puts
@@ -214,6 +217,7 @@ fn a_dip_within_the_limit_at_speed_says_a_slower_train_can_exceed() {
     assert!(left["may_exceed_kmh"][1].as_f64().unwrap() >= 100.0, "{left}");
     assert!(!codes.iter().any(|c| c == "allowable-speed-below-running") && v["recommendation"].as_str().unwrap().starts_with("within limits, but the force interval reaches the limit"), "{v}");
     assert!(left["over_limit_kmh"].is_null(), "{left}");
+    assert_eq!(left["over_limit_ranges_kmh"], serde_json::json!([]), "{left}");
 }
 
 /// A one-sided pair's smooth rail has no weld height of its own: its study's-law speed is the

@@ -147,6 +147,10 @@ pub struct SideAssessment {
     /// km/h: from the allowable speed to where it falls back under it (a dip flown over at
     /// speed) or the top speed; None when it stays within the limit at every speed.
     pub over_limit_kmh: Option<(f64, f64)>,
+    /// Every range of speeds over which the estimated force at this height is above the limit,
+    /// km/h, in order: `over_limit_kmh` first, then any the force enters again at higher
+    /// speeds (over, under and over again as the speed rises); empty when it stays within.
+    pub over_limit_ranges_kmh: Vec<(f64, f64)>,
     /// The same for the force interval's upper end, km/h: the speeds at which the force may
     /// be over the limit (from `allowable_speed_interval_kmh`'s lower end).
     pub may_exceed_kmh: Option<(f64, f64)>,
@@ -172,6 +176,7 @@ impl SideAssessment {
             allowable_speed_kmh: nan,
             allowable_speed_interval_kmh: (nan, nan),
             over_limit_kmh: None,
+            over_limit_ranges_kmh: vec![],
             may_exceed_kmh: None,
             reference_allowable_speed_kmh: nan,
             status: Status::NotAssessable,
@@ -719,6 +724,11 @@ fn assess_side_by_class(
     // top swept speed.
     let range_from = |from: f64, excess: &dyn Fn(f64) -> f64| (from, crate::relation::first_speed_leaving(&rels.def.speeds_kmh, excess, from).unwrap_or(top));
     let over_limit_kmh = reached.map(|from| range_from(from, &|v| force_at(v) - limit));
+    // Every range: the first as above (a side over the limit enters it by its own speed), then
+    // those the curve enters again above it.
+    let mut over_limit_ranges_kmh: Vec<(f64, f64)> = over_limit_kmh.into_iter().collect();
+    let again = crate::relation::speed_ranges_reaching(&rels.def.speeds_kmh, &|v| force_at(v) - limit);
+    over_limit_ranges_kmh.extend(again.into_iter().filter(|r| over_limit_kmh.is_some_and(|o| r.0 > o.1)));
     let was_capped = reached.is_none();
     let allowable = reached.unwrap_or(top);
     let lowest = rels.def.speeds_kmh[0];
@@ -758,9 +768,10 @@ fn assess_side_by_class(
     }
     // The speeds a slower train exceeds at (the first range over the limit, which ends below
     // the running speed since the side is within it there), and those it may exceed at.
-    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|r| {
+    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|_| {
         let may = may_exceed_kmh.map_or_else(String::new, |m| format!("; within the force interval {}", range(m)));
-        format!("{}{may}", range(r))
+        let below: Vec<String> = over_limit_ranges_kmh.iter().filter(|r| r.1 < speed).map(|&r| range(r)).collect();
+        format!("{}{may}", below.join(" and "))
     });
     if let Some(ranges) = &slower_range {
         let from = if allowable == 0.0 { format!("at or below the lowest swept {lowest:.0} km/h") } else { format!("at {allowable:.0} km/h") };
@@ -807,6 +818,7 @@ fn assess_side_by_class(
         allowable_speed_kmh: allowable,
         allowable_speed_interval_kmh: a_int,
         over_limit_kmh,
+        over_limit_ranges_kmh,
         may_exceed_kmh,
         reference_allowable_speed_kmh: reference,
         status,
@@ -930,6 +942,7 @@ fn assess_side(
         allowable_speed_interval_kmh: a_int,
         // The fitted law's force rises with speed: over the limit from the allowable speed on.
         over_limit_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)),
+        over_limit_ranges_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)).into_iter().collect(),
         may_exceed_kmh: (a_int.0 < BRACKET_KMH.1).then_some((a_int.0, BRACKET_KMH.1)),
         reference_allowable_speed_kmh: reference,
         status,

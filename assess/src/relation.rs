@@ -384,6 +384,32 @@ pub fn first_speed_leaving(speeds: &[f64], excess: &dyn Fn(f64) -> f64, from_kmh
     Some(v.max(from_kmh))
 }
 
+/// Every stretch of the increasing swept `speeds` (km/h) over which `excess` (a force over a
+/// limit, kN, read at each swept speed and linear between them) is at or above 0, in order:
+/// each from where it reaches 0 ([`first_speed_reaching`]; 0 when it is at the lowest swept
+/// speed) to where it falls back below ([`first_speed_leaving`]; the top swept speed when it
+/// does not). Empty when it stays below 0.
+pub fn speed_ranges_reaching(speeds: &[f64], excess: &dyn Fn(f64) -> f64) -> Vec<(f64, f64)> {
+    let e: Vec<f64> = speeds.iter().map(|&v| excess(v)).collect();
+    let (Some(&e0), Some(&top)) = (e.first(), speeds.last()) else { return vec![] };
+    let mut out = Vec::new();
+    let mut start = (e0 >= 0.0).then_some(0.0);
+    for j in 1..speeds.len() {
+        let (a, b, (v0, v1)) = (e[j - 1], e[j], (speeds[j - 1], speeds[j]));
+        match start {
+            None if b >= 0.0 => start = Some(v0 + (v1 - v0) * (-a / (b - a))),
+            Some(from) if b < 0.0 => {
+                let to = if a > b { v0 + (v1 - v0) * (a / (a - b)) } else { v0 };
+                out.push((from, to.max(from)));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out.extend(start.map(|from| (from, top)));
+    out
+}
+
 /// Which rail of the swept class's run a record's rail `k` (0 left, 1 right) is: the run's
 /// own rail for the classes on both rails, else the run's left (the weld, or the convex
 /// weld of a mixed pair) for the detected side and its right for the other.
@@ -501,6 +527,14 @@ mod tests {
         // Over from the lowest speed on and never back: reached at 0, not left.
         assert_eq!(first_speed_reaching(&speeds, &|_| 1.0), Some(0.0));
         assert_eq!(first_speed_leaving(&speeds, &|_| 1.0, 0.0), None);
+        // Every range: the first is the one the two functions give.
+        let ranges = speed_ranges_reaching(&speeds, &excess);
+        assert_eq!(ranges[0], (from, first_speed_leaving(&speeds, &excess, from).unwrap()));
+        assert_eq!(speed_ranges_reaching(&speeds, &|_| 1.0), [(0.0, *speeds.last().unwrap())]);
+        assert!(speed_ranges_reaching(&speeds, &|_| -1.0).is_empty());
+        // Over, under and over again (+5, −5, +5, +5 kN at the swept speeds): two ranges.
+        let twice = |v: f64| if v < 250.0 { 5.0 - (v - 100.0) / 10.0 } else { 5.0 };
+        assert_eq!(speed_ranges_reaching(&speeds, &twice), [(0.0, 150.0), (250.0, 400.0)]);
     }
 
     #[test]
