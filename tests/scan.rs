@@ -524,6 +524,9 @@ fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
         weldcheck(&[cmd, path_str(&low), "--png", path_str(&png)]).expect_code(3);
         assert!(std::fs::metadata(&png).is_ok_and(|m| m.len() > 10_000), "{cmd}: no run map");
     }
+    // Read as a stream, the same answer.
+    let out = weldcheck(&["detect", path_str(&low), "--json", "--stream"]).expect_code(3);
+    assert_eq!(json_lines(&out.stdout)[0]["reasons"], serde_json::json!(["sample-rate-low"]), "{}", out.stdout);
     // The summary of a folder counts it as not assessable.
     let out = weldcheck(&["detect", path_str(dir.path()), "--json"]);
     let summary = json_lines(&out.stdout).into_iter().find(|l| l["kind"] == "summary").unwrap();
