@@ -502,21 +502,21 @@ fn a_long_record_without_a_weld_still_has_its_line() {
 }
 
 /// Finding no weld is an answer only where the detector could have found one: a weld-free run
-/// sampled below the trained rates (1900 Hz against 2000), or read without a speed, is
+/// sampled below the trained rates (1950 Hz against 2000), or read without a speed, is
 /// `not-assessable` with its reason, exit 3, not cleared with exit 0.
 #[test]
 fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     let dir = scratch();
     let welds = dir.path().join("none.csv");
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
-    let low = dir.path().join("smooth1900.csv");
-    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--sample-rate", "1900", "--out", path_str(&low)]).expect_code(0);
+    let low = dir.path().join("smooth1950.csv");
+    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--sample-rate", "1950", "--out", path_str(&low)]).expect_code(0);
     for cmd in ["detect", "assess"] {
         let out = weldcheck(&[cmd, path_str(&low), "--json"]).expect_code(3);
         let lines = json_lines(&out.stdout);
         assert_eq!((lines.len(), &lines[0]["kind"]), (1, &"no-event".into()), "{cmd}: {}", out.stdout);
         assert_eq!((&lines[0]["status"], &lines[0]["reasons"]), (&"not-assessable".into(), &serde_json::json!(["sample-rate-low"])), "{cmd}: {}", out.stdout);
-        assert!(lines[0]["notes"][0]["message"].as_str().unwrap().contains("1900 Hz is below the trained"), "{cmd}: {}", out.stdout);
+        assert!(lines[0]["notes"][0]["message"].as_str().unwrap().contains("1950 Hz is below the trained"), "{cmd}: {}", out.stdout);
         let text = weldcheck(&[cmd, path_str(&low)]).expect_code(3).stdout;
         assert!(text.contains("no weld event found, but not assessable"), "{cmd}: {text}");
         // Its run map is drawn, by assess as by detect (assess drew none for a record without events).
