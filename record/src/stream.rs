@@ -20,7 +20,7 @@ use crate::error::{Location, RecordError};
 use crate::header::{Preamble, Role, clean, scan_preamble};
 use crate::line_index::{last_byte_line, offset_in, row_line, text_line};
 use crate::lines::{Line, Lines};
-use crate::limits::{MAX_ABA_MPS2, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ, MAX_ACCEPTED_SAMPLE_RATE_HZ, STEP_TOLERANCE};
+use crate::limits::{MAX_ABA_MPS2, MAX_STEP_RATIO, STEP_TOLERANCE};
 use crate::read::ReadOptions;
 use crate::record::META_SPEED;
 use crate::rows::last_digit_power;
@@ -433,15 +433,11 @@ impl RecordStream {
         let mut steps = std::mem::take(&mut self.first_steps);
         let mid = steps.len() / 2;
         let nominal = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-        let rate = 1.0 / nominal;
-        if !(MIN_ACCEPTED_SAMPLE_RATE_HZ..=MAX_ACCEPTED_SAMPLE_RATE_HZ).contains(&rate) {
-            return Err(RecordError::SampleRate {
-                at: Location::file(&self.name),
-                rate_hz: rate,
-                min_hz: MIN_ACCEPTED_SAMPLE_RATE_HZ,
-                max_hz: MAX_ACCEPTED_SAMPLE_RATE_HZ,
-            });
-        }
+        // One step of printed times is known to ± their resolution (each end to half of it): a
+        // rate that reaches the accepted range within that is in it, as a record read whole is
+        // judged (a 1900 Hz record written to 10 ns steps 526.32 µs, 1899.99 Hz).
+        let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
+        crate::timebase::check_rate(nominal, resolution, &self.name)?;
         self.nominal_step_s = Some(nominal);
         for (step, line) in std::mem::take(&mut self.pending) {
             self.check_step(step, nominal, line)?;

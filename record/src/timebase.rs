@@ -104,7 +104,7 @@ fn check_uniform(time_s: &[f64], mean_s: f64, resolution_s: f64, at: &impl Fn(us
 /// range. The rate comes from printed times: the span is known to ± the time resolution (each
 /// end to half of it), so the mean step to ± resolution / (n − 1). A rate that reaches the
 /// range within that is in it: a nominal 52.5 kHz written to 10 ns must read back.
-fn check_rate(mean_s: f64, step_uncertainty_s: f64, name: &str) -> Result<(), RecordError> {
+pub(crate) fn check_rate(mean_s: f64, step_uncertainty_s: f64, name: &str) -> Result<(), RecordError> {
     let fastest_hz = 1.0 / (mean_s - step_uncertainty_s).max(f64::MIN_POSITIVE);
     let slowest_hz = 1.0 / (mean_s + step_uncertainty_s);
     if fastest_hz < MIN_ACCEPTED_SAMPLE_RATE_HZ || slowest_hz > MAX_ACCEPTED_SAMPLE_RATE_HZ {

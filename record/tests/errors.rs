@@ -389,6 +389,39 @@ fn sample_rate_edges_with_tolerance() {
     }
 }
 
+/// At the accepted range's edge the reader read whole and the stream agree: a 1900 Hz record
+/// whose times are printed to 10 ns steps 526.32 µs (1899.99 Hz), which both take as within
+/// their printed resolution of 1900 Hz (the stream refused it, reading its median step alone).
+#[test]
+fn a_record_at_the_lowest_accepted_rate_reads_whole_and_as_a_stream() {
+    let stream_ok = |text: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_file(dir.path(), "x.csv", text);
+        let mut stream = weldcheck_record::RecordStream::open(&path, &ReadOptions::default()).unwrap();
+        let mut result = Ok(());
+        loop {
+            match stream.next_block(64) {
+                Ok(Some(_)) => {}
+                Ok(None) => break,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        result
+    };
+    for (rate, ok) in [(1900.0, true), (1890.0, false)] {
+        let mut text = String::from("time_s,aba_left\n");
+        for i in 0..2000 {
+            text.push_str(&format!("{:.8},1\n", i as f64 / rate));
+        }
+        assert_eq!(parse(&text).is_ok(), ok, "whole, {rate} Hz");
+        let streamed = stream_ok(&text);
+        assert_eq!(streamed.is_ok(), ok, "stream, {rate} Hz: {streamed:?}");
+    }
+}
+
 #[test]
 fn too_few_samples() {
     let e = fail(&format!("time_s,aba_left,aba_right\n{}", rows(15, 2000.0)));
