@@ -431,18 +431,19 @@ impl RecordStream {
             return Ok(());
         }
         let mut steps = std::mem::take(&mut self.first_steps);
-        let mid = steps.len() / 2;
-        let nominal = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-        // One step of printed times is known to ± their resolution (each end to half of it): a
-        // rate that reaches the accepted range within that is in it, as a record read whole is
-        // judged (a 1900 Hz record written to 10 ns steps 526.32 µs, 1899.99 Hz).
-        let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
-        crate::timebase::check_rate(nominal, resolution, &self.name)?;
+        let n = steps.len();
+        let mean = steps.iter().sum::<f64>() / n as f64;
+        let nominal = *steps.select_nth_unstable_by(n / 2, f64::total_cmp).1;
         self.nominal_step_s = Some(nominal);
+        // Gaps and jitter first (a gap among these steps is named as one, not as a rate).
         for (step, line) in std::mem::take(&mut self.pending) {
             self.check_step(step, nominal, line)?;
         }
-        Ok(())
+        // The rate as a record read whole is judged: the mean step of printed times spanning
+        // these steps, known to ± their resolution over the steps' count (a 1900 Hz record
+        // written to 10 ns has single steps of 526.32 µs, 1899.99 Hz, and reads as 1900).
+        let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
+        crate::timebase::check_rate(mean, resolution / n as f64, &self.name)
     }
 
     fn check_step(&self, step_s: f64, nominal_s: f64, line: usize) -> Result<(), RecordError> {

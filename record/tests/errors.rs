@@ -391,7 +391,9 @@ fn sample_rate_edges_with_tolerance() {
 
 /// At the accepted range's edge the reader read whole and the stream agree: a 1900 Hz record
 /// whose times are printed to 10 ns steps 526.32 µs (1899.99 Hz), which both take as within
-/// their printed resolution of 1900 Hz (the stream refused it, reading its median step alone).
+/// their printed resolution of 1900 Hz (the stream refused it, reading its median step alone);
+/// and with times printed to 0.1 ms, 1800 Hz is refused by both, as a mean over many steps
+/// tells it from 1900 where one step does not.
 #[test]
 fn a_record_at_the_lowest_accepted_rate_reads_whole_and_as_a_stream() {
     let stream_ok = |text: &str| {
@@ -411,14 +413,16 @@ fn a_record_at_the_lowest_accepted_rate_reads_whole_and_as_a_stream() {
         }
         result
     };
-    for (rate, ok) in [(1900.0, true), (1890.0, false)] {
+    // Times to 10 ns, and to 0.1 ms (a step of 0.5–0.6 ms known only to ± 18 %: 1800 Hz must
+    // not pass for 1900 within one step's resolution).
+    for (rate, decimals, ok) in [(1900.0, 8, true), (1890.0, 8, false), (1900.0, 4, true), (1800.0, 4, false), (1700.0, 4, false)] {
         let mut text = String::from("time_s,aba_left\n");
         for i in 0..2000 {
-            text.push_str(&format!("{:.8},1\n", i as f64 / rate));
+            text.push_str(&format!("{:.*},1\n", decimals, i as f64 / rate));
         }
-        assert_eq!(parse(&text).is_ok(), ok, "whole, {rate} Hz");
+        assert_eq!(parse(&text).is_ok(), ok, "whole, {rate} Hz to {decimals} decimals");
         let streamed = stream_ok(&text);
-        assert_eq!(streamed.is_ok(), ok, "stream, {rate} Hz: {streamed:?}");
+        assert_eq!(streamed.is_ok(), ok, "stream, {rate} Hz to {decimals} decimals: {streamed:?}");
     }
 }
 
