@@ -723,12 +723,12 @@ fn assess_side_by_class(
     // The first range over the limit from `from`: to where `excess` falls back under it, or the
     // top swept speed.
     let range_from = |from: f64, excess: &dyn Fn(f64) -> f64| (from, crate::relation::first_speed_leaving(&rels.def.speeds_kmh, excess, from).unwrap_or(top));
-    let over_limit_kmh = reached.map(|from| range_from(from, &|v| force_at(v) - limit));
-    // Every range: the first as above (a side over the limit enters it by its own speed), then
-    // those the curve enters again above it.
-    let mut over_limit_ranges_kmh: Vec<(f64, f64)> = over_limit_kmh.into_iter().collect();
-    let again = crate::relation::speed_ranges_reaching(&rels.def.speeds_kmh, &|v| force_at(v) - limit);
-    over_limit_ranges_kmh.extend(again.into_iter().filter(|r| over_limit_kmh.is_some_and(|o| r.0 > o.1)));
+    // Every range over the limit: the first from where the side reaches it (a side over the
+    // limit by its own speed), then those the curve enters again at higher speeds.
+    let first = reached.map(|from| range_from(from, &|v| force_at(v) - limit));
+    let curve = crate::relation::speed_ranges_reaching(&rels.def.speeds_kmh, &|v| force_at(v) - limit);
+    let over_limit_ranges_kmh = crate::relation::over_limit_ranges(first, &curve);
+    let over_limit_kmh = over_limit_ranges_kmh.first().copied();
     let was_capped = reached.is_none();
     let allowable = reached.unwrap_or(top);
     let lowest = rels.def.speeds_kmh[0];

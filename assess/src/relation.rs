@@ -410,6 +410,33 @@ pub fn speed_ranges_reaching(speeds: &[f64], excess: &dyn Fn(f64) -> f64) -> Vec
     out
 }
 
+/// Two ranges closer than this are one, km/h: where a side over the limit enters it (at its
+/// own speed at the latest, by its status) and where the recomputed force curve does can
+/// differ in the last bits.
+pub const RANGE_TOUCH_KMH: f64 = 1e-6;
+
+/// A side's ranges over the limit: `first` (the side's own first range, from where its status
+/// places it), then each of `all` ([`speed_ranges_reaching`]) that ends after it, a range
+/// beginning within [`RANGE_TOUCH_KMH`] of the last one's end continuing it. Empty without
+/// `first`.
+pub fn over_limit_ranges(first: Option<(f64, f64)>, all: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let Some(mut current) = first else { return vec![] };
+    let mut out = Vec::new();
+    for &r in all {
+        if r.1 <= current.1 {
+            continue;
+        }
+        if r.0 <= current.1 + RANGE_TOUCH_KMH {
+            current.1 = r.1;
+        } else {
+            out.push(current);
+            current = r;
+        }
+    }
+    out.push(current);
+    out
+}
+
 /// Which rail of the swept class's run a record's rail `k` (0 left, 1 right) is: the run's
 /// own rail for the classes on both rails, else the run's left (the weld, or the convex
 /// weld of a mixed pair) for the detected side and its right for the other.
@@ -535,6 +562,21 @@ mod tests {
         // Over, under and over again (+5, −5, +5, +5 kN at the swept speeds): two ranges.
         let twice = |v: f64| if v < 250.0 { 5.0 - (v - 100.0) / 10.0 } else { 5.0 };
         assert_eq!(speed_ranges_reaching(&speeds, &twice), [(0.0, 150.0), (250.0, 400.0)]);
+    }
+
+    #[test]
+    fn a_sides_ranges_start_with_its_own_and_join_where_they_touch() {
+        let all = [(0.0, 150.0), (250.0, 400.0)];
+        assert!(over_limit_ranges(None, &all).is_empty());
+        // Its own first range, then the later one.
+        assert_eq!(over_limit_ranges(Some((0.0, 150.0)), &all), all);
+        // A side over the limit at 120 km/h entered at its own speed: the curve's first range,
+        // ending where its own does, is not repeated.
+        assert_eq!(over_limit_ranges(Some((120.0, 150.0)), &all), [(120.0, 150.0), (250.0, 400.0)]);
+        // Entered at its speed (300) by its status, where the curve, differing in the last bits,
+        // enters just above: one range, not a zero-width one and then the curve's.
+        let curve = [(300.0 + 1e-9, 400.0)];
+        assert_eq!(over_limit_ranges(Some((300.0, 300.0)), &curve), [(300.0, 400.0)]);
     }
 
     #[test]
