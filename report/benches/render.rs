@@ -169,6 +169,7 @@ fn run_map(left: RailEnvelope, right: RailEnvelope) -> RunMap {
     RunMap {
         name: "bench_run.csv".into(),
         speed_kmh: 300.0,
+        speed_assumed: false,
         left: Some(left),
         right: Some(right),
         events,

@@ -193,6 +193,7 @@ fn run(record_path: &Path, png: &Path) -> Result<(), String> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
         speed_kmh,
+        speed_assumed: false,
         left: envelope(Side::Left)?,
         right: envelope(Side::Right)?,
         events,

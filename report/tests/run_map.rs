@@ -102,6 +102,7 @@ fn run(length_m: f64, speed_kmh: f64, rate_hz: f64, events: Vec<RunEvent>) -> Ru
         map: RunMap {
             name: "test_run.csv".into(),
             speed_kmh,
+            speed_assumed: false,
             left: Some(left.finish()),
             right: Some(right.finish()),
             events,
@@ -264,6 +265,7 @@ fn a_full_rate_envelope_is_folded_and_its_spike_survives() {
     let map = RunMap {
         name: "full_rate.csv".into(),
         speed_kmh: 200.0,
+        speed_assumed: false,
         left: Some(RailEnvelope::from_samples(x, y)),
         right: None,
         events: Vec::new(),

@@ -157,7 +157,7 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: &Calib
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`:
 /// the events, and the answer for a record without any (`scan::no_event_verdict`).
-fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Option<NoEventVerdict>), CliError> {
+fn detect_record(input: Input, path: &Path, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Option<NoEventVerdict>), CliError> {
     let judged = judge_record(input, &ScanOptions::default(), model, cal)?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
@@ -167,7 +167,7 @@ fn detect_record(input: Input, model: &Model, cal: &Calibration, png: Option<&Pa
         match &judged.record {
             Some(rec) if judged.trace.is_empty() => draw(rec, &events, png, aba_limit_ms2)?,
             rec => {
-                let name = rec.as_ref().map_or_else(|| rec_name(&events), |r| r.name());
+                let name = rec.as_ref().map_or_else(|| events.first().map_or_else(|| path.to_string_lossy().into_owned(), |d| d.file.clone()), |r| r.name());
                 crate::commands::run_map::draw(png, &crate::report::file_name(&name), rec.as_ref(), &judged.trace, events.iter().map(map_event).collect(), judged.no_event.as_ref())?;
             }
         }
@@ -189,10 +189,6 @@ fn map_event(d: &Detected) -> crate::commands::run_map::MapEvent {
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, None),
         why: crate::commands::run_map::MapEvent::why(&v.reasons),
     }
-}
-
-fn rec_name(events: &[Detected]) -> String {
-    events.first().map_or_else(|| "record".into(), |d| d.file.clone())
 }
 
 /// Draws a record's report with every event's window shaded.
@@ -344,7 +340,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let aba_limit = png.as_ref().and(Some(cal.master_line.aba_limit_ms2).filter(|l| l.is_finite() && *l > 0.0));
     let results = records.judge_each(&opts, |input, key| {
         let target = png.as_ref().map(|t| t.claim(key)).transpose()?;
-        detect_record(input, &model, &cal, target.as_deref(), aba_limit)
+        detect_record(input, key, &model, &cal, target.as_deref(), aba_limit)
     });
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {

@@ -60,10 +60,12 @@ const DETAIL_HALF_M: f64 = 0.6;
 /// Draws the run map of one scanned record to `path`.
 pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoint], events: Vec<MapEvent>, no_event: Option<&NoEventVerdict>) -> Result<(), CliError> {
     let speed_kmh = speed_of(record, trace);
-    // A streamed record is not held: its events say whether the scan knew the speed.
-    let speed_assumed = match record {
-        Some(r) => r.speed_kmh.is_none(),
-        None => !events.is_empty() && events.iter().all(|e| e.position_m.is_none()),
+    // Positions are measured with a speed or an odometer. A streamed record is not held: its
+    // events (or its no-event answer) say whether the scan knew them.
+    let speed_assumed = match (record, no_event) {
+        (Some(r), _) => whole_distance(r).is_none(),
+        (None, Some(v)) => !v.distance_known,
+        (None, None) => !events.is_empty() && events.iter().all(|e| e.position_m.is_none()),
     };
     let (left, right, mut notes) = match record {
         Some(rec) => envelopes_of_record(rec, speed_kmh)?,
@@ -113,7 +115,7 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
             notes.push(format!("The record spans less track than the {:.0} m its detection threshold is read over: a weld may have been missed", weldcheck_detect::scan::floor::FLOOR_SPAN_M));
         }
     }
-    let map = RunMap { name: name.to_string(), speed_kmh, left, right, events, details, notes };
+    let map = RunMap { name: name.to_string(), speed_kmh, speed_assumed, left, right, events, details, notes };
     Ok(draw_run_map(path, &map)?)
 }
 

@@ -71,6 +71,9 @@ pub(super) fn caption_lines(map: &RunMap) -> Vec<String> {
 }
 
 fn title(map: &RunMap) -> String {
+    if map.speed_assumed {
+        return format!("Run map — {} — speed unknown", map.name);
+    }
     format!(
         "Run map — {} — {} km/h",
         map.name,
@@ -700,4 +703,17 @@ fn draw_detail(
         ))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_title_gives_the_speed_only_where_the_record_gives_one() {
+        let mut map = RunMap { name: "r.csv".into(), speed_kmh: 300.0, speed_assumed: false, left: None, right: None, events: vec![], details: vec![], notes: vec![] };
+        assert_eq!(title(&map), "Run map — r.csv — 300 km/h");
+        map.speed_assumed = true;
+        assert_eq!(title(&map), "Run map — r.csv — speed unknown");
+    }
 }

@@ -151,6 +151,9 @@ pub struct RunMap {
     pub name: String,
     /// Train speed, km/h (the mean where it varies), in the title.
     pub speed_kmh: f64,
+    /// Whether `speed_kmh` is assumed (the record gives no speed and no odometer): the title
+    /// says the speed is unknown.
+    pub speed_assumed: bool,
     /// The left rail's ABA envelope (at least one rail has one).
     pub left: Option<RailEnvelope>,
     /// The right rail's ABA envelope.
@@ -495,6 +498,7 @@ mod tests {
         let map = RunMap {
             name: "r".into(),
             speed_kmh: 300.0,
+            speed_assumed: false,
             left: Some(RailEnvelope::from_samples(vec![0.0, 1.0], vec![0.0, 0.0])),
             right: None,
             events: vec![
