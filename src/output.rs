@@ -92,6 +92,8 @@ pub struct Summary {
     pub exceeds: Option<usize>,
     /// Events answered `not-assessable` (outside what was calibrated or trained).
     pub not_assessable: usize,
+    /// Records without events answered `not-assessable` (their `no-event` line's status).
+    pub no_event_not_assessable: usize,
 }
 
 /// What a folder run found, record by record.
@@ -105,8 +107,10 @@ pub struct Tally {
     pub ok: usize,
     /// `assess`: events `exceeds`.
     pub exceeds: usize,
-    /// Events `not-assessable`, and records without events answered so.
+    /// Events `not-assessable`.
     pub not_assessable: usize,
+    /// Records without events answered `not-assessable`.
+    pub no_event_not_assessable: usize,
     /// Records that could not be read or judged, and refused entries.
     pub failed: usize,
 }
@@ -122,12 +126,13 @@ impl Tally {
             ok: with_limits.then_some(self.ok),
             exceeds: with_limits.then_some(self.exceeds),
             not_assessable: self.not_assessable,
+            no_event_not_assessable: self.no_event_not_assessable,
         }
     }
 
-    /// Counts a record answered without events: as a not-assessable answer where it is one.
+    /// Counts a record answered without events where it is not assessable.
     pub fn count_no_event(&mut self, verdict: Option<&weldcheck_detect::scan::NoEventVerdict>) {
-        self.not_assessable += usize::from(verdict.is_some_and(|v| v.status == weldcheck_detect::Judgement::NotAssessable));
+        self.no_event_not_assessable += usize::from(verdict.is_some_and(|v| v.status == weldcheck_detect::Judgement::NotAssessable));
     }
 
     /// `detect`'s summary.
@@ -144,7 +149,7 @@ impl Tally {
             ExitCode::from(2)
         } else if self.exceeds > 0 {
             ExitCode::from(1)
-        } else if self.not_assessable > 0 {
+        } else if self.not_assessable + self.no_event_not_assessable > 0 {
             ExitCode::from(3)
         } else {
             ExitCode::SUCCESS

@@ -527,10 +527,11 @@ fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     // Read as a stream, the same answer.
     let out = weldcheck(&["detect", path_str(&low), "--json", "--stream"]).expect_code(3);
     assert_eq!(json_lines(&out.stdout)[0]["reasons"], serde_json::json!(["sample-rate-low"]), "{}", out.stdout);
-    // The summary of a folder counts it as not assessable.
+    // The summary of a folder counts it apart from the events (the folder's other file, the
+    // empty welds file, is an unreadable record).
     let out = weldcheck(&["detect", path_str(dir.path()), "--json"]);
     let summary = json_lines(&out.stdout).into_iter().find(|l| l["kind"] == "summary").unwrap();
-    assert!(summary["not_assessable"].as_u64().unwrap() >= 1, "{summary}");
+    assert_eq!((&summary["no_event_not_assessable"], &summary["not_assessable"], &summary["events"]), (&1.into(), &0.into(), &0.into()), "{summary}");
     // Without a speed (its header line dropped): detect scans at an assumed speed and says so.
     let text = std::fs::read_to_string(&low).unwrap();
     let unknown = dir.path().join("nospeed.csv");
@@ -538,4 +539,60 @@ fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     let out = weldcheck(&["detect", path_str(&unknown), "--json"]).expect_code(3);
     let lines = json_lines(&out.stdout);
     assert_eq!(lines[0]["reasons"], serde_json::json!(["speed-unknown", "sample-rate-low"]), "{}", out.stdout);
+}
+
+/// A weld-free run at 300 km/h and 25.6 kHz, inside the trained domain, rewritten: with an
+/// odometer and no speed (its events would be judged without one: not assessable, as they
+/// are), with a speed column that leaves the trained speeds for half the record, and with one
+/// channel (judged, its answer the recorded rail's, the other rail named as not scanned).
+#[test]
+fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_and_on_the_rails_it_has() {
+    let dir = scratch();
+    let welds = dir.path().join("none.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
+    let run = dir.path().join("run.csv");
+    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&run)]).expect_code(0);
+    let text = std::fs::read_to_string(&run).unwrap();
+    // Each data row with its time; the header and comment lines as they are.
+    let rewrite = |name: &str, header: &dyn Fn(&str) -> String, row: &dyn Fn(usize, f64, &str) -> String| {
+        let mut out = String::new();
+        let mut i = 0;
+        for line in text.lines().filter(|l| !l.starts_with("# speed_kmh")) {
+            if line.starts_with('#') {
+                out += line;
+            } else if line.starts_with("time_s") {
+                out += &header(line);
+            } else {
+                let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+                out += &row(i, t, line);
+                i += 1;
+            }
+            out.push('\n');
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, out).unwrap();
+        p
+    };
+    let no_event = |p: &Path, code: i32| {
+        let out = weldcheck(&["detect", path_str(p), "--json"]).expect_code(code);
+        let lines = json_lines(&out.stdout);
+        assert_eq!((lines.len(), &lines[0]["kind"]), (1, &"no-event".into()), "{}", out.stdout);
+        lines.into_iter().next().unwrap()
+    };
+    let odometer = rewrite("odometer.csv", &|h| format!("{h},position_m"), &|_, t, l| format!("{l},{}", t * 300.0 / 3.6));
+    assert_eq!(no_event(&odometer, 3)["reasons"], serde_json::json!(["speed-unknown"]));
+    let rows = text.lines().filter(|l| l.starts_with(char::is_numeric)).count();
+    let varying = rewrite("varying.csv", &|h| format!("{h},speed_kmh"), &|i, _, l| format!("{l},{}", if 2 * i < rows { 150 } else { 500 }));
+    let v = no_event(&varying, 3);
+    assert_eq!(v["reasons"], serde_json::json!(["speed-outside-trained"]), "{v}");
+    assert!(v["notes"][0]["message"].as_str().unwrap().contains("speed 500 km/h"), "{v}");
+    let one = rewrite("left.csv", &|h| h.replace(",aba_right", ""), &|_, _, l| {
+        let f: Vec<&str> = l.split(',').collect();
+        [&f[..2], &f[3..]].concat().join(",")
+    });
+    // Read at the run's speed (its header line dropped with the others').
+    let out = weldcheck(&["detect", path_str(&one), "--speed", "300", "--json"]).expect_code(0);
+    let v = &json_lines(&out.stdout)[0];
+    assert_eq!((&v["kind"], &v["status"]), (&"no-event".into(), &"judged".into()), "{v}");
+    assert!(v["notes"].as_array().unwrap().iter().any(|n| n["code"] == "channel-missing" && n["message"].as_str().unwrap().starts_with("right rail")), "{v}");
 }

@@ -196,9 +196,10 @@ fn print_summary(tally: &Tally, json: bool) {
     if json {
         println!("{}", output::line(COMMAND, Kind::Summary, tally.summary_with(true)));
     } else {
-        let Tally { ok, exceeds, not_assessable, failed, judged, events } = *tally;
+        let Tally { ok, exceeds, not_assessable, no_event_not_assessable, failed, judged, events } = *tally;
+        let without = if no_event_not_assessable > 0 { format!("; {no_event_not_assessable} record(s) without a weld event not assessable") } else { String::new() };
         println!(
-            "{} records: {ok} within limits, {exceeds} exceed, {not_assessable} not assessable, {failed} unreadable (counted per weld event: {events} in all)",
+            "{} records: {ok} within limits, {exceeds} exceed, {not_assessable} not assessable, {failed} unreadable (counted per weld event: {events} in all{without})",
             judged + failed
         );
     }

@@ -181,21 +181,33 @@ pub struct NoEventVerdict {
     pub status: Judgement,
     /// Why it is not assessable (the codes of the domain's notes).
     pub reasons: Vec<NoteCode>,
-    /// The domain's notes, then [`no_event_notes`].
+    /// The domain's notes, a one-channel record's missing rail, then [`no_event_notes`].
     pub notes: Vec<Note>,
+    /// Whether the record's positions are measured (a speed or an odometer), for its picture.
+    #[serde(skip)]
+    pub distance_known: bool,
 }
 
 /// The answer for a record in which the scan found no event: finding none is an answer only
-/// where the detector could have found one, so a record outside `domain` (speed unknown or
-/// outside the trained speeds, sample rate outside the trained rates, fewer channels: the
-/// checks of every event, [`TrainedDomain::check_values`]) is `not-assessable` with those
-/// reasons, not cleared; `scanned`: what the scan covered, `trace`: its blocks.
+/// where the detector could have found one, so a record outside `domain` (speed unknown or, at
+/// any of its samples, outside the trained speeds; sample rate outside the trained rates;
+/// fewer channels: the checks of every event, [`TrainedDomain::check_values`]) is
+/// `not-assessable` with those reasons, not cleared; a one-channel record's answer is its
+/// recorded rail's, and a note says the other was not scanned. `scanned`: what the scan
+/// covered, `trace`: its blocks.
 pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &TrainedDomain) -> NoEventVerdict {
-    let (mut notes, _) = domain.check_values(scanned.speed_kmh, scanned.sample_rate_hz, scanned.channels);
+    // The speed furthest outside the trained range (a speed column can leave it for a stretch).
+    let speed = scanned.speed_range_kmh.map(|(lo, hi)| if lo < domain.speed_kmh.0 { lo } else { hi });
+    let channels = scanned.channels.iter().filter(|&&c| c).count();
+    let (mut notes, _) = domain.check_values(speed, scanned.sample_rate_hz, channels);
     let reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).collect();
     let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
+    if channels == 1 {
+        let missing = if scanned.channels[0] { Side::Right } else { Side::Left };
+        notes.push(Note::new(NoteCode::ChannelMissing, format!("{missing} rail: no ABA in the record, so no weld on it was sought: the answer is the other rail's")));
+    }
     notes.extend(no_event_notes(trace));
-    NoEventVerdict { status, reasons, notes }
+    NoEventVerdict { status, reasons, notes, distance_known: scanned.distance.known() }
 }
 
 /// Whether a record is one event window long (see the module doc): judged whole, not scanned.
@@ -454,8 +466,7 @@ mod tests {
         let (events, trace, scanned) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
         assert_eq!(scanned.distance, Distance::Speed(300.0));
         // What it covered: the record's speed, sample rate and channels.
-        let channels = usize::from(rec.aba_left.is_some()) + usize::from(rec.aba_right.is_some());
-        assert!((scanned.speed_kmh.unwrap() - 300.0).abs() < 1e-6 && scanned.channels == channels, "{scanned:?}");
+        assert_eq!((scanned.speed_range_kmh, scanned.channels), (Some((300.0, 300.0)), [rec.aba_left.is_some(), rec.aba_right.is_some()]));
         assert!((scanned.sample_rate_hz / rec.sample_rate_hz() - 1.0).abs() < 1e-9, "{scanned:?}");
         assert_eq!(events.len(), at.len(), "{:?}", events.iter().map(|e| e.time_s).collect::<Vec<_>>());
         for (e, &a) in events.iter().zip(&at) {

@@ -27,15 +27,16 @@ impl Distance {
 }
 
 /// What a scan covered, from its first sample to its last: how it measured distance, the
-/// mean speed (km/h; None where the distance is not known: the record has no speed and no
-/// odometer), the sample rate (Hz: samples less one over the time span; NaN for one sample) and
-/// the ABA channels.
+/// lowest and highest speed its samples were judged at (km/h: the record's one speed or its
+/// speed column; None where a sample's speed is unknown, as on a record with an odometer and
+/// no speed, whose events are judged without one), the sample rate (Hz: samples less one over
+/// the time span; NaN for one sample) and which ABA channels [left, right] it has.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scanned {
     pub distance: Distance,
-    pub speed_kmh: Option<f64>,
+    pub speed_range_kmh: Option<(f64, f64)>,
     pub sample_rate_hz: f64,
-    pub channels: usize,
+    pub channels: [bool; 2],
 }
 
 /// A held stretch of samples. Index `i` of the vectors is sample `start + i` of the record.
@@ -59,6 +60,8 @@ pub struct Track {
     channels: Option<[bool; 2]>,
     /// The first sample's time, s.
     first_time_s: Option<f64>,
+    /// The lowest and highest sample speed fed, km/h (NaN: one was unknown; see [`Scanned`]).
+    speed_range_kmh: Option<(f64, f64)>,
 }
 
 impl Track {
@@ -114,6 +117,8 @@ impl Track {
                 },
             };
             self.last = Some((t, v_int, d));
+            let (lo, hi) = self.speed_range_kmh.get_or_insert((v, v));
+            (*lo, *hi) = if v.is_finite() && lo.is_finite() { (lo.min(v), hi.max(v)) } else { (f64::NAN, f64::NAN) };
             self.speed_kmh.push(v);
             self.distance_m.push(d);
         }
@@ -129,13 +134,13 @@ impl Track {
     /// What the samples fed so far span (see [`Scanned`]).
     pub fn scanned(&self) -> Scanned {
         let distance = self.source.unwrap_or(Distance::Assumed(f64::NAN));
-        let channels = self.channels.map_or(0, |c| c.iter().filter(|&&x| x).count());
-        let (Some(t0), Some((t1, _, d1))) = (self.first_time_s, self.last) else {
-            return Scanned { distance, speed_kmh: None, sample_rate_hz: f64::NAN, channels };
+        let channels = self.channels.unwrap_or([false; 2]);
+        let speed_range_kmh = self.speed_range_kmh.filter(|(lo, hi)| lo.is_finite() && hi.is_finite());
+        let sample_rate_hz = match (self.first_time_s, self.last) {
+            (Some(t0), Some((t1, _, _))) => (self.end() - 1) as f64 / (t1 - t0),
+            _ => f64::NAN,
         };
-        let span_s = t1 - t0;
-        let speed_kmh = Some(d1 / span_s * 3.6).filter(|v| distance.known() && v.is_finite() && *v > 0.0);
-        Scanned { distance, speed_kmh, sample_rate_hz: (self.end() - 1) as f64 / span_s, channels }
+        Scanned { distance, speed_range_kmh, sample_rate_hz, channels }
     }
 
     /// Drops the samples before record index `keep_from`.
