@@ -541,12 +541,50 @@ fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     assert_eq!(lines[0]["reasons"], serde_json::json!(["speed-unknown", "sample-rate-low"]), "{}", out.stdout);
 }
 
-/// A weld-free run at 300 km/h and 25.6 kHz, inside the trained domain, rewritten: with an
-/// odometer and no speed (its events would be judged without one: not assessable, as they
-/// are), with a speed column that leaves the trained speeds for half the record, and with one
-/// channel (judged, its answer the recorded rail's, the other rail named as not scanned).
+/// A record with an odometer and no speed (a recording car logging its position) is judged at
+/// the speed the odometer reads, read whole and as a stream, as the same record with its speed
+/// stated: before, its events were `speed-unknown` and `assess` refused it for want of a speed.
 #[test]
-fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_and_on_the_rails_it_has() {
+fn a_record_with_an_odometer_and_no_speed_is_judged_at_the_odometers_speed() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n30,both,0.3,0.1\n").unwrap();
+    let run = simulated(dir.path(), "run.csv", &["--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3"]);
+    let text = std::fs::read_to_string(&run).unwrap();
+    let mut odo = String::new();
+    for line in text.lines().filter(|l| !l.starts_with("# speed_kmh")) {
+        if line.starts_with('#') {
+            odo += line;
+        } else if line.starts_with("time_s") {
+            odo += &format!("{line},position_km");
+        } else {
+            let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+            odo += &format!("{line},{:.6}", 12.0 + t * 300.0 / 3.6 / 1000.0);
+        }
+        odo.push('\n');
+    }
+    let odometer = dir.path().join("odometer.csv");
+    std::fs::write(&odometer, odo).unwrap();
+    let stated = &events(&weldcheck(&["detect", path_str(&run), "--json"]).expect_code(0).stdout)[0];
+    for stream in [false, true] {
+        let args: &[&str] = if stream { &["detect", path_str(&odometer), "--json", "--stream"] } else { &["detect", path_str(&odometer), "--json"] };
+        let ev = events(&weldcheck(args).expect_code(0).stdout);
+        assert_eq!(ev.len(), 1, "stream {stream}: {ev:?}");
+        let e = &ev[0];
+        assert_eq!((&e["status"], &e["class"]), (&"judged".into(), &stated["class"]), "stream {stream}: {e}");
+        assert!((num(e, "speed_kmh") - 300.0).abs() < 0.5 && (num(e, "position_m") - 30.0).abs() < 0.3, "stream {stream}: {e}");
+        let (d, d0) = (num(e, "left_delta_mm"), num(stated, "left_delta_mm"));
+        assert!((d / d0 - 1.0).abs() < 0.03, "stream {stream}: δ {d} against {d0} with the speed stated");
+    }
+    weldcheck(&["assess", path_str(&odometer)]).expect_code(1);
+}
+
+/// A weld-free run at 300 km/h and 25.6 kHz, inside the trained domain, rewritten: with an
+/// odometer and no speed (judged at the odometer's speed, as its events are), with a speed
+/// column that leaves the trained speeds for half the record, and with one channel (judged,
+/// its answer the recorded rail's, the other rail named as not scanned).
+#[test]
+fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_it_has() {
     let dir = scratch();
     let welds = dir.path().join("none.csv");
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
@@ -580,7 +618,7 @@ fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_and_on_the_rails_it_
         lines.into_iter().next().unwrap()
     };
     let odometer = rewrite("odometer.csv", &|h| format!("{h},position_m"), &|_, t, l| format!("{l},{}", t * 300.0 / 3.6));
-    assert_eq!(no_event(&odometer, 3)["reasons"], serde_json::json!(["speed-unknown"]));
+    assert_eq!((&no_event(&odometer, 0)["status"], &no_event(&odometer, 0)["reasons"]), (&"judged".into(), &serde_json::json!([])));
     let rows = text.lines().filter(|l| l.starts_with(char::is_numeric)).count();
     let varying = rewrite("varying.csv", &|h| format!("{h},speed_kmh"), &|i, _, l| format!("{l},{}", if 2 * i < rows { 150 } else { 500 }));
     let v = no_event(&varying, 3);

@@ -224,7 +224,7 @@ pub fn is_one_window(record: &Record) -> bool {
 /// held sample: the held stretch put on the track grid at its mean speed. None without ABA, a
 /// speed, or filters for the record's channels.
 fn matched_statistic(bank: &FilterBank, tr: &mut Track) -> Option<Vec<f64>> {
-    let v = tr.speed_kmh.iter().sum::<f64>() / tr.len() as f64;
+    let v = tr.mean_speed_kmh(0, tr.len()).unwrap_or(f64::NAN);
     if !(v.is_finite() && v > 0.0 && (tr.aba[0].is_some() || tr.aba[1].is_some())) {
         return None;
     }

@@ -28,8 +28,8 @@ impl Distance {
 
 /// What a scan covered, from its first sample to its last: how it measured distance, the
 /// lowest and highest speed its samples were judged at (km/h: the record's one speed or its
-/// speed column; None where a sample's speed is unknown, as on a record with an odometer and
-/// no speed, whose events are judged without one), the sample rate (Hz: samples less one over
+/// speed column, else an odometer's mean speed over the record; None where the speed is
+/// unknown), the sample rate (Hz: samples less one over
 /// the time span; NaN for one sample) and which ABA channels [left, right] it has.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scanned {
@@ -135,12 +135,34 @@ impl Track {
     pub fn scanned(&self) -> Scanned {
         let distance = self.source.unwrap_or(Distance::Assumed(f64::NAN));
         let channels = self.channels.unwrap_or([false; 2]);
-        let speed_range_kmh = self.speed_range_kmh.filter(|(lo, hi)| lo.is_finite() && hi.is_finite());
+        // An odometer without a speed: its mean speed over the record, as a record read whole
+        // takes it.
+        let odometer_kmh = || match (self.source, self.first_time_s, self.last) {
+            (Some(Distance::Odometer), Some(t0), Some((t1, _, d1))) => weldcheck_record::check_speed_kmh(d1 / (t1 - t0) * 3.6).ok().map(|v| (v, v)),
+            _ => None,
+        };
+        let speed_range_kmh = self.speed_range_kmh.filter(|(lo, hi)| lo.is_finite() && hi.is_finite()).or_else(odometer_kmh);
         let sample_rate_hz = match (self.first_time_s, self.last) {
             (Some(t0), Some((t1, _, _))) => (self.end() - 1) as f64 / (t1 - t0),
             _ => f64::NAN,
         };
         Scanned { distance, speed_range_kmh, sample_rate_hz, channels }
+    }
+
+    /// The mean speed over the held samples `[lo, hi)`, km/h: of their speeds where all are
+    /// known, else (an odometer and no speed) the distance it reads over their time, as a
+    /// record read whole takes it (`Record::odometer_speed_kmh`); None where neither is.
+    pub fn mean_speed_kmh(&self, lo: usize, hi: usize) -> Option<f64> {
+        let v = &self.speed_kmh[lo..hi];
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        if mean.is_finite() {
+            return Some(mean);
+        }
+        if self.source != Some(Distance::Odometer) || hi < lo + 2 {
+            return None;
+        }
+        let v = (self.distance_m[hi - 1] - self.distance_m[lo]) / (self.time_s[hi - 1] - self.time_s[lo]) * 3.6;
+        weldcheck_record::check_speed_kmh(v).ok()
     }
 
     /// Drops the samples before record index `keep_from`.
@@ -168,9 +190,7 @@ impl Track {
         r.metadata = template.metadata.clone();
         r.aba_left = self.aba[0].as_ref().map(|a| a[lo..hi].to_vec());
         r.aba_right = self.aba[1].as_ref().map(|a| a[lo..hi].to_vec());
-        let v = &self.speed_kmh[lo..hi];
-        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-        r.speed_kmh = mean.is_finite().then_some(mean);
+        r.speed_kmh = self.mean_speed_kmh(lo, hi);
         if let Some(s) = r.speed_kmh {
             r.set_meta("speed_kmh", s);
         }
