@@ -261,7 +261,7 @@ fn check_speed(record: &Record) -> Result<f64, AssessError> {
     let file = record.name();
     let speed = record.speed_kmh.ok_or_else(|| AssessError::Input {
         file: file.clone(),
-        why: "no train speed: give --speed KMH, a `# speed_kmh = 300` header line, a speed_kmh column or an odometer column (position_m or position_km)".into(),
+        why: "no train speed: give --speed KMH, a `# speed_kmh = 300` header line or a speed_kmh column".into(),
     })?;
     if !(speed.is_finite() && speed > 0.0) {
         return Err(AssessError::Input { file, why: format!("train speed {} km/h: expected a positive number", Num(speed)) });

@@ -229,8 +229,6 @@ fn parse_text(
     let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), speed_col, name)?;
     let mut record = assemble(cols, table, units, opts.flip_sign, name)?;
     record.metadata = pre.metadata;
-    // Without a stated speed, the odometer's mean one (positions over time are a speed).
-    let speed_kmh = speed_kmh.or_else(|| record.odometer_speed_kmh());
     record.speed_kmh = speed_kmh;
     // The metadata describe the data as held: m/s², at the speed used.
     if record.meta(META_UNITS).is_some() {

@@ -43,7 +43,7 @@ pub struct Record {
     /// Right wheel–rail contact force, kN (simulated records).
     pub force_right_kn: Option<Vec<f64>>,
     /// Train speed, km/h: from `ReadOptions`, else the header, else the mean of a `speed_kmh`
-    /// column, else the mean speed its odometer column gives ([`Record::odometer_speed_kmh`]).
+    /// column.
     pub speed_kmh: Option<f64>,
     /// Other numeric columns (e.g. `position_km`), in file order, names as written.
     pub extra: Vec<(String, Vec<f64>)>,
@@ -56,22 +56,6 @@ impl Record {
             time_s,
             ..Record::default()
         }
-    }
-
-    /// The mean speed an odometer column (`position_m`, or `position_km`, ASCII
-    /// case-insensitive, the first there is) gives over the record, km/h: the distance it
-    /// reads between the first and last sample over their time; None without one, or where
-    /// that speed is not a train's (above 0, at most [`crate::MAX_SPEED_KMH`]: a standing
-    /// train's record has none).
-    pub fn odometer_speed_kmh(&self) -> Option<f64> {
-        let (unit, values) = self.extra.iter().find_map(|(name, v)| match name.to_ascii_lowercase().as_str() {
-            "position_m" => Some((1.0, v)),
-            "position_km" => Some((1000.0, v)),
-            _ => None,
-        })?;
-        let (d0, d1, t0, t1) = (values.first()?, values.last()?, self.time_s.first()?, self.time_s.last()?);
-        let v = ((d1 - d0) * unit).abs() / (t1 - t0) * 3.6;
-        crate::check_speed_kmh(v).ok()
     }
 
     /// The train speed, km/h, where the record states one that can be used (finite, above 0).
@@ -279,20 +263,6 @@ mod tests {
         assert!(Record::new(vec![1.0]).sample_rate_hz().is_nan());
         assert!(Record::new(vec![]).dt_s().is_nan());
         assert!(Record::new(vec![1.0, 0.5]).dt_s().is_nan());
-    }
-
-    #[test]
-    fn an_odometer_gives_its_mean_speed() {
-        // 1 s, 2 kHz; the odometer reads 25 m (90 km/h) in km, then in m descending.
-        let mut r = Record::new((0..2001).map(|i| i as f64 * 0.0005).collect());
-        assert_eq!(r.odometer_speed_kmh(), None);
-        r.extra.push(("Position_KM".into(), (0..2001).map(|i| 3.0 + i as f64 * 0.0125e-3).collect()));
-        assert!((r.odometer_speed_kmh().unwrap() - 90.0).abs() < 1e-9);
-        r.extra[0] = ("position_m".into(), (0..2001).map(|i| 500.0 - i as f64 * 0.0125).collect());
-        assert!((r.odometer_speed_kmh().unwrap() - 90.0).abs() < 1e-9);
-        // A standing train's odometer gives no speed.
-        r.extra[0].1 = vec![500.0; 2001];
-        assert_eq!(r.odometer_speed_kmh(), None);
     }
 
     #[test]

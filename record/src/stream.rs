@@ -99,6 +99,8 @@ pub struct RecordStream {
     /// Checks on the time column: the last time, the first steps, the nominal step once known,
     /// the finest printed resolution (and its power of ten).
     last_time_s: Option<f64>,
+    /// The first sample's time, s.
+    first_time_s: Option<f64>,
     first_steps: Vec<f64>,
     nominal_step_s: Option<f64>,
     resolution_s: f64,
@@ -186,6 +188,7 @@ impl RecordStream {
             bounds: Vec::new(),
             values: Vec::new(),
             last_time_s: None,
+            first_time_s: None,
             first_steps: Vec::with_capacity(NOMINAL_STEPS),
             nominal_step_s: None,
             resolution_s: f64::INFINITY,
@@ -243,6 +246,15 @@ impl RecordStream {
             }
             if self.samples == 0 {
                 return Err(RecordError::NoData { at: Location::file(&self.name) });
+            }
+            // The rate over the whole record, as a record read whole is judged (its first
+            // steps' mean was known only to the resolution over their count).
+            if let (Some(t0), Some(t1)) = (self.first_time_s, self.last_time_s) {
+                if self.samples >= 2 {
+                    let steps = (self.samples - 1) as f64;
+                    let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
+                    crate::timebase::check_rate((t1 - t0) / steps, resolution / steps, &self.name)?;
+                }
             }
             return Ok(None);
         }
@@ -421,6 +433,7 @@ impl RecordStream {
                 }
             }
         }
+        self.first_time_s.get_or_insert(t);
         self.last_time_s = Some(t);
         Ok(())
     }

@@ -415,9 +415,11 @@ fn a_record_at_the_lowest_accepted_rate_reads_whole_and_as_a_stream() {
     };
     // Times to 10 ns, and to 0.1 ms (a step of 0.5–0.6 ms known only to ± 18 %: 1800 Hz must
     // not pass for 1900 within one step's resolution).
-    for (rate, decimals, ok) in [(1900.0, 8, true), (1890.0, 8, false), (1900.0, 4, true), (1800.0, 4, false), (1700.0, 4, false)] {
+    // And over 20000 rows to 0.1 ms, 1899 Hz is told from 1900 by a whole record's span, which
+    // the stream's first steps alone do not tell: the stream checks the span at its end too.
+    for (rate, decimals, rows, ok) in [(1900.0, 8, 2000, true), (1890.0, 8, 2000, false), (1900.0, 4, 2000, true), (1800.0, 4, 2000, false), (1700.0, 4, 2000, false), (1899.0, 4, 20_000, false)] {
         let mut text = String::from("time_s,aba_left\n");
-        for i in 0..2000 {
+        for i in 0..rows {
             text.push_str(&format!("{:.*},1\n", decimals, i as f64 / rate));
         }
         assert_eq!(parse(&text).is_ok(), ok, "whole, {rate} Hz to {decimals} decimals");

@@ -292,12 +292,10 @@ fn columns_in_any_order_and_case() {
         ));
     }
     let r = parse(&text).unwrap();
-    // No speed stated: the odometer's, 1 cm a sample at 2 kHz (72 km/h).
-    assert!((r.speed_kmh.unwrap() - 72.0).abs() < 1e-6, "{:?}", r.speed_kmh);
     same_data(
         &r,
         &Record {
-            speed_kmh: r.speed_kmh,
+            speed_kmh: None,
             ..plain()
         },
     );
