@@ -38,7 +38,7 @@ pub struct Args {
     /// counted.
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<PathBuf>,
-    /// Train speed, km/h (overrides the record's header and speed column).
+    /// Train speed, km/h (overrides the record's header, speed column and odometer's speed).
     #[arg(long, value_name = "KMH")]
     pub speed: Option<f64>,
     /// Detector model whose class, side, δ and λ the assessment reads (default: the built-in

@@ -387,9 +387,18 @@ impl<'a> Scanner<'a> {
                 });
             }
         }
+        // An odometer without a speed: the speeds it reads along the core, every
+        // ODOMETER_SPAN_M and at the core's middle (a record shorter than that span), for the
+        // answer to a record without events.
+        let every = (track::ODOMETER_SPAN_M / floor::BLOCK_M).round() as i64;
+        let mut at_m: Vec<f64> = blocks.range.iter().zip(&blocks.id).filter(|((b_lo, _), id)| (lo..hi).contains(b_lo) && *id % every == 0).map(|((b_lo, _), _)| tr.distance_m[*b_lo]).collect();
+        at_m.push(0.5 * (tr.distance_m[lo] + tr.distance_m[hi - 1]));
         // Keep CONTEXT_M of track (at most MAX_CONTEXT_SAMPLES) before the next core.
         let d_next = tr.distance_m.get(hi).or(tr.distance_m.last()).copied().unwrap_or(0.0);
         let keep = (tr.start + tr.index_at(d_next - CONTEXT_M)).max(core_hi.saturating_sub(MAX_CONTEXT_SAMPLES));
+        for d in at_m {
+            self.track.note_odometer_speed(d);
+        }
         self.track.drop_before(keep);
         self.core_lo = core_hi;
         self.events += events.len();

@@ -5,6 +5,11 @@ use weldcheck_record::{Block, Record};
 
 use crate::error::DetectError;
 
+/// Half the stretch of track an odometer's speed is read over, m: half the span the detection
+/// threshold is read over ([`super::floor::FLOOR_SPAN_M`]), so that a reading printed to 1 m is
+/// within 4 % and a train's speed changes little within it.
+pub const ODOMETER_SPAN_M: f64 = 25.0;
+
 /// Where the distance along the track comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Distance {
@@ -28,8 +33,8 @@ impl Distance {
 
 /// What a scan covered, from its first sample to its last: how it measured distance, the
 /// lowest and highest speed its samples were judged at (km/h: the record's one speed or its
-/// speed column, else an odometer's mean speed over the record; None where the speed is
-/// unknown), the sample rate (Hz: samples less one over
+/// speed column, else those an odometer read along it, [`Track::odometer_speed_kmh`]; None
+/// where the speed is unknown), the sample rate (Hz: samples less one over
 /// the time span; NaN for one sample) and which ABA channels [left, right] it has.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scanned {
@@ -62,6 +67,8 @@ pub struct Track {
     first_time_s: Option<f64>,
     /// The lowest and highest sample speed fed, km/h (NaN: one was unknown; see [`Scanned`]).
     speed_range_kmh: Option<(f64, f64)>,
+    /// The lowest and highest speed an odometer without a speed read (`note_odometer_speed`).
+    odometer_range_kmh: Option<(f64, f64)>,
 }
 
 impl Track {
@@ -135,13 +142,8 @@ impl Track {
     pub fn scanned(&self) -> Scanned {
         let distance = self.source.unwrap_or(Distance::Assumed(f64::NAN));
         let channels = self.channels.unwrap_or([false; 2]);
-        // An odometer without a speed: its mean speed over the record, as a record read whole
-        // takes it.
-        let odometer_kmh = || match (self.source, self.first_time_s, self.last) {
-            (Some(Distance::Odometer), Some(t0), Some((t1, _, d1))) => weldcheck_record::check_speed_kmh(d1 / (t1 - t0) * 3.6).ok().map(|v| (v, v)),
-            _ => None,
-        };
-        let speed_range_kmh = self.speed_range_kmh.filter(|(lo, hi)| lo.is_finite() && hi.is_finite()).or_else(odometer_kmh);
+        // An odometer without a speed: the range of the speeds it read as the scan went.
+        let speed_range_kmh = self.speed_range_kmh.filter(|(lo, hi)| lo.is_finite() && hi.is_finite()).or(self.odometer_range_kmh);
         let sample_rate_hz = match (self.first_time_s, self.last) {
             (Some(t0), Some((t1, _, _))) => (self.end() - 1) as f64 / (t1 - t0),
             _ => f64::NAN,
@@ -150,19 +152,41 @@ impl Track {
     }
 
     /// The mean speed over the held samples `[lo, hi)`, km/h: of their speeds where all are
-    /// known, else (an odometer and no speed) the distance it reads over their time, as a
-    /// record read whole takes it (`Record::odometer_speed_kmh`); None where neither is.
+    /// known, else (an odometer and no speed) [`Track::odometer_speed_kmh`] around them; None
+    /// where neither is.
     pub fn mean_speed_kmh(&self, lo: usize, hi: usize) -> Option<f64> {
         let v = &self.speed_kmh[lo..hi];
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
         if mean.is_finite() {
             return Some(mean);
         }
-        if self.source != Some(Distance::Odometer) || hi < lo + 2 {
+        let mid = 0.5 * (self.distance_m.get(lo)? + self.distance_m.get(hi.max(lo + 1) - 1)?);
+        self.odometer_speed_kmh(mid)
+    }
+
+    /// The speed an odometer (with no speed stated) reads at distance `at_m`, km/h: the distance
+    /// over the time of the held samples within [`ODOMETER_SPAN_M`] of it, so that an odometer
+    /// printed to a metre reads within a few percent; None without an odometer, or where that
+    /// is not a train's speed (above 0, at most 600 km/h: a standing train, a jump).
+    pub fn odometer_speed_kmh(&self, at_m: f64) -> Option<f64> {
+        if self.source != Some(Distance::Odometer) {
             return None;
         }
-        let v = (self.distance_m[hi - 1] - self.distance_m[lo]) / (self.time_s[hi - 1] - self.time_s[lo]) * 3.6;
+        let a = self.index_at(at_m - ODOMETER_SPAN_M);
+        let b = self.index_at(at_m + ODOMETER_SPAN_M).min(self.len());
+        if b < a + 2 {
+            return None;
+        }
+        let v = (self.distance_m[b - 1] - self.distance_m[a]) / (self.time_s[b - 1] - self.time_s[a]) * 3.6;
         weldcheck_record::check_speed_kmh(v).ok()
+    }
+
+    /// Records the speed the odometer reads at `at_m` among those the scan covered.
+    pub fn note_odometer_speed(&mut self, at_m: f64) {
+        if let Some(v) = self.odometer_speed_kmh(at_m) {
+            let (lo, hi) = self.odometer_range_kmh.get_or_insert((v, v));
+            (*lo, *hi) = (lo.min(v), hi.max(v));
+        }
     }
 
     /// Drops the samples before record index `keep_from`.
