@@ -468,16 +468,45 @@ fn png_of_a_long_record_is_its_run_map_with_every_event_in_its_status_colour() {
     assert!(pixels(&streamed, RED) > 100, "{} red pixels", pixels(&streamed, RED));
 }
 
+/// A weld-free run of `length_m` at 300 km/h with roughness (seed 3), `extra` flags added.
+fn weld_free_run(dir: &Path, name: &str, length_m: &str, extra: &[&str]) -> PathBuf {
+    let welds = dir.join("none.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
+    let run = dir.join(name);
+    let mut args = vec!["simulate", "--welds", path_str(&welds), "--run-length", length_m, "--roughness", "--seed", "3", "--out", path_str(&run)];
+    args.extend_from_slice(extra);
+    weldcheck(&args).expect_code(0);
+    run
+}
+
+/// `src` rewritten to `dst` without its `# speed_kmh` line: its header line through `header`,
+/// each data row (number, time s, text) through `row`, the comment lines as they are.
+fn rewritten(src: &Path, dst: &Path, header: &dyn Fn(&str) -> String, row: &dyn Fn(usize, f64, &str) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mut out = String::new();
+    let mut i = 0;
+    for line in text.lines().filter(|l| !l.starts_with("# speed_kmh")) {
+        if line.starts_with('#') {
+            out += line;
+        } else if line.starts_with("time_s") {
+            out += &header(line);
+        } else {
+            let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+            out += &row(i, t, line);
+            i += 1;
+        }
+        out.push('\n');
+    }
+    std::fs::write(dst, out).unwrap();
+    dst.to_path_buf()
+}
+
 #[test]
 fn a_long_record_without_a_weld_still_has_its_line() {
     let dir = scratch();
-    let welds = dir.path().join("none.csv");
-    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
-    let run = dir.path().join("smooth25.csv");
-    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "25", "--roughness", "--seed", "3", "--out", path_str(&run)]).expect_code(0);
+    let run = weld_free_run(dir.path(), "smooth25.csv", "25", &[]);
     // 60 m spans more than the 50 m a threshold is read over; 25 m does not.
-    let long = dir.path().join("smooth60.csv");
-    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&long)]).expect_code(0);
+    let long = weld_free_run(dir.path(), "smooth60.csv", "60", &[]);
     for cmd in ["detect", "assess"] {
         let out = weldcheck(&[cmd, path_str(&run), "--json"]).expect_code(0);
         let lines = json_lines(&out.stdout);
@@ -507,10 +536,7 @@ fn a_long_record_without_a_weld_still_has_its_line() {
 #[test]
 fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     let dir = scratch();
-    let welds = dir.path().join("none.csv");
-    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
-    let low = dir.path().join("smooth1950.csv");
-    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--sample-rate", "1950", "--out", path_str(&low)]).expect_code(0);
+    let low = weld_free_run(dir.path(), "smooth1950.csv", "60", &["--sample-rate", "1950"]);
     for cmd in ["detect", "assess"] {
         let out = weldcheck(&[cmd, path_str(&low), "--json"]).expect_code(3);
         let lines = json_lines(&out.stdout);
@@ -533,9 +559,7 @@ fn a_record_without_a_weld_outside_the_trained_domain_is_not_assessable() {
     let summary = json_lines(&out.stdout).into_iter().find(|l| l["kind"] == "summary").unwrap();
     assert_eq!((&summary["no_event_not_assessable"], &summary["not_assessable"], &summary["events"]), (&1.into(), &0.into(), &0.into()), "{summary}");
     // Without a speed (its header line dropped): detect scans at an assumed speed and says so.
-    let text = std::fs::read_to_string(&low).unwrap();
-    let unknown = dir.path().join("nospeed.csv");
-    std::fs::write(&unknown, text.lines().filter(|l| !l.starts_with("# speed_kmh")).map(|l| format!("{l}\n")).collect::<String>()).unwrap();
+    let unknown = rewritten(&low, &dir.path().join("nospeed.csv"), &|h| h.to_string(), &|_, _, l| l.to_string());
     let out = weldcheck(&["detect", path_str(&unknown), "--json"]).expect_code(3);
     let lines = json_lines(&out.stdout);
     assert_eq!(lines[0]["reasons"], serde_json::json!(["speed-unknown", "sample-rate-low"]), "{}", out.stdout);
@@ -550,21 +574,7 @@ fn a_record_with_an_odometer_and_no_speed_is_judged_at_the_odometers_speed() {
     let welds = dir.path().join("welds.csv");
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n30,both,0.3,0.1\n").unwrap();
     let run = simulated(dir.path(), "run.csv", &["--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3"]);
-    let text = std::fs::read_to_string(&run).unwrap();
-    let mut odo = String::new();
-    for line in text.lines().filter(|l| !l.starts_with("# speed_kmh")) {
-        if line.starts_with('#') {
-            odo += line;
-        } else if line.starts_with("time_s") {
-            odo += &format!("{line},position_km");
-        } else {
-            let t: f64 = line.split(',').next().unwrap().parse().unwrap();
-            odo += &format!("{line},{:.6}", 12.0 + t * 300.0 / 3.6 / 1000.0);
-        }
-        odo.push('\n');
-    }
-    let odometer = dir.path().join("odometer.csv");
-    std::fs::write(&odometer, odo).unwrap();
+    let odometer = rewritten(&run, &dir.path().join("odometer.csv"), &|h| format!("{h},position_km"), &|_, t, l| format!("{l},{:.6}", 12.0 + t * 300.0 / 3.6 / 1000.0));
     let stated = &events(&weldcheck(&["detect", path_str(&run), "--json"]).expect_code(0).stdout)[0];
     for stream in [false, true] {
         let args: &[&str] = if stream { &["detect", path_str(&odometer), "--json", "--stream"] } else { &["detect", path_str(&odometer), "--json"] };
@@ -586,31 +596,8 @@ fn a_record_with_an_odometer_and_no_speed_is_judged_at_the_odometers_speed() {
 #[test]
 fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_it_has() {
     let dir = scratch();
-    let welds = dir.path().join("none.csv");
-    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n").unwrap();
-    let run = dir.path().join("run.csv");
-    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&run)]).expect_code(0);
-    let text = std::fs::read_to_string(&run).unwrap();
-    // Each data row with its time; the header and comment lines as they are.
-    let rewrite = |name: &str, header: &dyn Fn(&str) -> String, row: &dyn Fn(usize, f64, &str) -> String| {
-        let mut out = String::new();
-        let mut i = 0;
-        for line in text.lines().filter(|l| !l.starts_with("# speed_kmh")) {
-            if line.starts_with('#') {
-                out += line;
-            } else if line.starts_with("time_s") {
-                out += &header(line);
-            } else {
-                let t: f64 = line.split(',').next().unwrap().parse().unwrap();
-                out += &row(i, t, line);
-                i += 1;
-            }
-            out.push('\n');
-        }
-        let p = dir.path().join(name);
-        std::fs::write(&p, out).unwrap();
-        p
-    };
+    let run = weld_free_run(dir.path(), "run.csv", "60", &[]);
+    let rewrite = |name: &str, header: &dyn Fn(&str) -> String, row: &dyn Fn(usize, f64, &str) -> String| rewritten(&run, &dir.path().join(name), header, row);
     let no_event = |p: &Path, code: i32| {
         let out = weldcheck(&["detect", path_str(p), "--json"]).expect_code(code);
         let lines = json_lines(&out.stdout);
@@ -619,7 +606,7 @@ fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_
     };
     let odometer = rewrite("odometer.csv", &|h| format!("{h},position_m"), &|_, t, l| format!("{l},{}", t * 300.0 / 3.6));
     assert_eq!((&no_event(&odometer, 0)["status"], &no_event(&odometer, 0)["reasons"]), (&"judged".into(), &serde_json::json!([])));
-    let rows = text.lines().filter(|l| l.starts_with(char::is_numeric)).count();
+    let rows = std::fs::read_to_string(&run).unwrap().lines().filter(|l| l.starts_with(char::is_numeric)).count();
     let varying = rewrite("varying.csv", &|h| format!("{h},speed_kmh"), &|i, _, l| format!("{l},{}", if 2 * i < rows { 150 } else { 500 }));
     let v = no_event(&varying, 3);
     assert_eq!(v["reasons"], serde_json::json!(["speed-outside-trained"]), "{v}");

@@ -273,8 +273,8 @@ impl<'a> Scanner<'a> {
         self.track.source
     }
 
-    /// What the samples fed so far span: the distance's source, mean speed, sample rate and
-    /// channels.
+    /// What the samples fed so far span: the distance's source, the speeds judged at, the
+    /// sample rate and the channels.
     pub fn scanned(&self) -> Scanned {
         self.track.scanned()
     }
