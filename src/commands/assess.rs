@@ -157,7 +157,6 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 for a in &events {
                     count(&mut tally, &a.assessment);
                 }
-                let no_event = no_event.filter(|_| events.is_empty());
                 tally.count_no_event(no_event.as_ref());
                 if args.json {
                     if let Some(nv) = &no_event {
@@ -320,7 +319,7 @@ pub struct Assessed {
 /// One record's events as a table, a row per event, then each event's per-side detail and
 /// notes (or the answer for a record without any).
 fn print_text(file: &str, events: &[Assessed], no_event: Option<&NoEventVerdict>, order: Order) {
-    if let Some(nv) = no_event.filter(|_| events.is_empty()) {
+    if let Some(nv) = no_event {
         output::print_no_event_text(file, nv);
         return;
     }

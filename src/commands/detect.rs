@@ -271,7 +271,7 @@ fn worst_delta_mm(v: &Verdict) -> f64 {
 /// One record's events as a table, a row per event, then each event's notes (or the answer for
 /// a record without any).
 fn print_text(file: &str, events: &[Detected], no_event: Option<&NoEventVerdict>, order: Order) {
-    if let Some(nv) = no_event.filter(|_| events.is_empty()) {
+    if let Some(nv) = no_event {
         output::print_no_event_text(file, nv);
         return;
     }
@@ -349,7 +349,6 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 tally.judged += 1;
                 tally.events += events.len();
                 tally.not_assessable += events.iter().filter(|d| d.verdict.status == Judgement::NotAssessable).count();
-                let no_event = no_event.filter(|_| events.is_empty());
                 tally.count_no_event(no_event.as_ref());
                 if args.json {
                     if let Some(nv) = &no_event {
