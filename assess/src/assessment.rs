@@ -768,7 +768,7 @@ fn assess_side_by_class(
     }
     // The speeds a slower train exceeds at (the first range over the limit, which ends below
     // the running speed since the side is within it there), and those it may exceed at.
-    let slower_range = over_limit_kmh.filter(|_| slower_exceeds).map(|_| {
+    let slower_range = slower_exceeds.then(|| {
         let may = may_exceed_kmh.map_or_else(String::new, |m| format!("; within the force interval {}", range(m)));
         let below: Vec<String> = over_limit_ranges_kmh.iter().filter(|r| r.1 < speed).map(|&r| range(r)).collect();
         format!("{}{may}", below.join(" and "))

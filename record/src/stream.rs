@@ -249,12 +249,11 @@ impl RecordStream {
             }
             // The rate over the whole record, as a record read whole is judged (its first
             // steps' mean was known only to the resolution over their count).
-            if let (Some(t0), Some(t1)) = (self.first_time_s, self.last_time_s) {
-                if self.samples >= 2 {
-                    let steps = (self.samples - 1) as f64;
-                    let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
-                    crate::timebase::check_rate((t1 - t0) / steps, resolution / steps, &self.name)?;
-                }
+            if let (Some(t0), Some(t1)) = (self.first_time_s, self.last_time_s)
+                && self.samples >= 2
+            {
+                let steps = (self.samples - 1) as f64;
+                crate::timebase::check_rate((t1 - t0) / steps, self.printed_resolution_s() / steps, &self.name)?;
             }
             return Ok(None);
         }
@@ -455,8 +454,12 @@ impl RecordStream {
         // The rate as a record read whole is judged: the mean step of printed times spanning
         // these steps, known to ± their resolution over the steps' count (a 1900 Hz record
         // written to 10 ns has single steps of 526.32 µs, 1899.99 Hz, and reads as 1900).
-        let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
-        crate::timebase::check_rate(mean, resolution / n as f64, &self.name)
+        crate::timebase::check_rate(mean, self.printed_resolution_s() / n as f64, &self.name)
+    }
+
+    /// The time column's finest printed resolution so far, s (0 before any time is read).
+    fn printed_resolution_s(&self) -> f64 {
+        if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 }
     }
 
     fn check_step(&self, step_s: f64, nominal_s: f64, line: usize) -> Result<(), RecordError> {
@@ -464,8 +467,7 @@ impl RecordStream {
         if step_s > MAX_STEP_RATIO * nominal_s {
             return Err(RecordError::TimeGap { at: at(), step_s, median_s: nominal_s });
         }
-        let resolution = if self.resolution_s.is_finite() { self.resolution_s } else { 0.0 };
-        let tolerance_s = STEP_TOLERANCE * nominal_s + resolution;
+        let tolerance_s = STEP_TOLERANCE * nominal_s + self.printed_resolution_s();
         if (step_s - nominal_s).abs() > tolerance_s {
             return Err(RecordError::TimeJitter { at: at(), step_s, mean_s: nominal_s, tolerance_s });
         }

@@ -268,17 +268,10 @@ pub(crate) fn joined(cells: &[Option<(f64, f64)>]) -> Vec<Option<(f64, f64)>> {
     cells
         .iter()
         .map(|cell| {
-            let (mut lo, mut hi) = (*cell)?;
-            if let Some((p_lo, p_hi)) = prev {
-                if lo > p_hi {
-                    lo = p_hi;
-                }
-                if hi < p_lo {
-                    hi = p_lo;
-                }
-            }
+            let (lo, hi) = (*cell)?;
+            let joined = prev.map_or((lo, hi), |(p_lo, p_hi)| (lo.min(p_hi), hi.max(p_lo)));
             prev = *cell;
-            Some((lo, hi))
+            Some(joined)
         })
         .collect()
 }
