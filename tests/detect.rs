@@ -352,3 +352,30 @@ fn a_record_in_g_read_as_m_s2_is_not_assessable_and_says_check_the_units() {
     assert_eq!(v["status"], "judged", "{v}");
     assert!(v["left_delta_mm"].as_f64().unwrap() > 0.25, "{v}");
 }
+
+/// A weld taller than any the detector was trained on (1.2 mm against `generate`'s 0.05–0.5
+/// mm): its trees hold δ near 0.5 mm, so `detect` says not assessable with
+/// `height-above-trained` on each rail, naming the relation's taller height; `assess` reads the
+/// force on the relation (exceeds, exit 1) and carries the same note in its detection. A weld
+/// inside the trained heights gets no such note.
+#[test]
+fn a_weld_taller_than_the_trained_ones_is_not_assessable_by_detect_and_exceeds_by_assess() {
+    let dir = scratch();
+    let tall = crate::util::simulated(dir.path(), "tall.csv", &["--weld", "1.2", "--speed", "300"]);
+    let v = &crate::util::events(&weldcheck(&["detect", path_str(&tall), "--json"]).expect_code(3).stdout)[0];
+    assert_eq!(v["status"], "not-assessable", "{v}");
+    assert_eq!(v["reasons"], serde_json::json!(["height-above-trained"]), "{v}");
+    let notes: Vec<&str> = v["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "height-above-trained").map(|n| n["message"].as_str().unwrap()).collect();
+    assert_eq!(notes.len(), 2, "{v}");
+    assert!(v["left_delta_mm"].as_f64().unwrap() <= 0.6, "the trees hold δ near the trained top: {v}");
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&tall), "--json"]).expect_code(1).stdout)[0];
+    assert_eq!(a["status"], "exceeds", "{a}");
+    assert_eq!(a["detection"]["reasons"], serde_json::json!(["height-above-trained"]), "{a}");
+    for side in ["left", "right"] {
+        let h = a[side]["weld_height_mm"].as_f64().unwrap();
+        assert!(h > 0.8 && notes.iter().any(|m| m.contains(&format!("{h:.2} mm weld"))), "{side}: {h} {notes:?}");
+    }
+    let inside = crate::util::simulated(dir.path(), "inside.csv", &["--weld", "0.4", "--speed", "300"]);
+    let v = &crate::util::events(&weldcheck(&["detect", path_str(&inside), "--json"]).expect_code(0).stdout)[0];
+    assert!(!v["notes"].to_string().contains("height-above-trained"), "{v}");
+}

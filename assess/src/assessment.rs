@@ -253,7 +253,9 @@ fn assess_judged(
     let mut verdict = judge(record).map_err(|source| AssessError::Detect { file: record.name(), source })?;
     // The verdict as `detect` gives it, its ABA level checked by this calibration.
     verdict.add_reasons(aba_level_notes(record, &verdict, cal));
-    assess_verdict(record, verdict, cal, opts)
+    let mut a = assess_verdict(record, verdict, cal, opts)?;
+    a.detection.add_reasons(height_above_trained_notes(&a));
+    Ok(a)
 }
 
 /// The record's speed, km/h: an input error when absent or not a positive number.
@@ -275,7 +277,9 @@ pub fn outside_coverage(record: &Record, verdict: &Verdict, cal: &Calibration, s
     let mut reasons = vec![];
     // The ABA level (`aba_level_notes`) is each side's to judge here: a side over the limit
     // stays `exceeds` whatever its ABA, and a quieter one is not assessable on its own.
-    let codes: Vec<String> = verdict.reasons.iter().filter(|c| **c != NoteCode::AbaBelowCalibrated).map(|c| c.to_string()).collect();
+    // So is a weld taller than the detector was trained on: its force is read on the relation.
+    let codes: Vec<String> =
+        verdict.reasons.iter().filter(|c| !matches!(c, NoteCode::AbaBelowCalibrated | NoteCode::HeightAboveTrained)).map(|c| c.to_string()).collect();
     if verdict.status == Judgement::NotAssessable && !codes.is_empty() {
         reasons.push(Note::new(
             NoteCode::DetectorNotAssessable,
@@ -574,6 +578,44 @@ pub fn aba_level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) ->
         }
     }
     if notes.len() < welded { vec![] } else { notes }
+}
+
+/// The detector's δ is learnt over the training draws' heights
+/// ([`weldcheck_detect::synth::HEIGHT_RANGE_MM`]) and its trees hold at the tallest they saw, so
+/// a taller weld reads as about that. A note (`height-above-trained`) for each rail the
+/// detection names a weld on whose ABA the calibration's relation reads as a weld wholly above
+/// the trained heights (its height interval's lower end), saying the detector's δ is a lower
+/// bound and giving the relation's height.
+pub fn height_above_trained_notes(a: &RecordAssessment) -> Vec<Note> {
+    let top = weldcheck_detect::synth::HEIGHT_RANGE_MM.1;
+    let deltas = a.detection.delta_mm();
+    a.sides()
+        .filter_map(|(side, s)| {
+            let d = deltas[usize::from(side == Side::Right)].filter(|d| *d != 0.0)?;
+            let (lo, hi) = s.weld_height_interval_mm;
+            (lo > top).then(|| {
+                Note::new(
+                    NoteCode::HeightAboveTrained,
+                    format!(
+                        "{side} rail: ABA {:.0} m/s² reads as a {:.2} mm weld ({lo:.2}–{hi:.2} mm) on the calibration's relation, above the {top} mm tallest weld the detector was trained on: its δ of {d:+.3} mm stays near that height (a lower bound)",
+                        s.max_up_aba, s.weld_height_mm
+                    ),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The detector's verdict on `record` checked against the calibration's relations, as `detect`
+/// and `assess` both give it: the ABA below the smallest calibrated weld's
+/// ([`aba_level_notes`]), else a weld taller than the trained ones
+/// ([`height_above_trained_notes`], read at the record's own wheel load or the calibration's).
+pub fn level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) -> Vec<Note> {
+    let below = aba_level_notes(record, verdict, cal);
+    if !below.is_empty() || record.speed_kmh.is_none() {
+        return below;
+    }
+    assess_verdict(record, verdict.clone(), cal, &AssessOptions::default()).map_or(vec![], |a| height_above_trained_notes(&a))
 }
 
 /// A side's status: exceeds above the limit; not assessable below the smallest weld's ABA (no

@@ -56,6 +56,10 @@ pub enum NoteCode {
     /// A rail's ABA peak is below the smallest calibrated weld's at this speed: not assessable
     /// (a record in g read as m/s² looks like this).
     AbaBelowCalibrated,
+    /// A rail's ABA reads, on the calibration's relation, as a weld wholly above the heights
+    /// the detector was trained on: its δ holds at the tallest trained (a lower bound); not
+    /// assessable by `detect` (`assess` reads the force on the relation).
+    HeightAboveTrained,
     /// A rail's estimate left the range its relation holds in (no number is given): not
     /// assessable.
     EstimateOutOfRange,

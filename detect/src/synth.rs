@@ -32,6 +32,12 @@ pub const SAMPLE_RATES_HZ: [f64; 8] = [2_000.0, 5_000.0, 10_000.0, 10_240.0, 12_
 /// 52 kHz, inside what a record may hold (1.9–52.5 kHz, `weldcheck_record::limits`).
 pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (2_000.0, 52_000.0);
 
+/// Range of a weld's drawn height |δ|, mm (uniform, per welded rail): from 0.05 mm, about where
+/// a weld stops standing out of the ISO 3095 roughness (data/synthetic/README.md), to 0.5 mm,
+/// beyond the 0.2–0.4 mm the study's welds span. The detector's δ is learnt over it (its
+/// trees hold at the tallest height they saw: `weldcheck_assess`'s `height-above-trained`).
+pub const HEIGHT_RANGE_MM: (f64, f64) = (0.05, 0.5);
+
 /// Range of the drawn train speeds, km/h: 60 km/h (conventional lines, the field recordings
 /// run at 67 km/h) to 450 km/h (above the 350–400 km/h of today's fastest commercial
 /// services, which trials exceed). Drawn log-uniformly, as many cases per speed ratio: the
@@ -236,7 +242,7 @@ pub fn case_rng(seed: u64, index: u64) -> ChaCha8Rng {
 pub fn draw(seed: u64, index: u64, vary_system: bool) -> Case {
     let mut rng = case_rng(seed, index);
     let class = CLASS_CYCLE[(index % CLASS_CYCLE.len() as u64) as usize];
-    let mag = |rng: &mut ChaCha8Rng| rng.gen_range(0.05..=0.5);
+    let mag = |rng: &mut ChaCha8Rng| rng.gen_range(HEIGHT_RANGE_MM.0..=HEIGHT_RANGE_MM.1);
     let left_first = rng.gen_bool(0.5);
     let (a, b) = (mag(&mut rng), mag(&mut rng));
     let (delta_mm, side) = match class {
@@ -510,7 +516,7 @@ mod tests {
             assert!(c.weld_position_m.abs() <= 0.325);
             for s in 0..2 {
                 let d = c.delta_mm[s].abs();
-                assert!(d == 0.0 || (0.05..=0.5).contains(&d));
+                assert!(d == 0.0 || (HEIGHT_RANGE_MM.0..=HEIGHT_RANGE_MM.1).contains(&d));
                 assert!((0.05..=0.3).contains(&c.lambda_m[s]));
             }
             let sides = c.delta_mm.map(|d| d.signum() as i32 * (d != 0.0) as i32);

@@ -6,7 +6,8 @@
 //! [`crate::commands::events`]) and each event judged on its own window. The chain lives in
 //! `weldcheck_detect::verdict`; this command reads, calls and prints.
 //! Records outside what the model was trained on (speed unknown or outside the trained
-//! speeds, sample rate outside the trained rates, one ABA channel) are still answered, with
+//! speeds, sample rate outside the trained rates, fewer ABA channels than it was trained on) are
+//! still answered, with
 //! the status `not-assessable`, reason codes, notes and a lowered confidence.
 
 use std::path::{Path, PathBuf};
@@ -34,9 +35,11 @@ pub struct Args {
     /// of any length: every weld event along it, on either rail, is found and judged (a record
     /// above 64 MiB is read as a stream, without a size cap). Exit status, over every event:
     /// 0 when every event is judged; 3 when any is `not-assessable` (outside the trained speeds
-    /// or sample rates, speed unknown, one ABA channel, a sign the model is unsure of, a
+    /// or sample rates, speed unknown, one ABA channel where the model was trained on two
+    /// only (the shipped model judges one-channel records), a sign the model is unsure of, a
     /// scanned event only likelier a weld than not, a weld's ABA below the shipped calibration's
-    /// smallest weld's on every rail it is named on: check the units), or when a record
+    /// smallest weld's on every rail it is named on: check the units, or read as a weld taller
+    /// than the trained ones), or when a record
     /// without a weld event lies outside the trained speeds, sample rates or channels (finding
     /// none there clears nothing); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
@@ -115,14 +118,15 @@ pub struct Detected {
 /// record judged whole ([`weldcheck_detect::judge`]); placed at the weld centre the matched
 /// filters find, else where the scan located it ([`EventInput::place`]).
 /// A weld whose ABA is below the shipped calibration's smallest weld of its class is not
-/// assessable, as `assess` says of its side (`aba_level_notes`: units read wrong look like this).
+/// assessable, as `assess` says of its side (units read wrong look like this), and so is one
+/// the relation reads taller than the detector was trained on (`level_notes`).
 pub fn judge_event(e: &EventInput, model: &Model, cal: &Calibration) -> Result<Detected, CliError> {
     let verdict = match e.scan_onset_s() {
         Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
         None => weldcheck_detect::judge(&e.record, model),
     };
     let mut verdict = verdict.map_err(|err| CliError::file(e.record.name(), err))?;
-    verdict.add_reasons(weldcheck_assess::assessment::aba_level_notes(&e.record, &verdict, cal));
+    verdict.add_reasons(weldcheck_assess::assessment::level_notes(&e.record, &verdict, cal));
     let mut d = detected(&e.record, verdict);
     (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
     Ok(d)
