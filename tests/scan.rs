@@ -621,3 +621,46 @@ fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_
     assert_eq!((&v["kind"], &v["status"]), (&"no-event".into(), &"judged".into()), "{v}");
     assert!(v["notes"].as_array().unwrap().iter().any(|n| n["code"] == "channel-missing" && n["message"].as_str().unwrap().starts_with("right rail")), "{v}");
 }
+
+/// A dead sensor (its ABA column all zeros) clears nothing: a clip with its right channel dead
+/// is not assessable with `channel-flat` on the right rail alone; one with both dead, which
+/// the model would call smooth, is not assessable on both; and a weld-free 60 m run with its
+/// right channel dead gives a `not-assessable` no-event line, read whole and as a stream.
+#[test]
+fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
+    let dir = scratch();
+    let dead = |src: &Path, name: &str, cols: &[&str]| {
+        let header: Vec<String> = std::fs::read_to_string(src).unwrap().lines().find(|l| l.starts_with("time_s")).unwrap().split(',').map(str::to_string).collect();
+        let zero: Vec<usize> = cols.iter().map(|c| header.iter().position(|h| h == c).unwrap()).collect();
+        let keep = |l: &str| l.to_string();
+        let row = |_: usize, _: f64, l: &str| l.split(',').enumerate().map(|(i, v)| if zero.contains(&i) { "0".to_string() } else { v.to_string() }).collect::<Vec<_>>().join(",");
+        let out = rewritten(src, &dir.path().join(name), &keep, &row);
+        // `rewritten` drops the speed line: put it back.
+        let text = std::fs::read_to_string(src).unwrap();
+        let speed = text.lines().find(|l| l.starts_with("# speed_kmh")).unwrap();
+        std::fs::write(&out, format!("{speed}\n{}", std::fs::read_to_string(&out).unwrap())).unwrap();
+        out
+    };
+    let flat_rails = |v: &Value| -> Vec<String> {
+        v["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "channel-flat").map(|n| n["message"].as_str().unwrap().split(' ').next().unwrap().to_string()).collect()
+    };
+    let clip = simulated(dir.path(), "clip.csv", &["--weld", "0.3", "--speed", "300"]);
+    for (cols, rails) in [(&["aba_right"][..], vec!["right"]), (&["aba_left", "aba_right"][..], vec!["left", "right"])] {
+        let rec = dead(&clip, &format!("dead{}.csv", cols.len()), cols);
+        let v = &events(&weldcheck(&["detect", path_str(&rec), "--json"]).expect_code(3).stdout)[0];
+        assert_eq!(v["status"], "not-assessable", "{v}");
+        assert!(v["reasons"].as_array().unwrap().contains(&"channel-flat".into()), "{v}");
+        assert_eq!(flat_rails(v), rails, "{v}");
+    }
+    let run = dead(&weld_free_run(dir.path(), "smooth60.csv", "60", &[]), "dead60.csv", &["aba_right"]);
+    for stream in [false, true] {
+        let mut args = vec!["detect", path_str(&run), "--json"];
+        if stream {
+            args.push("--stream");
+        }
+        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        assert_eq!((lines.len(), &lines[0]["kind"], &lines[0]["status"]), (1, &"no-event".into(), &"not-assessable".into()), "stream {stream}: {lines:?}");
+        assert_eq!(lines[0]["reasons"], serde_json::json!(["channel-flat"]), "stream {stream}: {lines:?}");
+        assert_eq!(flat_rails(&lines[0]), ["right"], "stream {stream}: {lines:?}");
+    }
+}

@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod evaluate;
+pub mod flat;
 pub mod impact;
 pub mod phase;
 pub mod scan;

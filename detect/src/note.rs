@@ -14,6 +14,9 @@ pub enum NoteCode {
     BandsAboveNyquist,
     /// A rail's ABA channel is absent: its features and the cross-side ones are missing.
     ChannelMissing,
+    /// A rail's ABA channel is flat (a dead sensor or cable, `flat::FLAT_ABA_RMS_MPS2`): not
+    /// assessable.
+    ChannelFlat,
     /// The matched filters could not run (need a speed, 1.2 m of track and filters for the
     /// record's channels: a model made before the one-box filters has none for one channel).
     MatchedFiltersMissing,

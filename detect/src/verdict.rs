@@ -302,6 +302,9 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
     let signs = p.label.signs();
     let present = [record.aba_left.is_some(), record.aba_right.is_some()];
     reasons.extend(sign_uncertain(&p, present));
+    let flat = crate::flat::flat_notes([&record.aba_left, &record.aba_right].map(|c| c.as_deref().map(crate::flat::Spread::of)), if onset_s.is_some() { "the event's window" } else { "the record" });
+    let factor = if flat.is_empty() { factor } else { factor * 0.25 };
+    reasons.extend(flat);
     let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
     let mut codes: Vec<NoteCode> = reasons.iter().map(|n| n.code).collect();
     codes.dedup();

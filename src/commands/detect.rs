@@ -39,8 +39,9 @@ pub struct Args {
     /// only (the shipped model judges one-channel records), a sign the model is unsure of, a
     /// scanned event only likelier a weld than not, a weld's ABA below the shipped calibration's
     /// smallest weld's on every rail it is named on: check the units, or read as a weld taller
-    /// than the trained ones), or when a record
-    /// without a weld event lies outside the trained speeds, sample rates or channels (finding
+    /// than the trained ones, a flat ABA channel: a dead sensor), or when a record
+    /// without a weld event lies outside the trained speeds, sample rates or channels, or has a
+    /// flat channel (finding
     /// none there clears nothing); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
     /// cannot be read: each is one error line on stderr, and the other records are still

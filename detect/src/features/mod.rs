@@ -126,7 +126,7 @@ pub fn extract_near(record: &Record, opts: &ImpactOptions, bank: Option<&matched
             }
             None => f.notes.push(Note::new(
                 NoteCode::MatchedFiltersMissing,
-                "matched filters: need a speed, 1.2 m of track and filters for the record's channels; missing",
+                "matched filters: need a speed, 1.2 m of track, filters for the record's channels and a live ABA on each (a flat one has no level); missing",
             )),
         }
     }

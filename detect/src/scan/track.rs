@@ -4,6 +4,7 @@
 use weldcheck_record::{Block, Record};
 
 use crate::error::DetectError;
+use crate::flat::Spread;
 
 /// Half the stretch of track an odometer's speed is read over, m: half the span the detection
 /// threshold is read over ([`super::floor::FLOOR_SPAN_M`]), so that a reading printed to 1 m is
@@ -42,6 +43,8 @@ pub struct Scanned {
     pub speed_range_kmh: Option<(f64, f64)>,
     pub sample_rate_hz: f64,
     pub channels: [bool; 2],
+    /// The spread of each channel present over every sample fed (a dead one is flat).
+    pub aba_spread: [Option<Spread>; 2],
 }
 
 /// A held stretch of samples. Index `i` of the vectors is sample `start + i` of the record.
@@ -69,6 +72,8 @@ pub struct Track {
     speed_range_kmh: Option<(f64, f64)>,
     /// The lowest and highest speed an odometer without a speed read (`note_odometer_speed`).
     odometer_range_kmh: Option<(f64, f64)>,
+    /// The spread of each channel over every sample fed.
+    aba_spread: [Spread; 2],
 }
 
 impl Track {
@@ -130,8 +135,9 @@ impl Track {
             self.distance_m.push(d);
         }
         self.time_s.extend_from_slice(&block.time_s);
-        for (held, new) in self.aba.iter_mut().zip(block.aba) {
+        for ((held, new), spread) in self.aba.iter_mut().zip(block.aba).zip(&mut self.aba_spread) {
             if let Some(new) = new {
+                new.iter().for_each(|&x| spread.push(x));
                 held.get_or_insert_with(Vec::new).extend_from_slice(&new);
             }
         }
@@ -148,7 +154,8 @@ impl Track {
             (Some(t0), Some((t1, _, _))) => (self.end() - 1) as f64 / (t1 - t0),
             _ => f64::NAN,
         };
-        Scanned { distance, speed_range_kmh, sample_rate_hz, channels }
+        let aba_spread = [0, 1].map(|k| channels[k].then_some(self.aba_spread[k]));
+        Scanned { distance, speed_range_kmh, sample_rate_hz, channels, aba_spread }
     }
 
     /// The mean speed over the held samples `[lo, hi)`, km/h: of their speeds where all are
