@@ -45,9 +45,9 @@ pub enum NotRegular {
 
 /// A file → itself (whatever its extension); a folder → its `*.csv` entries and its `*.parquet`
 /// entries (training-set shards, each holding many records; extension ASCII case-insensitive,
-/// not recursive, sorted by path) except a training set's manifest
-/// (`manifest.csv`, `manifest_K_of_N.csv`: the labels `weldcheck generate` writes beside its
-/// records, not a record), so a generated set's folder can be judged as it is. A named file or
+/// not recursive, sorted by path) except the label files `weldcheck generate` writes beside its
+/// records (a training set's `manifest.csv` and `manifest_K_of_N.csv`, a run set's `runs.csv`
+/// and `run_N_welds.csv`: not records), so a generated folder can be judged as it is. A named file or
 /// `*.csv` entry that is not a regular file (a folder, a FIFO, a device, a dangling or looping
 /// symbolic link) goes to [`Listing::refused`] without being opened.
 ///
@@ -74,7 +74,7 @@ pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
         let is_listed = entry_path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("parquet"));
-        if is_listed && !is_manifest(&entry_path) {
+        if is_listed && !is_label_file(&entry_path) {
             named.push(entry_path);
         }
     }
@@ -123,18 +123,22 @@ fn shown_path(path: &Path) -> String {
     }
 }
 
-/// `manifest.csv` or `manifest_K_of_N.csv` (K, N decimal).
-fn is_manifest(path: &Path) -> bool {
+/// A generated folder's label file: `manifest.csv`, `manifest_K_of_N.csv`, `runs.csv` or
+/// `run_N_welds.csv` (K, N decimal).
+fn is_label_file(path: &Path) -> bool {
     let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
         return false;
     };
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    match stem.strip_prefix("manifest") {
-        Some("") => true,
-        Some(rest) => rest
-            .strip_prefix('_')
-            .and_then(|r| r.split_once("_of_"))
-            .is_some_and(|(k, n)| digits(k) && digits(n)),
-        None => false,
-    }
+    let run_welds = stem.strip_prefix("run_").and_then(|r| r.strip_suffix("_welds")).is_some_and(digits);
+    run_welds
+        || stem == "runs"
+        || match stem.strip_prefix("manifest") {
+            Some("") => true,
+            Some(rest) => rest
+                .strip_prefix('_')
+                .and_then(|r| r.split_once("_of_"))
+                .is_some_and(|(k, n)| digits(k) && digits(n)),
+            None => false,
+        }
 }

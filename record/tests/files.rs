@@ -89,13 +89,17 @@ fn list_a_generated_set_leaves_its_manifests_out() {
     for name in ["rec_000000.csv", "manifest.csv", "manifest_0_of_4.csv", "manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv"] {
         write_file(dir.path(), name, "x");
     }
+    // A run set's label files too (`generate --runs`), but not names that only look alike.
+    for name in ["runs.csv", "run_000003_welds.csv", "run_x_welds.csv", "my_runs.csv"] {
+        write_file(dir.path(), name, "x");
+    }
     let got: Vec<String> = list_records(dir.path())
         .unwrap()
         .records
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "rec_000000.csv"]);
+    assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "my_runs.csv", "rec_000000.csv", "run_x_welds.csv"]);
     // Named as a file, a manifest is read like any file (and rejected by the reader).
     let m = dir.path().join("manifest.csv");
     assert_eq!(list_records(&m).unwrap().records, [m]);
