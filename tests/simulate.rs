@@ -150,6 +150,26 @@ fn the_top_of_the_sample_rate_range_writes_a_record_that_reads_back() {
     assert!((rec.sample_rate_hz() - 52_500.0).abs() < 1.0);
 }
 
+/// A rate the solver runs at but no record reads back at is refused before the solve when a
+/// record is to be written (pass and run alike), naming the flag; without `--out` it runs.
+#[test]
+fn a_sample_rate_no_record_reads_back_at_is_refused_before_solving() {
+    let dir = scratch();
+    let out = dir.path().join("fast.csv");
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m
+2.0,both,0.2,0.1
+").unwrap();
+    for rate in ["102400", "1500"] {
+        let line = quick_refusal(&["simulate", "--sample-rate", rate, "--out", path_str(&out)]);
+        assert!(line.contains(&format!("--sample-rate {rate}")) && line.contains("1900 to 52500 Hz"), "{line}");
+        let line = quick_refusal(&["simulate", "--welds", path_str(&welds), "--run-length", "4", "--sample-rate", rate, "--out", path_str(&out)]);
+        assert!(line.contains(&format!("--sample-rate {rate}")), "{line}");
+        assert!(!out.exists());
+    }
+    weldcheck(&["simulate", "--sample-rate", "102400"]).expect_code(0);
+}
+
 #[test]
 fn negative_numbers_reach_the_range_check_naming_the_flag() {
     let line = quick_refusal(&["simulate", "--dt", "-1"]);

@@ -65,7 +65,8 @@ pub struct Args {
     /// Rigid wheelset (the limit case that checks the elastic one).
     #[arg(long)]
     pub rigid_wheelset: bool,
-    /// Sample rate of the written record, Hz.
+    /// Sample rate of the written record, Hz: 1900 to 52 500 with --out (what the record reader
+    /// accepts; the solver alone runs at 1 to 200 kHz).
     #[arg(long, value_name = "HZ")]
     pub sample_rate: Option<f64>,
     /// Write the record (CSV with every parameter in its header).
@@ -173,6 +174,18 @@ fn origin(args: &Args, name: &str) -> Option<String> {
     from_flag.or_else(|| file(&args.config))
 }
 
+/// With `--out`, a sample rate the record reader accepts (1900 Hz – 52.5 kHz): the solver
+/// runs at others, but a record written at them would not read back, so it is refused before
+/// the solve, naming where the rate came from.
+fn check_record_rate(args: &Args, rate_hz: f64) -> Result<(), CliError> {
+    use weldcheck_record::{MAX_ACCEPTED_SAMPLE_RATE_HZ as HI, MIN_ACCEPTED_SAMPLE_RATE_HZ as LO};
+    if args.out.is_none() || (LO..=HI).contains(&rate_hz) {
+        return Ok(());
+    }
+    let from = origin(args, "numerics.sample_rate_hz").unwrap_or_else(|| "numerics.sample_rate_hz".into());
+    Err(CliError::Usage(format!("{from}: a record is written at {LO:.0} to {HI:.0} Hz (what the reader accepts), not {rate_hz} Hz")))
+}
+
 /// A parameter error as one line that names where the value came from.
 fn param_error(args: &Args, e: ParamError) -> CliError {
     match e.name().and_then(|name| origin(args, name)) {
@@ -203,6 +216,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         return Err(CliError::Usage("--roughness is for a whole run: give --welds and --run-length".into()));
     }
     let params = resolve(&args)?.validate().map_err(|e| param_error(&args, e))?;
+    check_record_rate(&args, params.numerics.sample_rate_hz)?;
     if args.print_config {
         print!("{}", toml::to_string(params.get())?);
         return Ok(ExitCode::SUCCESS);
@@ -288,6 +302,7 @@ fn whole_run(args: &Args, base: RunParams, config: run::RunConfig) -> Result<Exi
         return Err(CliError::Usage("--png draws a single pass; a run's record (--out) can be drawn with `weldcheck assess --png`".into()));
     }
     let params = apply_flags(args, base)?.validate().map_err(|e| param_error(args, e))?;
+    check_record_rate(args, params.numerics.sample_rate_hz)?;
     let (welds, origin) = match (&args.welds, &args.config) {
         (Some(path), _) => {
             if !config.welds.is_empty() {
