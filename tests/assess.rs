@@ -154,10 +154,23 @@ fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
         assert_eq!(out[side]["status"], "not-assessable", "{out}");
         assert!(out[side]["recommendation"].as_str().unwrap().starts_with("not assessable"), "{out}");
     }
-    for bad in ["-3", "0", "NaN"] {
+    // No vehicle's wheel: refused, from the option or the header (naming its line), by
+    // `detect` too, which reads the record alike.
+    for bad in ["-3", "0", "NaN", "1e6", "4"] {
         let run = weldcheck(&["assess", EXAMPLE, "--wheel-load", bad]).expect_code(2);
-        assert!(run.stderr.contains("--wheel-load") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
+        assert!(run.stderr.contains("--wheel-load") && run.stderr.contains("5 to 250 kN") && run.stderr.trim().lines().count() == 1, "{}", run.stderr);
+        let text = std::fs::read_to_string(EXAMPLE).unwrap().replacen("# wheel_load_kn = 44.9536836\n", &format!("# wheel_load_kn = {bad}\n"), 1);
+        std::fs::write(&rec, text).unwrap();
+        for cmd in [&["assess"][..], &["assess", "--stream"], &["detect"]] {
+            let run = weldcheck(&[cmd, &[path_str(&rec)]].concat()).expect_code(2);
+            let line = run.one_line_error();
+            assert!(line.contains("heavy.csv:5:") && line.contains("wheel_load_kn") && line.contains(&format!("\"{bad}\"")), "{cmd:?}: {line}");
+        }
     }
+    // A force limit a wheel at rest would pass is no limit.
+    let run = weldcheck(&["assess", EXAMPLE, "--force-limit", "40"]).expect_code(2);
+    let line = run.one_line_error();
+    assert!(line.contains("40 kN is not above") && line.contains("45.0 kN"), "{line}");
 }
 
 #[test]

@@ -350,6 +350,12 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     }
     let table = cal.table()?;
     let load = wheel_load(record, cal, opts)?;
+    if limit <= load.kn {
+        return Err(AssessError::Param {
+            name: "force limit".into(),
+            why: format!("{limit} kN is not above {file}'s static wheel load of {:.1} kN: a wheel standing still would exceed it", load.kn),
+        });
+    }
     let shift_kn = load.kn - load.calibration_kn;
     if shift_kn != 0.0 && cal.class_relations().is_none() {
         return Err(AssessError::Param {

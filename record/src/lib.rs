@@ -72,7 +72,7 @@ pub use limits::{
     DEFAULT_MAX_BYTES, MAX_ABA_G, MAX_ABA_MPS2, MAX_ACCEPTED_SAMPLE_RATE_HZ, MAX_FORCE_KN,
     MAX_SAMPLE_RATE_HZ, MAX_SPEED_KMH, MAX_STEP_RATIO, MIN_ACCEPTED_SAMPLE_RATE_HZ,
     MIN_DURATION_S, MIN_SAMPLE_RATE_HZ, MIN_SAMPLES, SAMPLE_RATE_TOLERANCE, SPEED_TOLERANCE,
-    STEP_TOLERANCE,
+    STEP_TOLERANCE, WHEEL_LOAD_RANGE_KN,
 };
 pub use list::{Listing, NotRegular, Refused, list_records};
 pub use read::{ReadOptions, parse_record, parse_record_bytes, read_record};

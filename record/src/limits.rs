@@ -32,6 +32,12 @@ pub const STEP_TOLERANCE: f64 = 0.02;
 /// A `speed_kmh` column may spread this fraction around its mean.
 pub const SPEED_TOLERANCE: f64 = 0.05;
 
+/// Static vertical load of one wheel a record's `wheel_load_kn` may state, kN: from 5 kN (a
+/// 1 t axle: a track trolley) to 250 kN (a 51 t axle, above the 40 t axles of the heaviest
+/// heavy-haul lines, 196 kN a wheel). Outside it the value is a typing or unit slip, not a
+/// vehicle.
+pub const WHEEL_LOAD_RANGE_KN: (f64, f64) = (5.0, 250.0);
+
 /// Default size limit of a record file, bytes (512 MiB).
 pub const DEFAULT_MAX_BYTES: u64 = 512 * 1024 * 1024;
 

@@ -9,10 +9,10 @@ use crate::error::{Location, RecordError};
 use crate::header::{Columns, Preamble, Role, map_columns, scan_preamble};
 use crate::limits::{DEFAULT_MAX_BYTES, MAX_ABA_MPS2, MAX_FORCE_KN};
 use crate::line_index::{CSV_BUFFER_BYTES, LineIndex};
-use crate::record::{META_SPEED, META_UNITS, Record};
+use crate::record::{META_SPEED, META_UNITS, META_WHEEL_LOAD, Record};
 use crate::rows::{Table, csv_error, read_rows};
 use crate::side::Side;
-use crate::speed::{check_option, resolve_speed};
+use crate::speed::{check_option, check_wheel_load, resolve_speed};
 use crate::text::{self, TextError, TextReader};
 use crate::timebase::check_timebase;
 use crate::units::Units;
@@ -227,6 +227,7 @@ fn parse_text(
         .index_of(Role::Speed)
         .map(|j| table.columns[j].as_slice());
     let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), speed_col, name)?;
+    check_wheel_load(pre.find(META_WHEEL_LOAD), name)?;
     let mut record = assemble(cols, table, units, opts.flip_sign, name)?;
     record.metadata = pre.metadata;
     record.speed_kmh = speed_kmh;

@@ -19,6 +19,8 @@ pub(crate) const RESERVED_COLUMNS: [&str; 6] =
 /// Metadata keys whose values the reader and writer keep in step with the data.
 pub(crate) const META_UNITS: &str = "units";
 pub(crate) const META_SPEED: &str = SPEED;
+/// The static load of one wheel of the vehicle that made the record, kN (`assess` reads it).
+pub(crate) const META_WHEEL_LOAD: &str = "wheel_load_kn";
 
 /// One record in memory. All channels have `time_s.len()` samples.
 ///

@@ -144,3 +144,14 @@ mod tests {
         }
     }
 }
+
+/// Checks a `wheel_load_kn` metadata value and its line, if the record has one: a number of kN
+/// within [`crate::WHEEL_LOAD_RANGE_KN`] (the assessment reads it; the reader names its line).
+pub(crate) fn check_wheel_load(header: Option<(&str, usize)>, name: &str) -> Result<(), RecordError> {
+    let Some((text, line)) = header else { return Ok(()) };
+    let (lo, hi) = crate::WHEEL_LOAD_RANGE_KN;
+    match clean(text).parse::<f64>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(()),
+        _ => Err(RecordError::WheelLoad { at: Location::line(name, line), found: text.to_string() }),
+    }
+}

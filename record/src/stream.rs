@@ -166,6 +166,7 @@ impl RecordStream {
         };
         let units = crate::read::units_of(opts, pre, &name)?;
         let speed_kmh = resolve_speed(opts.speed_kmh, pre.find(META_SPEED), None, &name)?;
+        crate::speed::check_wheel_load(pre.find(crate::record::META_WHEEL_LOAD), &name)?;
         let odometer = cols.names.iter().enumerate().find_map(|(j, n)| {
             POSITION_COLUMNS.iter().find(|(c, _)| n.eq_ignore_ascii_case(c)).map(|&(_, unit)| (j, unit))
         });

@@ -119,8 +119,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }?;
     let read = ReadOptions { units, flip_sign: args.flip_sign, speed_kmh: args.speed, max_bytes: None };
     if let Some(p) = args.wheel_load {
-        if !(p.is_finite() && p > 0.0) {
-            return Err(CliError::Usage(format!("--wheel-load {p}: expected a positive number of kN")));
+        let (lo, hi) = weldcheck_record::WHEEL_LOAD_RANGE_KN;
+        if !(lo..=hi).contains(&p) {
+            return Err(CliError::Usage(format!("--wheel-load {p}: expected a static wheel load of {lo} to {hi} kN")));
         }
     }
     let opts = AssessOptions { force_limit_kn: args.force_limit, wheel_load_kn: args.wheel_load };
