@@ -38,7 +38,9 @@ pub(crate) fn check_timebase(
     let mean_s = span_s / (n - 1) as f64;
     check_uniform(time_s, mean_s, resolution_s, &at)?;
     check_rate(mean_s, resolution_s / (n - 1) as f64, name)?;
-    if span_s < MIN_DURATION_S {
+    // Within rounding of the times' subtraction: 129 samples at 25.6 kHz span 5 ms exactly,
+    // which 0.02609375 − 0.02109375 makes 4.9999999999999975 ms.
+    if span_s < MIN_DURATION_S * (1.0 - 1e-9) {
         return Err(too_short());
     }
     Ok(())
@@ -210,5 +212,11 @@ mod tests {
         ));
         check(&uniform(252, 2e-5), 0.0).unwrap();
         assert!(matches!(check(&[], 0.0), Err(RecordError::TooShort { .. })));
+        // Exactly 5 ms, as a clip cut from a record prints it (25.6 kHz, 8 decimals): its
+        // times' difference rounds below 5 ms.
+        let clip: Vec<f64> = (0..129).map(|i| 0.02109375 + i as f64 / 25_600.0).map(|t| (t * 1e8_f64).round() / 1e8).collect();
+        assert!(clip[128] - clip[0] < 0.005);
+        check(&clip, 1e-8).unwrap();
+        assert!(matches!(check(&clip[..128], 1e-8), Err(RecordError::TooShort { .. })));
     }
 }
