@@ -14,7 +14,8 @@ pub const ODOMETER_SPAN_M: f64 = 25.0;
 /// Where the distance along the track comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Distance {
-    /// An odometer column (`position_m`, `position_km`): its change from the first sample.
+    /// An odometer column (`position_m`, `position_km`): the size of its change from the first
+    /// sample (the distance run, whichever way it counts).
     Odometer,
     /// A `speed_kmh` column, integrated over time (trapezoids).
     SpeedColumn,
