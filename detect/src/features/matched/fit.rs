@@ -110,9 +110,22 @@ impl FilterBank {
         let two_box = FilterSet::fit(examples, Boxes::Two)?;
         let one_box = FilterSet::fit(examples, Boxes::One)?;
         if two_box.filters.is_empty() && one_box.filters.is_empty() {
-            return Err(DetectError::Training(
-                "no matched filter could be made: the set needs smooth records and records with a weld on one rail (and their weld_time_s)".into(),
-            ));
+            // What a filter needs, counted per speed band: smooth records (its background) and
+            // records with a weld on one rail at a known position.
+            let bands = SPEED_EDGES_KMH.len() - 1;
+            let in_band = |keep: &dyn Fn(&Example) -> bool| {
+                let mut seen = vec![false; bands];
+                let n = examples.iter().filter(|e| keep(e)).inspect(|e| seen[band(&SPEED_EDGES_KMH, e.speed_kmh)] = true).count();
+                (n, seen)
+            };
+            let (smooth, with_bg) = in_band(&|e| e.delta_mm == [0.0, 0.0]);
+            let (welded, with_weld) = in_band(&|e| (e.delta_mm[0] == 0.0) != (e.delta_mm[1] == 0.0) && e.weld_m.is_some());
+            let shared = with_bg.iter().zip(&with_weld).filter(|(a, b)| **a && **b).count();
+            return Err(DetectError::Training(format!(
+                "no matched filter could be made: a filter needs, within one of its {bands} speed bands over {:.0}–{:.0} km/h, smooth records (its background) and records with a weld on one rail at a known weld_time_s, each spanning 1.2 m of track; this set's {smooth} smooth and {welded} one-rail records share {shared} band(s) (a few hundred records cover them all)",
+                SPEED_EDGES_KMH[0],
+                SPEED_EDGES_KMH[bands],
+            )));
         }
         Ok(FilterBank {
             grid_step_m: super::GRID_STEP_M,
