@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use weldcheck_assess::{Calibration, RecordAssessment, SideAssessment};
+use weldcheck_detect::NoteCode;
 use weldcheck_record::Record;
 use weldcheck_report::{
     CalibrationReport, Caption, ComparisonFit, CriticalSpeedCurve, MasterLinePanel, PointSet, PredictionBand,
@@ -171,21 +172,22 @@ pub fn limiting_side(a: &RecordAssessment) -> Option<(&'static str, &SideAssessm
 /// The record report of an assessment: the ABA limit from the calibration, the window its
 /// ABA peaks were read in shaded, and the caption with the estimated force and allowable speed of the limiting side.
 pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibration, window_s: (f64, f64)) -> RecordReport {
-    let mut caption = Caption::new(format!(
-        "weldcheck assess: {} at {:.0} km/h: {}",
-        file_name(&a.file),
-        a.speed_kmh,
-        match a.status.as_str() {
-            "exceeds" => "EXCEEDS the force limit",
-            other => other,
-        }
-    ));
+    // An `ok` whose recommendation asks for more says so in the title too.
+    let side_note = |code: NoteCode| a.sides().any(|(_, s)| s.notes.iter().any(|n| n.code == code));
+    let status = match a.status.as_str() {
+        "exceeds" => "EXCEEDS the force limit",
+        "ok" if side_note(NoteCode::AllowableSpeedBelowRunning) => "ok at this speed, but a slower train can exceed: grind it",
+        "ok" if a.recommendation != "within limits" => "ok, but the force interval reaches the limit: watch it",
+        other => other,
+    };
+    let mut caption = Caption::new(format!("weldcheck assess: {} at {:.0} km/h: {status}", file_name(&a.file), a.speed_kmh));
     let limiting = limiting_side(a);
     if let Some((side, s)) = limiting {
         caption.side = Some(format!("{side} (limiting)"));
         caption.max_force_kn = finite_nonneg(s.max_force_kn);
     }
     caption.allowable_speed_kmh = finite_nonneg(a.allowable_speed_kmh);
+    caption.lines.push(detection_line(&a.detection));
     caption.lines.push(format!("Verdict: {}", a.recommendation));
     for (side, s) in a.sides() {
         if !s.max_force_kn.is_finite() {
@@ -194,7 +196,7 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
             continue;
         }
         caption.lines.push(format!(
-            "{}: max upward ABA {:.0} m/s² → force {:.0} kN [{:.0}, {:.0}] ({}); the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
+            "{}: max upward ABA {:.0} m/s² → force {:.1} kN [{:.0}, {:.0}] ({}); the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
             capitalised(side.as_str()),
             s.max_up_aba,
             s.max_force_kn,
@@ -226,13 +228,27 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
         caption.lines.push(format!("Note: {n}"));
     }
     caption.lines.push(format!(
-        "ABA limit ±{:.0} m/s² = where the calibration's master line reaches {} kN; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)",
+        "ABA limit +{:.0} m/s² = where the calibration's master line (on the upward peak) reaches {} kN; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)",
         cal.master_line.aba_limit_ms2, cal.force_limit_kn, window_s.0, window_s.1
     ));
     let mut r = record_report(record, vec![window_s], caption);
     r.aba_limit_ms2 = positive(cal.master_line.aba_limit_ms2);
     r.force_limit_kn = a.force_limit_kn;
     r
+}
+
+/// What the detector found, as `detect` gives it: class, side, confidence, δ and λ per rail
+/// with a channel, and its status.
+fn detection_line(v: &weldcheck_detect::Verdict) -> String {
+    let rail = |name: &str, d: Option<f64>, l: Option<f64>| {
+        d.map(|d| format!("{name} δ {d:+.3} mm{}", l.map_or(String::new(), |l| format!(", λ {l:.3} m"))))
+    };
+    let rails: Vec<String> = [rail("left", v.left_delta_mm, v.left_lambda_m), rail("right", v.right_delta_mm, v.right_lambda_m)].into_iter().flatten().collect();
+    let status = match v.status {
+        weldcheck_detect::Judgement::Judged => "judged".to_string(),
+        weldcheck_detect::Judgement::NotAssessable => format!("not assessable ({})", v.reasons.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")),
+    };
+    format!("Detected: {}, side {}, confidence {:.2}; {}; {status}", v.class, v.side, v.confidence, rails.join("; "))
 }
 
 /// The calibration's report: master line (points by speed, fit, prediction band, limits,
@@ -410,5 +426,31 @@ mod tests {
         assert!(err.contains("rec_000001.png") && err.contains("another record of this run"), "{err}");
         let one = PngTarget::new(&[d.path().join("a.csv")], &d.path().join("one.png"), "", "--png").unwrap();
         assert_eq!(one.claim(Path::new("a.csv")).unwrap(), one.claim(Path::new("a.csv")).unwrap());
+    }
+}
+
+#[cfg(test)]
+mod caption_tests {
+    use super::*;
+    use weldcheck_assess::assessment::{AssessOptions, assess_record};
+
+    /// The example weld (+0.3 mm at 300 km/h, over the limit) and the same record at 60 km/h,
+    /// within it: the caption names the status in its title, the detector's class and δ as
+    /// `detect` gives them, and the force to a tenth of a kN beside the limit.
+    #[test]
+    fn an_assessment_caption_says_what_was_detected_and_its_status() {
+        let model = weldcheck_detect::verdict::shipped_model().unwrap();
+        let cal = weldcheck_assess::shipped_calibration().unwrap();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/synthetic/example_weld.csv");
+        let rec = weldcheck_record::read_record(&path, &Default::default()).unwrap();
+        let a = assess_record(&rec, &model, &cal, &AssessOptions::default()).unwrap();
+        let r = assessment_report(&rec, &a, &cal, a.aba_window_s);
+        assert!(r.caption.title.ends_with("EXCEEDS the force limit"), "{}", r.caption.title);
+        let detected = r.caption.lines.iter().find(|l| l.starts_with("Detected: ")).expect("a detection line");
+        assert!(detected.contains(&format!("{}, side {}", a.detection.class, a.detection.side)), "{detected}");
+        assert!(detected.contains(&format!("left δ {:+.3} mm", a.detection.left_delta_mm.unwrap())), "{detected}");
+        let (_, limiting) = limiting_side(&a).unwrap();
+        assert_eq!(r.caption.max_force_kn, Some(limiting.max_force_kn));
+        assert!(r.caption.facts(a.force_limit_kn).iter().any(|f| f == &format!("Estimated max contact force: {:.1} kN (limit 170 kN)", limiting.max_force_kn)));
     }
 }

@@ -1,7 +1,7 @@
 //! The record report: what one wheelset saw over one stretch of track, and the verdict on it.
 //!
 //! One column per rail (one column across the page for a one-sided record); rows, top to
-//! bottom: ABA with the impact windows shaded and the ABA limit (if any) as ± lines; contact force
+//! bottom: ABA with the impact windows shaded and the ABA limit (if any) as a line on upward ABA; contact force
 //! with its limit (only when the record carries forces, as simulated records do); the amplitude
 //! spectrum of the first impact window; the spectrogram of the whole record. Both columns share
 //! their y scales (and the spectrogram its colour scale) so the rails compare at a glance.
@@ -69,7 +69,7 @@ impl Caption {
     }
 
     /// The verdict fields as "Name: value" items, in display order.
-    fn facts(&self, force_limit_kn: f64) -> Vec<String> {
+    pub fn facts(&self, force_limit_kn: f64) -> Vec<String> {
         let mut facts = Vec::new();
         if let Some(class) = &self.class {
             facts.push(format!("Class: {class}"));
@@ -82,7 +82,7 @@ impl Caption {
         }
         if let Some(f) = self.max_force_kn {
             facts.push(format!(
-                "Estimated max contact force: {f:.0} kN (limit {force_limit_kn:.0} kN)"
+                "Estimated max contact force: {f:.1} kN (limit {force_limit_kn:.0} kN)"
             ));
         }
         if let Some(v) = self.allowable_speed_kmh {
@@ -142,7 +142,8 @@ pub struct RecordReport {
     /// Impact windows `(start, end)` in seconds on the `time_s` scale, shaded on the series
     /// panels. The spectrum panel shows the first; without windows it shows the whole record.
     pub windows_s: Vec<(f64, f64)>,
-    /// ABA limit, m/s², drawn as ± lines on the ABA panels.
+    /// ABA limit, m/s², drawn as a line at +limit on the ABA panels (the master line reads the
+    /// upward peak; a downward peak past −limit means nothing).
     pub aba_limit_ms2: Option<f64>,
     /// Contact force limit, kN, drawn on the force panels (the study's [`FORCE_LIMIT_KN`]).
     pub force_limit_kn: f64,
@@ -435,7 +436,7 @@ impl<'a> RecordPage<'a> {
         }
     }
 
-    /// The ABA trace, the impact windows shaded and the ± ABA limit lines (or the note).
+    /// The ABA trace, the impact windows shaded and the ABA limit line (or the note).
     fn draw_aba(&self, area: &Area, side: Side) -> DrawResult {
         let title = format!("{} — axle box acceleration", rail_title(side));
         let Some(aba) = self.data.aba(side) else {
@@ -591,7 +592,7 @@ fn aba_limit(data: &RecordReport, sides: &[Side]) -> (Option<f64>, Option<String
         .filter(|l| *l <= ABA_LIMIT_OFF_SCALE * aba_peak);
     let note = match (data.aba_limit_ms2, drawn) {
         (Some(l), None) => Some(format!(
-            "ABA limit ±{} m/s² is off this scale ({}× the record's peak {} m/s²)",
+            "ABA limit +{} m/s² is off this scale ({}× the record's peak {} m/s²)",
             tick(round_sig(l)),
             tick(round_sig(l / aba_peak.max(f64::MIN_POSITIVE)).min(1e5).round()),
             tick(round_sig(aba_peak))
@@ -601,23 +602,16 @@ fn aba_limit(data: &RecordReport, sides: &[Side]) -> (Option<f64>, Option<String
     (drawn, note)
 }
 
-/// The ± lines of an ABA limit `l`, m/s².
+/// The line of an ABA limit `l`, m/s²: upward only, as the master line reads the upward peak.
 fn aba_limit_lines(l: f64) -> Vec<LimitLine> {
-    vec![
-        LimitLine {
-            y: l,
-            label: format!("ABA limit +{} m/s²", tick(round_sig(l))),
-            label_side: VPos::Bottom,
-        },
-        LimitLine {
-            y: -l,
-            label: format!("−{} m/s²", tick(round_sig(l))),
-            label_side: VPos::Top,
-        },
-    ]
+    vec![LimitLine {
+        y: l,
+        label: format!("ABA limit +{} m/s² (upward peak)", tick(round_sig(l))),
+        label_side: VPos::Bottom,
+    }]
 }
 
-/// The ABA scale both rails share: the data, and the limit lines if drawn, with a margin.
+/// The ABA scale both rails share: the data, and the limit line if drawn, with a margin.
 fn aba_range(data: &RecordReport, sides: &[Side], limit_drawn: Option<f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for side in sides {
@@ -628,7 +622,6 @@ fn aba_range(data: &RecordReport, sides: &[Side], limit_drawn: Option<f64>) -> (
         }
     }
     if let Some(limit) = limit_drawn {
-        lo = lo.min(-limit);
         hi = hi.max(limit);
     }
     padded(lo, hi, 0.08)

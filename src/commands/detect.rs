@@ -231,7 +231,7 @@ fn draw(rec: &Record, events: &[Detected], png: &Path, aba_limit_ms2: Option<f64
         }
     }
     if let Some(l) = aba_limit_ms2 {
-        caption.lines.push(format!("ABA limit ±{l:.0} m/s²: the shipped calibration's (where its master line reaches the force limit); `weldcheck assess` gives the force and allowable speed"));
+        caption.lines.push(format!("ABA limit +{l:.0} m/s² on the upward peak: the shipped calibration's (where its master line reaches the force limit); `weldcheck assess` gives the force and allowable speed"));
     }
     if let [d] = events {
         for n in &d.verdict.notes {
