@@ -248,12 +248,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             "weldcheck simulate: {} km/h, left weld {:+.3} mm / {:.3} m, right weld {:+.3} mm / {:.3} m",
             params.speed_kmh, params.left.weld_mm, params.left.wavelength_m, params.right.weld_mm, params.right.wavelength_m
         ));
-        caption.max_force_kn = Some(s.left.max_force_kn.max(s.right.max_force_kn));
+        // The solver's own force and peaks, over the whole pass (the impact and the ringing
+        // after it), not an estimate.
         caption.lines.push(format!(
-            "max force left {:.1} kN, right {:.1} kN; max up ABA left {:.1}, right {:.1} m/s²; max down ABA left {:.1}, right {:.1} m/s²",
-            s.left.max_force_kn, s.right.max_force_kn, s.left.max_up_aba, s.right.max_up_aba, s.left.max_down_aba, s.right.max_down_aba
+            "Solver's max contact force left {:.1} kN, right {:.1} kN (limit {} kN); over the whole pass, max up ABA left {:.1}, right {:.1} m/s², max down ABA left {:.1}, right {:.1} m/s²",
+            s.left.max_force_kn, s.right.max_force_kn, weldcheck_assess::study::FORCE_LIMIT_KN, s.left.max_up_aba, s.right.max_up_aba, s.left.max_down_aba, s.right.max_down_aba
         ));
-        caption.lines.push(format!("integration step {:.3e} s, rail elements {:.4} m; weld passed at {:.4} s (shaded)", s.dt_s, s.element_length_m, sim.weld_time_s));
+        caption.lines.push(format!("integration step {:.3e} s, rail elements {:.4} m; weld passed at {:.4} s (shaded: from 5 cm before its centre to 30 cm after)", s.dt_s, s.element_length_m, sim.weld_time_s));
         let half_window = 0.3 / params.speed_ms();
         let windows = vec![(sim.weld_time_s - 0.05 / params.speed_ms(), sim.weld_time_s + half_window)];
         crate::report::write_record_png(png, &crate::report::record_report(&record, windows, caption))?;
