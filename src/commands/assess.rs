@@ -271,7 +271,7 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
     crate::commands::run_map::MapEvent {
         time_s: a.time_s,
         position_m: a.position_m,
-        side: v.side.clone(),
+        side: crate::commands::run_map::MapEvent::weld_rails(v.label),
         status: Some(r.status),
         severity: force,
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, force),

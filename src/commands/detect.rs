@@ -187,7 +187,7 @@ fn map_event(d: &Detected) -> crate::commands::run_map::MapEvent {
     crate::commands::run_map::MapEvent {
         time_s: d.time_s,
         position_m: d.position_m,
-        side: v.side.clone(),
+        side: crate::commands::run_map::MapEvent::weld_rails(v.label),
         // No force: a judged event is marked "detected"; one the detector cannot judge as not assessable.
         status: (v.status == Judgement::NotAssessable).then_some(weldcheck_assess::assessment::Status::NotAssessable),
         severity,

@@ -21,7 +21,8 @@ pub struct MapEvent {
     /// From the record's start, m; `None` when the record gives no distance (then placed by the
     /// scan's own track positions).
     pub position_m: Option<f64>,
-    /// The verdict's side: `left`, `right`, `both` (anything else: both).
+    /// The rails the verdict names a weld on: `left`, `right`, `both` (anything else: both;
+    /// [`MapEvent::weld_rails`]).
     pub side: String,
     /// `None` for a judged `detect` event (no force, no status); `NotAssessable` for one the
     /// detector cannot judge.
@@ -34,6 +35,18 @@ pub struct MapEvent {
 }
 
 impl MapEvent {
+    /// The rails a verdict's label names a weld on, as [`MapEvent::side`] says them: a mixed pair's
+    /// `side` is its convex rail's, but its concave rail has a weld too. A smooth verdict (a
+    /// weak event's) is marked on both.
+    pub fn weld_rails(label: weldcheck_detect::Label) -> String {
+        match label.signs().map(|s| s != 0.0) {
+            [true, false] => "left",
+            [false, true] => "right",
+            _ => "both",
+        }
+        .to_string()
+    }
+
     /// The map's text for an event: both rails' δ, the class and, from `assess`, the force.
     pub fn label(left_mm: Option<f64>, right_mm: Option<f64>, class: &str, force_kn: Option<f64>) -> String {
         let mm = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:+.2}"));
@@ -189,6 +202,19 @@ mod tests {
 
     fn point(time_s: f64, position_m: f64, left: f64) -> TracePoint {
         TracePoint { position_m, time_s, envelope: [left, f64::NAN], threshold: [0.0; 2], matched: f64::NAN, matched_threshold: f64::NAN }
+    }
+
+    /// A mixed pair and a convex one are marked on both rails, a one-sided weld on its own.
+    #[test]
+    fn an_event_is_marked_on_every_rail_its_class_names_a_weld_on() {
+        use weldcheck_detect::{Class, DefectSide, Label};
+        let rails = |class, side| MapEvent::weld_rails(Label { class, side });
+        assert_eq!(rails(Class::Mixed, DefectSide::Left), "both");
+        assert_eq!(rails(Class::Mixed, DefectSide::Right), "both");
+        assert_eq!(rails(Class::Convex, DefectSide::Both), "both");
+        assert_eq!(rails(Class::OneSidedConcave, DefectSide::Right), "right");
+        assert_eq!(rails(Class::OneSidedConvex, DefectSide::Left), "left");
+        assert_eq!(rails(Class::Smooth, DefectSide::None), "both");
     }
 
     #[test]

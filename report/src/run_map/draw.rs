@@ -178,7 +178,7 @@ pub(super) fn draw_page(root: &Area, map: &RunMap, layout: &RunMapLayout) -> Dra
             "No weld events along this record.".to_string()
         } else {
             format!(
-                "No detail windows were given for the {} events.",
+                "No detail panels for the {} events: the record's samples around them were not kept (a record read as a stream).",
                 map.events.len()
             )
         };
@@ -251,13 +251,13 @@ fn draw_legend(root: &Area, rect: Rect, map: &RunMap, unlabelled: &[usize]) -> D
         x += 32 + text_width(&label, AXIS_DESC_PX) as i32 + 26;
     }
     let mut key = if map.events.len() > LABELLED_EVENTS {
-        format!("#n: event n along the record; the {LABELLED_EVENTS} worst labelled (status, then severity)")
+        format!("#n: event n; the {LABELLED_EVENTS} worst labelled")
     } else {
         "#n: event n along the record".to_string()
     };
     if !unlabelled.is_empty() {
         let numbers: Vec<String> = unlabelled.iter().map(|n| format!("#{n}")).collect();
-        key = format!("{key}; no room for {}", numbers.join(", "));
+        key = format!("{key}, no room for {}", numbers.join(", "));
     }
     root.draw(&Text::new(
         fit(&key, AXIS_DESC_PX, (rect.right() as i32 - x).max(0) as u32),
