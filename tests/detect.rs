@@ -379,3 +379,16 @@ fn a_weld_taller_than_the_trained_ones_is_not_assessable_by_detect_and_exceeds_b
     let v = &crate::util::events(&weldcheck(&["detect", path_str(&inside), "--json"]).expect_code(0).stdout)[0];
     assert!(!v["notes"].to_string().contains("height-above-trained"), "{v}");
 }
+
+/// A clip one event window long is judged whole whether it is read whole or as a stream: the
+/// same JSON line from both, for `detect` and `assess` (a stream judged it on a scanned
+/// window before, and gave δ 0.3785 mm against 0.3805 and another sample rate).
+#[test]
+fn a_clip_read_as_a_stream_gives_the_same_answer_as_read_whole() {
+    let example = repo_root().join("data/synthetic/example_weld.csv");
+    for (cmd, code) in [("detect", 0), ("assess", 1)] {
+        let whole = weldcheck(&[cmd, path_str(&example), "--json"]).expect_code(code).stdout;
+        let stream = weldcheck(&[cmd, path_str(&example), "--json", "--stream"]).expect_code(code).stdout;
+        assert_eq!(whole, stream, "{cmd}");
+    }
+}

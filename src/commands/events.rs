@@ -159,19 +159,45 @@ pub fn judge_events<T: Send>(
             template.source = Some(stream.name().into());
             template.metadata = stream.metadata().to_vec();
             template.speed_kmh = stream.speed_kmh();
+            let too_few = |stream: &RecordStream| {
+                CliError::file(stream.name(), format!("{} samples, expected at least {}", stream.samples(), weldcheck_record::MIN_SAMPLES))
+            };
+            // A record one window long is judged whole, as it is when read whole.
+            let first = stream.next_block(BLOCK_ROWS)?;
+            let second = if first.is_some() { stream.next_block(BLOCK_ROWS)? } else { None };
+            if let (Some(block), None) = (&first, &second) {
+                let rec = held(&template, block);
+                if is_one_window(&rec) {
+                    if stream.samples() < weldcheck_record::MIN_SAMPLES {
+                        return Err(too_few(&stream));
+                    }
+                    let e = EventInput::whole(rec);
+                    let r = judge(&e);
+                    let events: Vec<T> = vec![r?];
+                    return Ok(Judged { events, trace: vec![], record: Some(e.record), no_event: None });
+                }
+            }
             let mut scanner = Scanner::new(&template, opts.clone(), bank)?;
             let mut out = Vec::new();
             let judge_batch = |events: Vec<ScanEvent>, known: bool, out: &mut Vec<Result<T, CliError>>| {
                 let inputs: Vec<EventInput> = events.into_iter().map(|e| EventInput::window(e, known)).collect();
                 out.extend(inputs.par_iter().map(&judge).collect::<Vec<_>>());
             };
-            while let Some(block) = stream.next_block(BLOCK_ROWS)? {
+            let mut blocks = first.into_iter().chain(second);
+            loop {
+                let block = match blocks.next() {
+                    Some(b) => b,
+                    None => match stream.next_block(BLOCK_ROWS)? {
+                        Some(b) => b,
+                        None => break,
+                    },
+                };
                 let events = scanner.push(block)?;
                 let known = scanner.distance().is_some_and(|d| d.known());
                 judge_batch(events, known, &mut out);
             }
             if stream.samples() < weldcheck_record::MIN_SAMPLES {
-                return Err(CliError::file(stream.name(), format!("{} samples, expected at least {}", stream.samples(), weldcheck_record::MIN_SAMPLES)));
+                return Err(too_few(&stream));
             }
             let events = scanner.finish()?;
             let known = scanner.distance().is_some_and(|d| d.known());
@@ -193,6 +219,25 @@ pub fn judge_events<T: Send>(
     let domain = TrainedDomain::of(model);
     let no_event = scanned.filter(|_| events.is_empty()).map(|s| no_event_verdict(&trace, &s, &domain));
     Ok(Judged { events, trace, record, no_event })
+}
+
+/// A stream's only block as the record a whole read gives: its times, ABA (already in m/s²,
+/// as the metadata then say), the stream's speed (else its speed column's mean) and its
+/// odometer (in metres).
+fn held(template: &Record, block: &weldcheck_record::Block) -> Record {
+    let mut rec = template.clone();
+    rec.time_s = block.time_s.clone();
+    [rec.aba_left, rec.aba_right] = block.aba.clone();
+    if rec.speed_kmh.is_none() {
+        rec.speed_kmh = block.speed_kmh.as_ref().filter(|v| !v.is_empty()).map(|v| v.iter().sum::<f64>() / v.len() as f64);
+    }
+    if let Some(odo) = &block.odometer_m {
+        rec.extra.push(("position_m".to_string(), odo.clone()));
+    }
+    if rec.meta("units").is_some() {
+        rec.set_meta("units", "m/s^2");
+    }
+    rec
 }
 
 /// Whether two events, each (impact time s, placed position m), are one weld: the same impact,
