@@ -90,13 +90,19 @@ fn an_aba_beyond_any_weld_is_not_assessable_without_numbers() {
 fn another_force_limit_gives_physical_numbers_or_a_refusal() {
     let cal = shipped_calibration().unwrap();
     let rec = example();
-    for limit in [20.0, 60.0, 150.0, 250.0, 1e6] {
+    for limit in [50.0, 60.0, 150.0, 250.0, 1e6] {
         all_physical(&assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(limit), ..Default::default() }).unwrap());
     }
-    // A limit below the smooth rail's force is reached at any speed: allowable 0, exceeds.
-    let a = assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(20.0), ..Default::default() }).unwrap();
+    // A limit just above the static wheel load (45 kN) is reached at any speed: allowable 0,
+    // exceeds.
+    let a = assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(50.0), ..Default::default() }).unwrap();
     assert_eq!(a.allowable_speed_kmh, 0.0);
     assert_eq!(a.status.as_str(), "exceeds");
+    // One at or below it is no limit: a wheel standing still would pass it.
+    for limit in [20.0, 44.0] {
+        let e = assess_record(&rec, &cal, &AssessOptions { force_limit_kn: Some(limit), ..Default::default() }).unwrap_err();
+        assert!(e.to_string().contains("static wheel load"), "{e}");
+    }
 }
 
 #[test]
