@@ -50,6 +50,14 @@ fn a_parquet_set_gives_what_its_csv_form_gives() {
         assert!(b.contains(&format!("{}#rec_000023", path_str(&shard))), "{b}");
         let folder = weldcheck(&[cmd, path_str(&pq), "--json"]).stdout;
         assert_eq!(without_names(&folder), without_names(&b), "{cmd} on the folder");
+        // A row named as the output names it is one record, the line the shard gave for it.
+        let row = format!("{}#rec_000023", path_str(&shard));
+        let one = weldcheck(&[cmd, &row, "--json"]).stdout;
+        let line = b.lines().find(|l| l.contains(&format!("\"{row}\""))).unwrap();
+        assert_eq!(one.trim(), line, "{cmd}");
+        let missing = format!("{}#rec_000099", path_str(&shard));
+        let err = weldcheck(&[cmd, &missing]).expect_code(2);
+        assert!(err.one_line_error().contains("no row named \"rec_000099\" in this shard of 24 rows"), "{}", err.stderr);
     }
     // train: the same features give the same model, byte for byte (both folders are "set").
     let (m_csv, m_pq) = (d.path().join("csv.json"), d.path().join("pq.json"));

@@ -23,7 +23,7 @@ use crate::report::PngTarget;
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// One or more of: a record (CSV), a Parquet shard of a training set (each row a record,
-    /// named `FILE.parquet#rec_000123`), a folder of records and shards (`weldcheck assess
+    /// named `FILE.parquet#rec_000123`, the name that judges the row alone), a folder of records and shards (`weldcheck assess
     /// field/*.csv` assesses each file, in the order given). A record of any length:
     /// every weld event along it, on either rail, is found and assessed (a record above 64 MiB
     /// is read as a stream, without a size cap). Exit status, over every event: 0 when every

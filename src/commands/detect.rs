@@ -30,7 +30,7 @@ use crate::report::PngTarget;
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// One or more of: a record file, a Parquet shard of a training set (each row a record,
-    /// named `FILE.parquet#rec_000123`), a folder of *.csv records and *.parquet shards
+    /// named `FILE.parquet#rec_000123`, the name that judges the row alone), a folder of *.csv records and *.parquet shards
     /// (`weldcheck detect runs/*.csv` judges each file, in the order given). A record
     /// of any length: every weld event along it, on either rail, is found and judged (a record
     /// above 64 MiB is read as a stream, without a size cap). Exit status, over every event:

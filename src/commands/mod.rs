@@ -69,10 +69,23 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     }
 }
 
-/// Where records come from: a record file, or one row group of a Parquet shard.
+/// Where records come from: a record file, one row group of a Parquet shard, or one row of a
+/// shard named as its output names it (`FILE.parquet#rec_000123`).
 pub enum Source {
     File(PathBuf),
     Group { shard: Arc<ShardReader>, group: usize },
+    Row { shard: Arc<ShardReader>, name: String },
+}
+
+/// `FILE.parquet#NAME` split into the shard's path and the row's name, when PATH is no file
+/// itself and the part before its last `#` is a Parquet file that is.
+fn shard_row(path: &Path) -> Option<(PathBuf, String)> {
+    if path.exists() {
+        return None;
+    }
+    let (file, name) = path.to_str()?.rsplit_once('#')?;
+    let file = PathBuf::from(file);
+    (is_parquet(&file) && file.is_file() && !name.is_empty()).then(|| (file, name.to_string()))
 }
 
 /// The records a `detect` or `assess` PATH (or PATHs) names.
@@ -95,6 +108,10 @@ impl Records {
     /// Lists PATH. A file that is not a regular file (a FIFO, say) or a Parquet file that is
     /// not a readable shard is the error itself.
     pub fn list(path: &Path) -> Result<Records, CliError> {
+        if let Some((file, name)) = shard_row(path) {
+            let shard = Arc::new(ShardReader::open(&file)?);
+            return Ok(Records { sources: vec![Source::Row { shard, name }], refused: Vec::new(), folder: false, stream: false });
+        }
         let listing = list_records(path)?;
         let folder = path.is_dir();
         let mut refused: Vec<(String, CliError)> =
@@ -192,9 +209,26 @@ impl Records {
                         })
                         .collect(),
                 },
+                Source::Row { shard, name } => vec![Self::judge_row(shard, name, opts, &judge)],
             })
             .collect();
         per_source.into_iter().flatten().collect()
+    }
+
+    /// The shard's row `name`, judged: its row groups read in order until it is found.
+    fn judge_row<T>(shard: &ShardReader, name: &str, opts: &ReadOptions, judge: &impl Fn(events::Input, &Path) -> Result<T, CliError>) -> (String, Result<T, CliError>) {
+        let shown = format!("{}#{name}", shard.path().display());
+        for group in 0..shard.groups() {
+            let rows = match shard.read_group(group, opts) {
+                Ok(rows) => rows,
+                Err(e) => return (shown, Err(e.into())),
+            };
+            if let Some((record, labels)) = rows.into_iter().flatten().find(|(_, l)| l.name == name) {
+                return (shard.row_name(&labels), judge(events::Input::Record(record), Path::new(&format!("{}.parquet", labels.name))));
+            }
+        }
+        let why = format!("no row named {name:?} in this shard of {} rows (rows are named rec_NNNNNN, as the output names them)", shard.rows());
+        (shown.clone(), Err(CliError::Usage(format!("{shown}: {why}"))))
     }
 
     /// The path the first record's pictures are named after.
@@ -202,6 +236,7 @@ impl Records {
         match self.sources.first()? {
             Source::File(path) => Some(path.clone()),
             Source::Group { .. } => Some(PathBuf::from("rec_000000.parquet")),
+            Source::Row { name, .. } => Some(PathBuf::from(format!("{name}.parquet"))),
         }
     }
 
