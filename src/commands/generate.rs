@@ -21,6 +21,8 @@
 mod folder;
 mod pass;
 mod runs;
+#[cfg(test)]
+mod detectability;
 
 pub use folder::SetError;
 
