@@ -255,3 +255,26 @@ fn a_one_sided_pairs_smooth_rail_has_no_study_speed_of_the_other_rails_weld() {
     let note = v["right"]["notes"].as_array().unwrap().iter().find(|n| n["code"] == "height-extrapolated").expect("the smooth rail's note");
     assert!(note["message"].as_str().unwrap().contains("the smooth rail's beside the largest swept one-sided-convex weld"), "{note}");
 }
+
+/// A smooth record whose left rail reads quieter than the smallest calibrated weld while its
+/// right rail does not (set seed 5's record 6, 388 km/h): units read wrong would quieten both,
+/// so the left rail is a quiet smooth rail, within limits with a `quiet-rail` note, not `not
+/// assessable` beside an `ok` right rail. A clean smooth pass, both rails that quiet, stays not
+/// assessable: nothing tells its units.
+#[test]
+fn a_smooth_rail_quieter_than_any_weld_beside_a_louder_one_is_within_limits() {
+    let dir = scratch();
+    let set = dir.path().join("set");
+    weldcheck(&["generate", "--count", "7", "--seed", "5", "--out", path_str(&set)]).expect_code(0);
+    let rec = set.join("rec_000006.csv");
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&rec), "--json"]).expect_code(0).stdout)[0];
+    assert_eq!((&a["detection"]["class"], &a["status"]), (&"smooth".into(), &"ok".into()), "{a}");
+    let codes = |side: &str| -> Vec<String> { a[side]["notes"].as_array().unwrap().iter().map(|n| n["code"].as_str().unwrap().to_string()).collect() };
+    assert!(codes("left").contains(&"quiet-rail".to_string()) && !codes("right").contains(&"quiet-rail".to_string()), "{a}");
+    assert_eq!((&a["left"]["status"], &a["right"]["status"]), (&"ok".into(), &"ok".into()), "{a}");
+    let clean = crate::util::simulated(dir.path(), "clean.csv", &["--speed", "300"]);
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&clean), "--json"]).expect_code(3).stdout)[0];
+    for side in ["left", "right"] {
+        assert_eq!(a[side]["status"], "not-assessable", "{a}");
+    }
+}

@@ -422,7 +422,11 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
             s
         })
     };
-    let (left, right) = (judged(side(0)), judged(side(1)));
+    let (mut left, mut right) = (judged(side(0)), judged(side(1)));
+    if verdict.label.class == Class::Smooth {
+        quiet_beside_louder(&mut left, &mut right, limit);
+        quiet_beside_louder(&mut right, &mut left, limit);
+    }
     let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
     for s in &sides {
         for c in s.reasons() {
@@ -622,6 +626,31 @@ pub fn level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) -> Vec
         return below;
     }
     assess_verdict(record, verdict.clone(), cal, &AssessOptions::default()).map_or(vec![], |a| height_above_trained_notes(&a))
+}
+
+/// A record the detector calls smooth has no weld on either rail. Units read wrong scale both
+/// channels alike, so a rail quieter than the smallest calibrated weld beside one that is not
+/// is a quiet rail, not a units slip (as [`aba_level_notes`] reads a weld's rails): `quiet`
+/// is then within limits, its force below that weld's, with a note (`quiet-rail`) instead of
+/// its `aba-below-calibrated`. Left as it is when `louder` is itself that quiet or not
+/// assessable, or the quiet rail's force interval reaches `limit`.
+fn quiet_beside_louder(quiet: &mut Option<SideAssessment>, louder: &mut Option<SideAssessment>, limit: f64) {
+    let below = |s: &SideAssessment| s.notes.iter().any(|n| n.code == NoteCode::AbaBelowCalibrated);
+    let (Some(q), Some(l)) = (quiet.as_mut(), louder.as_ref()) else { return };
+    if !below(q) || below(l) || l.status == Status::NotAssessable || q.status != Status::NotAssessable || !(q.max_force_interval_kn.1 <= limit) {
+        return;
+    }
+    for n in q.notes.iter_mut().filter(|n| n.code == NoteCode::AbaBelowCalibrated) {
+        *n = Note::new(
+            NoteCode::QuietRail,
+            format!(
+                "{} at this speed, but the other rail's is not, so the units are right: a smooth rail, quieter than any calibrated weld",
+                n.message.split(" at this speed").next().unwrap_or(&n.message)
+            ),
+        );
+    }
+    q.status = Status::Ok;
+    q.recommendation = "within limits".to_string();
 }
 
 /// A side's status: exceeds above the limit; not assessable below the smallest weld's ABA (no

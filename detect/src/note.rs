@@ -63,6 +63,9 @@ pub enum NoteCode {
     /// the detector was trained on: its δ holds at the tallest trained (a lower bound); not
     /// assessable by `detect` (`assess` reads the force on the relation).
     HeightAboveTrained,
+    /// A rail the detector calls smooth is quieter than the smallest calibrated weld beside a
+    /// louder one (so not units read wrong): within limits (informs).
+    QuietRail,
     /// A rail's estimate left the range its relation holds in (no number is given): not
     /// assessable.
     EstimateOutOfRange,
