@@ -167,7 +167,10 @@ fn a_stated_wheel_load_moves_the_force_and_a_bad_one_is_refused() {
             assert!(line.contains("heavy.csv:5:") && line.contains("wheel_load_kn") && line.contains(&format!("\"{bad}\"")), "{cmd:?}: {line}");
         }
     }
-    // A force limit a wheel at rest would pass is no limit.
+    // A heavy-haul wheel (200 kN, above the calibration's own 170 kN limit) is read, outside
+    // the validated loads; a force limit given that a wheel at rest would pass is no limit.
+    let heavy = first(weldcheck(&["assess", EXAMPLE, "--json", "--wheel-load", "200"]).expect_code(3));
+    assert!(heavy["reasons"].as_array().unwrap().contains(&serde_json::json!("wheel-load-outside-validated")), "{heavy}");
     let run = weldcheck(&["assess", EXAMPLE, "--force-limit", "40"]).expect_code(2);
     let line = run.one_line_error();
     assert!(line.contains("40 kN is not above") && line.contains("45.0 kN"), "{line}");

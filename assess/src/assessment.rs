@@ -350,10 +350,17 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     }
     let table = cal.table()?;
     let load = wheel_load(record, cal, opts)?;
-    if limit <= load.kn {
+    // A limit given that a wheel at rest would pass is no limit. (The calibration's own is
+    // kept for any load: a load above it lies outside the validated loads, not assessable.)
+    if opts.force_limit_kn.is_some() && limit <= load.kn {
+        let from = match load.source {
+            WheelLoadSource::Option => "--wheel-load".to_string(),
+            WheelLoadSource::Record => format!("{file}'s {WHEEL_LOAD_KEY}"),
+            WheelLoadSource::Calibration => "the calibration vehicle's".to_string(),
+        };
         return Err(AssessError::Param {
-            name: "force limit".into(),
-            why: format!("{limit} kN is not above {file}'s static wheel load of {:.1} kN: a wheel standing still would exceed it", load.kn),
+            name: "--force-limit".into(),
+            why: format!("{limit} kN is not above the static wheel load of {:.1} kN ({from}): a wheel standing still would exceed it", load.kn),
         });
     }
     let shift_kn = load.kn - load.calibration_kn;
@@ -593,21 +600,27 @@ pub fn aba_level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) ->
 /// The detector's δ is learnt over the training draws' heights
 /// ([`weldcheck_detect::synth::HEIGHT_RANGE_MM`]) and its trees hold at the tallest they saw, so
 /// a taller weld reads as about that. A note (`height-above-trained`) for each rail the
-/// detection names a weld on whose ABA the calibration's relation reads as a weld wholly above
-/// the trained heights (its height interval's lower end), saying the detector's δ is a lower
-/// bound and giving the relation's height.
+/// detection names a convex weld on whose ABA the calibration's relation reads as a weld
+/// wholly taller than the trained heights (its height interval clear of them: on the five run
+/// sets, whose welds are within them, the central height passes 0.5 mm on 142 of 1517 weld
+/// rails, the interval on none of the convex ones), saying the detector's δ is then a lower
+/// bound and giving the relation's height and interval. A weld read at 0.8 mm whose interval
+/// still reaches 0.5 mm is not flagged, nor is any dip.
 pub fn height_above_trained_notes(a: &RecordAssessment) -> Vec<Note> {
     let top = weldcheck_detect::synth::HEIGHT_RANGE_MM.1;
     let deltas = a.detection.delta_mm();
     a.sides()
         .filter_map(|(side, s)| {
-            let d = deltas[usize::from(side == Side::Right)].filter(|d| *d != 0.0)?;
+            // Convex rails only: a dip's ABA saturates with depth, so the relation reads dips
+            // within the trained depths as deeper (on the run sets, 9 of their concave weld
+            // rails wholly beyond 0.5 mm, none of them deeper than 0.5 mm).
+            let d = deltas[usize::from(side == Side::Right)].filter(|d| *d > 0.0)?;
             let (lo, hi) = s.weld_height_interval_mm;
             (lo > top).then(|| {
                 Note::new(
                     NoteCode::HeightAboveTrained,
                     format!(
-                        "{side} rail: ABA {:.0} m/s² reads as a {:.2} mm weld ({lo:.2}–{hi:.2} mm) on the calibration's relation, above the {top} mm tallest weld the detector was trained on: its δ of {d:+.3} mm stays near that height (a lower bound)",
+                        "{side} rail: ABA {:.0} m/s² reads as a {:.2} mm weld ({lo:.2}–{hi:.2} mm) on the calibration's relation, taller than the tallest weld the detector was trained on ({top} mm): its δ of {d:+.3} mm stays near that height (its size a lower bound)",
                         s.max_up_aba, s.weld_height_mm
                     ),
                 )
@@ -625,6 +638,7 @@ pub fn level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) -> Vec
     if !below.is_empty() || record.speed_kmh.is_none() {
         return below;
     }
+    // An assessment error is an input `assess` names (detect judges the class without it).
     assess_verdict(record, verdict.clone(), cal, &AssessOptions::default()).map_or(vec![], |a| height_above_trained_notes(&a))
 }
 

@@ -59,7 +59,7 @@ pub enum NoteCode {
     /// A rail's ABA peak is below the smallest calibrated weld's at this speed: not assessable
     /// (a record in g read as m/s² looks like this).
     AbaBelowCalibrated,
-    /// A rail's ABA reads, on the calibration's relation, as a weld wholly above the heights
+    /// A rail's ABA reads, on the calibration's relation, as a weld taller than the heights
     /// the detector was trained on: its δ holds at the tallest trained (a lower bound); not
     /// assessable by `detect` (`assess` reads the force on the relation).
     HeightAboveTrained,
