@@ -625,15 +625,17 @@ fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_
 /// A dead sensor (its ABA column all zeros) clears nothing: a clip with its right channel dead
 /// is not assessable with `channel-flat` on the right rail alone; one with both dead, which
 /// the model would call smooth, is not assessable on both; and a weld-free 60 m run with its
-/// right channel dead gives a `not-assessable` no-event line, read whole and as a stream.
+/// right channel dead, all along or from 30 m on, gives a `not-assessable` no-event line, read
+/// whole and as a stream.
 #[test]
 fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
     let dir = scratch();
-    let dead = |src: &Path, name: &str, cols: &[&str]| {
+    // `cols` of `src` zeroed from `from_s` on.
+    let dead_from = |src: &Path, name: &str, cols: &[&str], from_s: f64| {
         let header: Vec<String> = std::fs::read_to_string(src).unwrap().lines().find(|l| l.starts_with("time_s")).unwrap().split(',').map(str::to_string).collect();
         let zero: Vec<usize> = cols.iter().map(|c| header.iter().position(|h| h == c).unwrap()).collect();
         let keep = |l: &str| l.to_string();
-        let row = |_: usize, _: f64, l: &str| l.split(',').enumerate().map(|(i, v)| if zero.contains(&i) { "0".to_string() } else { v.to_string() }).collect::<Vec<_>>().join(",");
+        let row = |_: usize, t: f64, l: &str| l.split(',').enumerate().map(|(i, v)| if zero.contains(&i) && t >= from_s { "0".to_string() } else { v.to_string() }).collect::<Vec<_>>().join(",");
         let out = rewritten(src, &dir.path().join(name), &keep, &row);
         // `rewritten` drops the speed line: put it back.
         let text = std::fs::read_to_string(src).unwrap();
@@ -641,6 +643,7 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
         std::fs::write(&out, format!("{speed}\n{}", std::fs::read_to_string(&out).unwrap())).unwrap();
         out
     };
+    let dead = |src: &Path, name: &str, cols: &[&str]| dead_from(src, name, cols, f64::NEG_INFINITY);
     let flat_rails = |v: &Value| -> Vec<String> {
         v["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "channel-flat").map(|n| n["message"].as_str().unwrap().split(' ').next().unwrap().to_string()).collect()
     };
@@ -652,7 +655,22 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
         assert!(v["reasons"].as_array().unwrap().contains(&"channel-flat".into()), "{v}");
         assert_eq!(flat_rails(v), rails, "{v}");
     }
-    let run = dead(&weld_free_run(dir.path(), "smooth60.csv", "60", &[]), "dead60.csv", &["aba_right"]);
+    let live = weld_free_run(dir.path(), "smooth60.csv", "60", &[]);
+    // Dead from 30 m on (at the run's 300 km/h): its whole spread is a live channel's, its
+    // stretches after 30 m are flat.
+    let half = dead_from(&live, "half60.csv", &["aba_right"], 30.0 / (300.0 / 3.6));
+    for stream in [false, true] {
+        let mut args = vec!["detect", path_str(&half), "--json"];
+        if stream {
+            args.push("--stream");
+        }
+        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        assert_eq!((&lines[0]["status"], &lines[0]["reasons"]), (&"not-assessable".into(), &serde_json::json!(["channel-flat"])), "stream {stream}: {lines:?}");
+        let m = lines[0]["notes"][0]["message"].as_str().unwrap();
+        // Whole 5 m stretches from 30 m to the last one begun before 60 m: 25 m.
+        assert!(m.starts_with("right rail: its ABA is flat over 25 m of the record, from 30.0 m on"), "stream {stream}: {m}");
+    }
+    let run = dead(&live, "dead60.csv", &["aba_right"]);
     for stream in [false, true] {
         let mut args = vec!["detect", path_str(&run), "--json"];
         if stream {

@@ -8,10 +8,16 @@ use crate::note::{Note, NoteCode};
 
 /// The ABA spread (rms about the mean, m/s²) below which a channel is dead. A running wheelset
 /// is never this quiet: the quietest record the solver makes, a clean smooth rail at 60 km/h
-/// (no roughness, no sensor noise: only the sleepers' passing), spreads by 0.23 m/s², and the
-/// recording chain's own noise is 0.35 m/s² (`synth::NOISE_RMS_RANGE_MPS2`); an open 24-bit input
-/// behind a 10 mV/g sensor reads about 10⁻³ m/s² (1 µV).
-pub const FLAT_ABA_RMS_MPS2: f64 = 0.02;
+/// (no roughness, no sensor noise: only the sleepers' passing), spreads by 0.23 m/s² (0.068
+/// over its quietest 5 ms, the shortest clip a record may be), and the recording chain's own
+/// noise is 0.35 m/s² (`synth::NOISE_RMS_RANGE_MPS2`); an open 24-bit input behind a 10 mV/g
+/// sensor reads about 10⁻³ m/s² (1 µV). A dead channel that picks up hum louder than this is
+/// not told from a live one by its level.
+pub const FLAT_ABA_RMS_MPS2: f64 = 0.05;
+
+/// Length of the stretches a scanned record's channels are checked over, m: a channel that
+/// dies part way along a record is flat over each stretch after, whatever the rest spreads.
+pub const FLAT_STRETCH_M: f64 = 5.0;
 
 /// A running mean and spread of a channel's samples (Welford's update: no loss of precision
 /// on a long record with an offset).
@@ -48,6 +54,32 @@ impl Spread {
     }
 }
 
+/// The dead stretches of one channel along a scan: its spread over each [`FLAT_STRETCH_M`]
+/// of track in turn.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DeadStretches {
+    stretch: Spread,
+    from_m: Option<f64>,
+    /// Where the first flat stretch began, m, and the length of all of them.
+    pub first_m: Option<f64>,
+    pub total_m: f64,
+}
+
+impl DeadStretches {
+    /// Adds a sample at distance `at_m` from the record's first.
+    pub fn push(&mut self, x: f64, at_m: f64) {
+        let from = *self.from_m.get_or_insert(at_m);
+        if at_m - from >= FLAT_STRETCH_M {
+            if self.stretch.is_flat() {
+                self.first_m.get_or_insert(from);
+                self.total_m += at_m - from;
+            }
+            (self.stretch, self.from_m) = (Spread::default(), Some(at_m));
+        }
+        self.stretch.push(x);
+    }
+}
+
 /// A `channel-flat` note for each channel [left, right] present (Some) and dead.
 pub fn flat_notes(spreads: [Option<Spread>; 2], over: &str) -> Vec<Note> {
     Side::BOTH
@@ -64,6 +96,24 @@ pub fn flat_notes(spreads: [Option<Spread>; 2], over: &str) -> Vec<Note> {
             )
         })
         .collect()
+}
+
+/// A scan's `channel-flat` notes: a channel flat over the whole record (`spreads`), else over
+/// some of its stretches (`dead`).
+pub fn scan_flat_notes(spreads: [Option<Spread>; 2], dead: [Option<DeadStretches>; 2]) -> Vec<Note> {
+    let mut notes = flat_notes(spreads, "the record");
+    for (side, d) in Side::BOTH.into_iter().zip(dead) {
+        let Some(d) = d else { continue };
+        let (Some(first), false) = (d.first_m, notes.iter().any(|n| n.message.starts_with(side.as_str()))) else { continue };
+        notes.push(Note::new(
+            NoteCode::ChannelFlat,
+            format!(
+                "{side} rail: its ABA is flat over {:.0} m of the record, from {first:.1} m on (under {FLAT_ABA_RMS_MPS2} m/s² rms about its mean over each {FLAT_STRETCH_M} m): a sensor or cable dead there, so no weld on that rail there can be found",
+                d.total_m
+            ),
+        ));
+    }
+    notes
 }
 
 #[cfg(test)]
@@ -87,5 +137,23 @@ mod tests {
         assert_eq!(notes.len(), 1);
         assert!(notes[0].message.starts_with("right rail"), "{}", notes[0].message);
         assert!(flat_notes([None, Some(live)], "the record").is_empty());
+    }
+
+    /// A channel alive for 20 m and dead for the 30 m after: its whole spread is a live one's,
+    /// but its stretches after 20 m are flat.
+    #[test]
+    fn a_channel_dead_part_way_is_flat_over_the_stretches_after() {
+        let (mut whole, mut dead) = (Spread::default(), DeadStretches::default());
+        for i in 0..5000 {
+            let at_m = i as f64 * 0.01;
+            let x = if at_m < 20.0 { if i % 2 == 0 { 1.0 } else { -1.0 } } else { 0.0 };
+            whole.push(x);
+            dead.push(x, at_m);
+        }
+        assert!(!whole.is_flat());
+        assert!((dead.first_m.unwrap() - 20.0).abs() < 0.02 && (dead.total_m - 25.0).abs() < 0.1, "{dead:?}");
+        let notes = scan_flat_notes([Some(whole), None], [Some(dead), None]);
+        assert_eq!(notes.len(), 1);
+        assert!(notes[0].message.starts_with("left rail: its ABA is flat over 25 m of the record, from 20.0 m on"), "{}", notes[0].message);
     }
 }
