@@ -256,6 +256,9 @@ impl RecordStream {
                 let steps = (self.samples - 1) as f64;
                 crate::timebase::check_rate((t1 - t0) / steps, self.printed_resolution_s() / steps, &self.name)?;
             }
+            // As long as a record read whole must be.
+            let span_s = self.first_time_s.zip(self.last_time_s).map_or(0.0, |(t0, t1)| t1 - t0);
+            crate::timebase::check_length(self.samples, span_s, &self.name)?;
             return Ok(None);
         }
         Ok(Some(block))
@@ -547,6 +550,18 @@ mod tests {
         // The speed varies by 50 %: each sample keeps its own.
         assert!((b.speed_kmh.as_ref().unwrap()[0] - 230.0).abs() < 1e-9);
         assert!((b.odometer_m.as_ref().unwrap()[0] - 10_000.3).abs() < 1e-6);
+    }
+
+    /// A stream must be as long as a record read whole: 5 ms (a 4 ms clip at 25.6 kHz is
+    /// refused at its end, 5 ms read).
+    #[test]
+    fn a_stream_shorter_than_5_ms_is_refused_at_its_end() {
+        for (n, short) in [(100, true), (129, false)] {
+            let text = format!("time_s,aba_left\n{}", rows(n, 1.0 / 25_600.0, |i, t| format!("{t:.8},{}", i % 7)));
+            let (_d, p) = file(&text);
+            let got = read_all(&p, &ReadOptions::default(), 64);
+            assert_eq!(matches!(got, Err(RecordError::TooShort { .. })), short, "{n} samples: {got:?}");
+        }
     }
 
     #[test]

@@ -22,15 +22,8 @@ pub(crate) fn check_timebase(
         (Some(first), Some(last)) => last - first,
         _ => 0.0,
     };
-    let too_short = || RecordError::TooShort {
-        at: Location::file(name),
-        samples: n,
-        duration_s: span_s,
-        min_samples: MIN_SAMPLES,
-        min_duration_s: MIN_DURATION_S,
-    };
     if n < MIN_SAMPLES.max(2) {
-        return Err(too_short());
+        return check_length(n, span_s, name);
     }
     check_gaps(time_s, &at)?;
     // Without gaps the mean step is the nominal one, also when the steps take two values
@@ -38,10 +31,22 @@ pub(crate) fn check_timebase(
     let mean_s = span_s / (n - 1) as f64;
     check_uniform(time_s, mean_s, resolution_s, &at)?;
     check_rate(mean_s, resolution_s / (n - 1) as f64, name)?;
+    check_length(n, span_s, name)
+}
+
+/// At least [`MIN_SAMPLES`] samples spanning [`MIN_DURATION_S`] (`n` samples over `span_s`,
+/// first to last): a record read whole, and a stream at its end.
+pub(crate) fn check_length(n: usize, span_s: f64, name: &str) -> Result<(), RecordError> {
     // Within rounding of the times' subtraction: 129 samples at 25.6 kHz span 5 ms exactly,
     // which 0.02609375 − 0.02109375 makes 4.9999999999999975 ms.
-    if span_s < MIN_DURATION_S * (1.0 - 1e-9) {
-        return Err(too_short());
+    if n < MIN_SAMPLES.max(2) || !(span_s >= MIN_DURATION_S * (1.0 - 1e-9)) {
+        return Err(RecordError::TooShort {
+            at: Location::file(name),
+            samples: n,
+            duration_s: span_s,
+            min_samples: MIN_SAMPLES,
+            min_duration_s: MIN_DURATION_S,
+        });
     }
     Ok(())
 }

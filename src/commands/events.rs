@@ -159,18 +159,13 @@ pub fn judge_events<T: Send>(
             template.source = Some(stream.name().into());
             template.metadata = stream.metadata().to_vec();
             template.speed_kmh = stream.speed_kmh();
-            let too_few = |stream: &RecordStream| {
-                CliError::file(stream.name(), format!("{} samples, expected at least {}", stream.samples(), weldcheck_record::MIN_SAMPLES))
-            };
             // A record one window long is judged whole, as it is when read whole.
             let first = stream.next_block(BLOCK_ROWS)?;
             let second = if first.is_some() { stream.next_block(BLOCK_ROWS)? } else { None };
             if let (Some(block), None) = (&first, &second) {
                 let rec = held(&template, block);
+                // (The stream's end checked its length as a whole read checks it.)
                 if is_one_window(&rec) {
-                    if stream.samples() < weldcheck_record::MIN_SAMPLES {
-                        return Err(too_few(&stream));
-                    }
                     let e = EventInput::whole(rec);
                     let r = judge(&e);
                     let events: Vec<T> = vec![r?];
@@ -195,9 +190,6 @@ pub fn judge_events<T: Send>(
                 let events = scanner.push(block)?;
                 let known = scanner.distance().is_some_and(|d| d.known());
                 judge_batch(events, known, &mut out);
-            }
-            if stream.samples() < weldcheck_record::MIN_SAMPLES {
-                return Err(too_few(&stream));
             }
             let events = scanner.finish()?;
             let known = scanner.distance().is_some_and(|d| d.known());
