@@ -218,16 +218,30 @@ impl Records {
     /// The shard's row `name`, judged: its row groups read in order until it is found.
     fn judge_row<T>(shard: &ShardReader, name: &str, opts: &ReadOptions, judge: &impl Fn(events::Input, &Path) -> Result<T, CliError>) -> (String, Result<T, CliError>) {
         let shown = format!("{}#{name}", shard.path().display());
+        // A row that does not read may be the one asked for: said with the answer.
+        let mut unread: Option<CliError> = None;
         for group in 0..shard.groups() {
             let rows = match shard.read_group(group, opts) {
                 Ok(rows) => rows,
                 Err(e) => return (shown, Err(e.into())),
             };
-            if let Some((record, labels)) = rows.into_iter().flatten().find(|(_, l)| l.name == name) {
-                return (shard.row_name(&labels), judge(events::Input::Record(record), Path::new(&format!("{}.parquet", labels.name))));
+            for row in rows {
+                match row {
+                    Ok((record, labels)) if labels.name == name => {
+                        return (shard.row_name(&labels), judge(events::Input::Record(record), Path::new(&format!("{}.parquet", labels.name))));
+                    }
+                    Ok(_) => {}
+                    Err(e) => {
+                        unread.get_or_insert(e.into());
+                    }
+                }
             }
         }
         let why = format!("no row named {name:?} in this shard of {} rows (rows are named rec_NNNNNN, as the output names them)", shard.rows());
+        let why = match unread {
+            Some(e) => format!("{why}; a row of it could not be read, so it may be that one: {e}"),
+            None => why,
+        };
         (shown.clone(), Err(CliError::Usage(format!("{shown}: {why}"))))
     }
 
