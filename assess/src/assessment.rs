@@ -61,10 +61,10 @@ pub const WHEEL_LOAD_KEY: &str = "wheel_load_kn";
 pub fn wheel_load(record: &Record, cal: &Calibration, opts: &AssessOptions) -> Result<WheelLoad, AssessError> {
     let calibration_kn = cal.wheel_load_kn(1.0);
     let file = record.name();
-    let (kn, source) = match (opts.wheel_load_kn, record.meta(WHEEL_LOAD_KEY)) {
+    let (kn, source) = match (opts.wheel_load_kn, record.meta_number(WHEEL_LOAD_KEY)) {
         (Some(p), _) => (p, WheelLoadSource::Option),
-        (None, Some(text)) => {
-            let p = text.trim().parse::<f64>().map_err(|_| AssessError::Input { file: file.clone(), why: format!("header {WHEEL_LOAD_KEY} = {}: expected a number of kN", weldcheck_record::excerpt(text)) })?;
+        (None, Some(read)) => {
+            let p = read.map_err(|text| AssessError::Input { file: file.clone(), why: format!("header {WHEEL_LOAD_KEY} = {}: expected a number of kN", weldcheck_record::excerpt(text)) })?;
             (p, WheelLoadSource::Record)
         }
         (None, None) => (calibration_kn, WheelLoadSource::Calibration),

@@ -116,6 +116,12 @@ impl Record {
             .map(|(_, v)| v.as_str())
     }
 
+    /// A metadata value read as a number the way the reader reads one (spaces and one pair of
+    /// quotes around it allowed): None without the key, `Err` with the value when it is none.
+    pub fn meta_number(&self, key: &str) -> Option<Result<f64, &str>> {
+        self.meta(key).map(|v| crate::header::clean(v).parse::<f64>().map_err(|_| v))
+    }
+
     /// Sets a metadata pair: replaces the pair with this key (ASCII case-insensitive) where
     /// there is one, else appends it.
     pub fn set_meta(&mut self, key: impl Into<String>, value: impl ToString) {
@@ -256,6 +262,17 @@ pub(crate) fn name_problem(name: &str, forbidden: &[char]) -> Option<&'static st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A number as the reader takes one: padded or quoted; None without the key.
+    #[test]
+    fn a_metadata_number_reads_as_the_reader_reads_it() {
+        let mut r = Record::new(vec![0.0]);
+        r.set_meta("a", " \"80\" ");
+        r.set_meta("b", "x");
+        assert_eq!(r.meta_number("A"), Some(Ok(80.0)));
+        assert_eq!(r.meta_number("b"), Some(Err("x")));
+        assert_eq!(r.meta_number("c"), None);
+    }
 
     #[test]
     fn rate_from_time_column() {
