@@ -123,12 +123,33 @@ fn shown_path(path: &Path) -> String {
     }
 }
 
-/// A generated folder's label file: `manifest.csv`, `manifest_K_of_N.csv`, `runs.csv` or
-/// `run_N_welds.csv` (K, N decimal).
+/// A generated folder's label file: named `manifest.csv`, `manifest_K_of_N.csv`, `runs.csv` or
+/// `run_N_welds.csv` (K, N decimal; ASCII case-insensitive) and read as one
+/// ([`has_label_header`]), so a record given such a name is still a record.
 fn is_label_file(path: &Path) -> bool {
     let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
         return false;
     };
+    is_label_name(&stem.to_ascii_lowercase()) && has_label_header(path)
+}
+
+/// Whether the first line after the `#` lines (within the first 100) is a label file's header:
+/// a manifest's or a run set's (`file,…`) or a run's welds (`position_m,rail,…`), where a record
+/// has its `time_s` column.
+fn has_label_header(path: &Path) -> bool {
+    use std::io::BufRead;
+    let Ok(f) = std::fs::File::open(path) else { return false };
+    std::io::BufReader::new(f)
+        .lines()
+        .take(100)
+        .map_while(Result::ok)
+        .map(|l| l.trim().to_ascii_lowercase())
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .is_some_and(|l| l.starts_with("file,") || l.starts_with("position_m,rail,"))
+}
+
+/// A label file's name, `stem` in lower case.
+fn is_label_name(stem: &str) -> bool {
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     let run_welds = stem.strip_prefix("run_").and_then(|r| r.strip_suffix("_welds")).is_some_and(digits);
     run_welds

@@ -86,26 +86,34 @@ fn list_a_folder_sorted_csv_only() {
 #[test]
 fn list_a_generated_set_leaves_its_manifests_out() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["rec_000000.csv", "manifest.csv", "manifest_0_of_4.csv", "manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv"] {
+    let manifest = "# generator = weldcheck\nfile,class,side\nrec_000000.csv,smooth,none\n";
+    for name in ["manifest.csv", "manifest_0_of_4.csv", "MANIFEST.csv"] {
+        write_file(dir.path(), name, manifest);
+    }
+    for name in ["rec_000000.csv", "manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv"] {
         write_file(dir.path(), name, "x");
     }
     // A run set's label files too (`generate --runs`), but not names that only look alike.
-    for name in ["runs.csv", "run_000003_welds.csv", "run_x_welds.csv", "my_runs.csv"] {
+    write_file(dir.path(), "runs.csv", "# seed = 33\nfile,welds_file,length_m\n");
+    write_file(dir.path(), "run_000003_welds.csv", "position_m,rail,height_mm,wavelength_m\n");
+    for name in ["run_x_welds.csv", "my_runs.csv"] {
         write_file(dir.path(), name, "x");
     }
+    // A record given a label file's name is a record.
+    write_file(dir.path(), "run_000004_welds.csv", "# speed_kmh = 300\ntime_s,aba_left\n0,1\n");
     let got: Vec<String> = list_records(dir.path())
         .unwrap()
         .records
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "my_runs.csv", "rec_000000.csv", "run_x_welds.csv"]);
+    assert_eq!(got, ["manifest_x_of_4.csv", "manifests.csv", "my_manifest.csv", "my_runs.csv", "rec_000000.csv", "run_000004_welds.csv", "run_x_welds.csv"]);
     // Named as a file, a manifest is read like any file (and rejected by the reader).
     let m = dir.path().join("manifest.csv");
     assert_eq!(list_records(&m).unwrap().records, [m]);
     // A folder holding only a manifest has no records.
     let only = tempfile::tempdir().unwrap();
-    write_file(only.path(), "manifest.csv", "x");
+    write_file(only.path(), "manifest.csv", manifest);
     assert!(matches!(list_records(only.path()).unwrap_err(), RecordError::NoRecords { .. }));
 }
 
