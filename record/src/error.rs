@@ -364,11 +364,11 @@ pub enum RecordError {
         found: String,
     },
 
-    /// A `speed_kmh` column whose values spread more than the tolerance around their mean.
     /// A `wheel_load_kn` metadata value that is not a wheel's static load.
     #[error("{at}: metadata wheel_load_kn: expected a static wheel load of {} to {} kN, found {}", number(crate::WHEEL_LOAD_RANGE_KN.0, 0), number(crate::WHEEL_LOAD_RANGE_KN.1, 0), quoted(found))]
     WheelLoad { at: Location, found: String },
 
+    /// A `speed_kmh` column whose values spread more than the tolerance around their mean.
     #[error("{at}: column speed_kmh varies from {} to {} km/h around a mean of {} km/h, expected it within {:.0}% of the mean (give the speed instead)", short(*min_kmh), short(*max_kmh), number(*mean_kmh, 2), 100.0 * tolerance)]
     SpeedVaries {
         at: Location,

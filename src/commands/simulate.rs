@@ -182,7 +182,12 @@ fn check_record_rate(args: &Args, rate_hz: f64) -> Result<(), CliError> {
     if args.out.is_none() || (LO..=HI).contains(&rate_hz) {
         return Ok(());
     }
-    let from = origin(args, "numerics.sample_rate_hz").unwrap_or_else(|| "numerics.sample_rate_hz".into());
+    // A flag names itself; a config file names its key, as its other errors do.
+    let from = match origin(args, "numerics.sample_rate_hz") {
+        Some(flag) if args.sample_rate.is_some() => flag,
+        Some(file) => format!("{file}: numerics.sample_rate_hz = {rate_hz} Hz"),
+        None => format!("numerics.sample_rate_hz = {rate_hz} Hz"),
+    };
     Err(CliError::Usage(format!("{from}: a record is written at {LO:.0} to {HI:.0} Hz (what the reader accepts), not {rate_hz} Hz")))
 }
 
