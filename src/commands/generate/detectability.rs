@@ -223,10 +223,10 @@ fn study(seed: u64, index: u64, model: &weldcheck_detect::Model) -> Row {
 /// The study over the defective cases of a set (`DETECTABILITY_SEED`, default 2: the
 /// validation set; `DETECTABILITY_COUNT`, 3000; every `DETECTABILITY_EVERY`-th cycle of the six
 /// classes, 4), one CSV row a case to `DETECTABILITY_OUT` (default /tmp/detectability.csv):
-/// `cargo test --release --bin weldcheck detectability_of_the_draws -- --ignored`. About 1 s of
+/// `cargo test --release --bin weldcheck detectability_of_the_draws -- --ignored`. About 1.7 s of
 /// one core a case.
 #[test]
-#[ignore = "a study, run by hand (about 13 min on two cores): not a check"]
+#[ignore = "a study, run by hand (about 9 min on two cores): not a check"]
 fn detectability_of_the_draws() {
     let var = |name: &str, default: u64| std::env::var(name).map_or(default, |s| s.parse().expect("a whole number"));
     let (seed, count, every) = (var("DETECTABILITY_SEED", 2), var("DETECTABILITY_COUNT", 3000), var("DETECTABILITY_EVERY", 4));
