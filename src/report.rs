@@ -427,23 +427,17 @@ mod tests {
         let one = PngTarget::new(&[d.path().join("a.csv")], &d.path().join("one.png"), "", "--png").unwrap();
         assert_eq!(one.claim(Path::new("a.csv")).unwrap(), one.claim(Path::new("a.csv")).unwrap());
     }
-}
 
-#[cfg(test)]
-mod caption_tests {
-    use super::*;
-    use weldcheck_assess::assessment::{AssessOptions, assess_record};
-
-    /// The example weld (+0.3 mm at 300 km/h, over the limit) and the same record at 60 km/h,
-    /// within it: the caption names the status in its title, the detector's class and δ as
-    /// `detect` gives them, and the force to a tenth of a kN beside the limit.
+    /// The example weld (+0.3 mm at 300 km/h, over the limit): the caption names the status in
+    /// its title, the detector's class and δ as `detect` gives them, and the force to a tenth
+    /// of a kN beside the limit.
     #[test]
     fn an_assessment_caption_says_what_was_detected_and_its_status() {
         let model = weldcheck_detect::verdict::shipped_model().unwrap();
         let cal = weldcheck_assess::shipped_calibration().unwrap();
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/synthetic/example_weld.csv");
         let rec = weldcheck_record::read_record(&path, &Default::default()).unwrap();
-        let a = assess_record(&rec, &model, &cal, &AssessOptions::default()).unwrap();
+        let a = weldcheck_assess::assessment::assess_record(&rec, &model, &cal, &weldcheck_assess::assessment::AssessOptions::default()).unwrap();
         let r = assessment_report(&rec, &a, &cal, a.aba_window_s);
         assert!(r.caption.title.ends_with("EXCEEDS the force limit"), "{}", r.caption.title);
         let detected = r.caption.lines.iter().find(|l| l.starts_with("Detected: ")).expect("a detection line");

@@ -431,8 +431,8 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     };
     let (mut left, mut right) = (judged(side(0)), judged(side(1)));
     if verdict.label.class == Class::Smooth {
-        quiet_beside_louder(&mut left, &mut right, limit);
-        quiet_beside_louder(&mut right, &mut left, limit);
+        quiet_beside_louder(&mut left, &right, limit);
+        quiet_beside_louder(&mut right, &left, limit);
     }
     let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
     for s in &sides {
@@ -648,7 +648,7 @@ pub fn level_notes(record: &Record, verdict: &Verdict, cal: &Calibration) -> Vec
 /// is then within limits, its force below that weld's, with a note (`quiet-rail`) instead of
 /// its `aba-below-calibrated`. Left as it is when `louder` is itself that quiet or not
 /// assessable, or the quiet rail's force interval reaches `limit`.
-fn quiet_beside_louder(quiet: &mut Option<SideAssessment>, louder: &mut Option<SideAssessment>, limit: f64) {
+fn quiet_beside_louder(quiet: &mut Option<SideAssessment>, louder: &Option<SideAssessment>, limit: f64) {
     let below = |s: &SideAssessment| s.notes.iter().any(|n| n.code == NoteCode::AbaBelowCalibrated);
     let (Some(q), Some(l)) = (quiet.as_mut(), louder.as_ref()) else { return };
     if !below(q) || below(l) || l.status == Status::NotAssessable || q.status != Status::NotAssessable || !(q.max_force_interval_kn.1 <= limit) {

@@ -166,10 +166,7 @@ pub fn judge_events<T: Send>(
                 let rec = held(&template, block);
                 // (The stream's end checked its length as a whole read checks it.)
                 if is_one_window(&rec) {
-                    let e = EventInput::whole(rec);
-                    let r = judge(&e);
-                    let events: Vec<T> = vec![r?];
-                    return Ok(Judged { events, trace: vec![], record: Some(e.record), no_event: None });
+                    return judge_events(Input::Record(rec), opts, model, judge, place_of, is_weld);
                 }
             }
             let mut scanner = Scanner::new(&template, opts.clone(), bank)?;
