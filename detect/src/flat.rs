@@ -102,9 +102,10 @@ pub fn flat_notes(spreads: [Option<Spread>; 2], over: &str) -> Vec<Note> {
 /// some of its stretches (`dead`).
 pub fn scan_flat_notes(spreads: [Option<Spread>; 2], dead: [Option<DeadStretches>; 2]) -> Vec<Note> {
     let mut notes = flat_notes(spreads, "the record");
-    for (side, d) in Side::BOTH.into_iter().zip(dead) {
-        let Some(d) = d else { continue };
-        let (Some(first), false) = (d.first_m, notes.iter().any(|n| n.message.starts_with(side.as_str()))) else { continue };
+    for ((side, d), whole) in Side::BOTH.into_iter().zip(dead).zip(spreads) {
+        // A channel flat over the whole record has its note already.
+        let Some(d) = d.filter(|_| !whole.is_some_and(|s| s.is_flat())) else { continue };
+        let Some(first) = d.first_m else { continue };
         notes.push(Note::new(
             NoteCode::ChannelFlat,
             format!(
