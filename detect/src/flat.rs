@@ -43,6 +43,18 @@ impl Spread {
         self.m2 += d * (x - self.mean);
     }
 
+    /// The spread of this spread's samples and `other`'s together (Chan, Golub and LeVeque's
+    /// pairwise update).
+    pub fn merged(self, other: Spread) -> Spread {
+        let n = self.n + other.n;
+        if n == 0 {
+            return self;
+        }
+        let d = other.mean - self.mean;
+        let (a, b) = (self.n as f64, other.n as f64);
+        Spread { n, mean: self.mean + d * b / n as f64, m2: self.m2 + other.m2 + d * d * a * b / n as f64 }
+    }
+
     /// Rms about the mean, m/s² (0 for no sample).
     pub fn rms(&self) -> f64 {
         if self.n == 0 { 0.0 } else { (self.m2 / self.n as f64).max(0.0).sqrt() }
@@ -55,11 +67,13 @@ impl Spread {
 }
 
 /// The dead stretches of one channel along a scan: its spread over each [`FLAT_STRETCH_M`]
-/// of track in turn.
+/// of track in turn, and over all its samples (the stretches' spreads merged).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DeadStretches {
     stretch: Spread,
     from_m: Option<f64>,
+    /// The finished stretches' samples.
+    done: Spread,
     /// Where the first flat stretch began, m, and the length of all of them.
     pub first_m: Option<f64>,
     pub total_m: f64,
@@ -74,9 +88,15 @@ impl DeadStretches {
                 self.first_m.get_or_insert(from);
                 self.total_m += at_m - from;
             }
+            self.done = self.done.merged(self.stretch);
             (self.stretch, self.from_m) = (Spread::default(), Some(at_m));
         }
         self.stretch.push(x);
+    }
+
+    /// The spread of every sample pushed.
+    pub fn whole(&self) -> Spread {
+        self.done.merged(self.stretch)
     }
 }
 
@@ -98,13 +118,13 @@ pub fn flat_notes(spreads: [Option<Spread>; 2], over: &str) -> Vec<Note> {
         .collect()
 }
 
-/// A scan's `channel-flat` notes: a channel flat over the whole record (`spreads`), else over
-/// some of its stretches (`dead`).
-pub fn scan_flat_notes(spreads: [Option<Spread>; 2], dead: [Option<DeadStretches>; 2]) -> Vec<Note> {
-    let mut notes = flat_notes(spreads, "the record");
-    for ((side, d), whole) in Side::BOTH.into_iter().zip(dead).zip(spreads) {
+/// A scan's `channel-flat` notes for its channels [left, right] present (Some): a channel
+/// flat over the whole record, else over some of its stretches.
+pub fn scan_flat_notes(dead: [Option<DeadStretches>; 2]) -> Vec<Note> {
+    let mut notes = flat_notes(dead.map(|d| d.map(|d| d.whole())), "the record");
+    for (side, d) in Side::BOTH.into_iter().zip(dead) {
         // A channel flat over the whole record has its note already.
-        let Some(d) = d.filter(|_| !whole.is_some_and(|s| s.is_flat())) else { continue };
+        let Some(d) = d.filter(|d| !d.whole().is_flat()) else { continue };
         let Some(first) = d.first_m else { continue };
         notes.push(Note::new(
             NoteCode::ChannelFlat,
@@ -125,6 +145,11 @@ mod tests {
     fn the_spread_is_the_rms_about_the_mean_even_far_from_zero() {
         let x: Vec<f64> = (0..10_000).map(|i| 1e6 + if i % 2 == 0 { 0.5 } else { -0.5 }).collect();
         assert!((Spread::of(&x).rms() - 0.5).abs() < 1e-9);
+        // Two halves merged are the whole.
+        let y: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.37).sin() * 3.0 + if i < 400 { 5.0 } else { -1.0 }).collect();
+        let merged = Spread::of(&y[..400]).merged(Spread::of(&y[400..]));
+        assert!((merged.rms() - Spread::of(&y).rms()).abs() < 1e-12);
+        assert_eq!(Spread::default().merged(Spread::default()), Spread::default());
         assert!(Spread::of(&vec![3.2; 100]).is_flat());
         assert!(!Spread::of(&x).is_flat());
         assert_eq!(Spread::default().rms(), 0.0);
@@ -152,8 +177,9 @@ mod tests {
             dead.push(x, at_m);
         }
         assert!(!whole.is_flat());
+        assert!((dead.whole().rms() - whole.rms()).abs() < 1e-12);
         assert!((dead.first_m.unwrap() - 20.0).abs() < 0.02 && (dead.total_m - 25.0).abs() < 0.1, "{dead:?}");
-        let notes = scan_flat_notes([Some(whole), None], [Some(dead), None]);
+        let notes = scan_flat_notes([Some(dead), None]);
         assert_eq!(notes.len(), 1);
         assert!(notes[0].message.starts_with("left rail: its ABA is flat over 25 m of the record, from 20.0 m on"), "{}", notes[0].message);
     }

@@ -200,7 +200,7 @@ pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &Traine
     let speed = scanned.speed_range_kmh.map(|(lo, hi)| if lo < domain.speed_kmh.0 { lo } else { hi });
     let channels = scanned.channels.iter().filter(|&&c| c).count();
     let (mut notes, _) = domain.check_values(speed, scanned.sample_rate_hz, channels);
-    notes.extend(crate::flat::scan_flat_notes(scanned.aba_spread, scanned.dead));
+    notes.extend(crate::flat::scan_flat_notes(scanned.dead));
     let reasons: Vec<NoteCode> = notes.iter().map(|n| n.code).collect();
     let status = if reasons.is_empty() { Judgement::Judged } else { Judgement::NotAssessable };
     if channels == 1 {

@@ -4,7 +4,7 @@
 use weldcheck_record::{Block, Record};
 
 use crate::error::DetectError;
-use crate::flat::{DeadStretches, Spread};
+use crate::flat::DeadStretches;
 
 /// Half the stretch of track an odometer's speed is read over, m: half the span the detection
 /// threshold is read over ([`super::floor::FLOOR_SPAN_M`]), so that a reading printed to 1 m is
@@ -44,9 +44,8 @@ pub struct Scanned {
     pub speed_range_kmh: Option<(f64, f64)>,
     pub sample_rate_hz: f64,
     pub channels: [bool; 2],
-    /// The spread of each channel present over every sample fed (a dead one is flat), and its
-    /// flat stretches.
-    pub aba_spread: [Option<Spread>; 2],
+    /// The spread of each channel present, over every sample fed and over its stretches (a
+    /// dead one is flat).
     pub dead: [Option<DeadStretches>; 2],
 }
 
@@ -75,8 +74,7 @@ pub struct Track {
     speed_range_kmh: Option<(f64, f64)>,
     /// The lowest and highest speed an odometer without a speed read (`note_odometer_speed`).
     odometer_range_kmh: Option<(f64, f64)>,
-    /// The spread of each channel over every sample fed, and its flat stretches.
-    aba_spread: [Spread; 2],
+    /// The spread of each channel over every sample fed and its stretches.
     dead: [DeadStretches; 2],
 }
 
@@ -140,9 +138,8 @@ impl Track {
         }
         self.time_s.extend_from_slice(&block.time_s);
         let at_m = &self.distance_m[self.distance_m.len() - n..];
-        for (((held, new), spread), dead) in self.aba.iter_mut().zip(block.aba).zip(&mut self.aba_spread).zip(&mut self.dead) {
+        for ((held, new), dead) in self.aba.iter_mut().zip(block.aba).zip(&mut self.dead) {
             if let Some(new) = new {
-                new.iter().for_each(|&x| spread.push(x));
                 new.iter().zip(at_m).for_each(|(&x, &d)| dead.push(x, d));
                 held.get_or_insert_with(Vec::new).extend_from_slice(&new);
             }
@@ -160,9 +157,8 @@ impl Track {
             (Some(t0), Some((t1, _, _))) => (self.end() - 1) as f64 / (t1 - t0),
             _ => f64::NAN,
         };
-        let aba_spread = [0, 1].map(|k| channels[k].then_some(self.aba_spread[k]));
         let dead = [0, 1].map(|k| channels[k].then_some(self.dead[k]));
-        Scanned { distance, speed_range_kmh, sample_rate_hz, channels, aba_spread, dead }
+        Scanned { distance, speed_range_kmh, sample_rate_hz, channels, dead }
     }
 
     /// The mean speed over the held samples `[lo, hi)`, km/h: of their speeds where all are
