@@ -79,11 +79,17 @@ impl Path {
 /// landing of a wheel that flew over the weld, happen there.
 pub const IMPACT_ZONE_M: f64 = 0.5;
 /// Element growth per seat bay away from the impact zone; elements grow to at most
-/// `MAX_COARSENING` times the fine length (under the rest of the wheel's path too: rolling on
-/// smooth rail converges at four times the fine length), so halving the fine length halves
-/// every element.
+/// `MAX_COARSENING` times the fine length (under the wheel's path, over
+/// `COARSE_BAYS_UNDER_PATH` bays only), so halving the fine length halves every element.
 const GROWTH_PER_BAY: f64 = 1.5;
 const MAX_COARSENING: f64 = 4.0;
+/// Bays under the wheel's path that coarsen beyond the fine zone; farther under the path the
+/// elements are fine again. Elements passing under the wheel excite it at speed / element
+/// length: 0.13 m elements pass at 641 Hz at 300 km/h, on the axle's bending mode (644 Hz),
+/// and 0.065 m ones at 150 km/h, and over a long start they ring it up (ABA peaks 1–4.7 %
+/// off). Over two bays (1.3 m: the standard 1.8 m start) they move no peak by 0.5 %, and
+/// save a tenth of the standard pass's work.
+const COARSE_BAYS_UNDER_PATH: f64 = 2.0;
 
 pub fn rail_section(t: &TrackParams) -> Section {
     let shear_modulus = t.rail_youngs_modulus_pa / (2.0 * (1.0 + t.rail_poisson));
@@ -117,6 +123,8 @@ pub fn mesh(p: &RunParams, path: Path) -> Vec<f64> {
         } else {
             0.0
         };
+        let under_path = b > path.start_m && a < path.end_m;
+        let gap = if under_path && gap.ceil() > COARSE_BAYS_UNDER_PATH { 0.0 } else { gap };
         let len = le * GROWTH_PER_BAY.powf(gap.ceil()).min(MAX_COARSENING);
         let mut cuts = vec![a];
         if half_w > 0.0 {

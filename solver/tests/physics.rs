@@ -191,16 +191,16 @@ fn starting_further_before_the_weld_on_a_finer_mesh_moves_no_aba_peak() {
     aba_peaks_keep_a_longer_start(&[(-0.3, 300.0), (0.2, 375.0)], 0.5 * RunParams::default().numerics.element_length_m);
 }
 
-/// The same on the default mesh. Open: the mesh coarsens away from the weld to 0.13 m
-/// elements (a fifth of the seat spacing) under the wheel's path too, and a start 10 m before
-/// the weld rolls on them for 8 m: their passing, five times the sleepers', meets the axle's
-/// ~644 Hz mode at 300 km/h (and its harmonics' at 250 and 375) and rings it up. The standard
-/// 1.8 m start rolls on elements of at most 0.073 m and agrees with the finer mesh within 0.5 %
-/// (data/synthetic/README.md has the measurements).
+/// The same on the default mesh, whose elements under the wheel's path grow to 0.065 m away
+/// from the weld (`track::MAX_COARSENING_UNDER_PATH`): at the start cases, and at 150 km/h,
+/// where those elements pass at 641 Hz, on the axle's ~644 Hz mode. (Elements of 0.13 m
+/// under the path, as the mesh had, passed there at 300 km/h and moved ABA peaks by up to
+/// 4.7 %.)
 #[test]
-#[ignore = "open: a pass started 10 m before the weld rolls on the mesh's 0.13 m elements, whose passing rings the axle's 644 Hz mode at 250–375 km/h: ABA peaks up to 4.7 % off"]
 fn starting_further_before_the_weld_moves_no_aba_peak() {
-    aba_peaks_keep_a_longer_start(&START_CASES, RunParams::default().numerics.element_length_m);
+    let le = RunParams::default().numerics.element_length_m;
+    aba_peaks_keep_a_longer_start(&START_CASES, le);
+    aba_peaks_keep_a_longer_start(&[(0.2, 150.0), (-0.3, 150.0)], le);
 }
 
 #[test]
