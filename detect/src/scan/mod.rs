@@ -302,7 +302,7 @@ impl<'a> Scanner<'a> {
                 return Err(DetectError::record(self.template.name(), format!("sample {}: ABA not finite", self.track.end() + i)));
             }
         }
-        self.track.push(block, self.speed_kmh, FALLBACK_SPEED_KMH)?;
+        self.track.push(block, self.speed_kmh, FALLBACK_SPEED_KMH).map_err(|m| DetectError::record(self.template.name(), m))?;
         let mut out = Vec::new();
         loop {
             let core_hi = self.core_lo + CORE_SAMPLES;

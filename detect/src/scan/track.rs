@@ -3,13 +3,20 @@
 
 use weldcheck_record::{Block, Record};
 
-use crate::error::DetectError;
+use crate::error::Num;
 use crate::flat::DeadStretches;
 
 /// Half the stretch of track an odometer's speed is read over, m: half the span the detection
 /// threshold is read over ([`super::floor::FLOOR_SPAN_M`]), so that a reading printed to 1 m is
 /// within 4 % and a train's speed changes little within it.
 pub const ODOMETER_SPAN_M: f64 = 25.0;
+
+/// Most an odometer may move between two samples, or a moving train run while its reading
+/// stands still, m. A train at 600 km/h moves 0.088 m between samples at 1900 Hz (the slowest
+/// rate read), and the scan cuts each event's 2.8 m window and places it by this distance: a
+/// reading held between fixes (a GPS position), or printed to 0.1 km, steps by tens of
+/// metres, and every sample of a step would lie at one place.
+pub const ODOMETER_MAX_STEP_M: f64 = 0.5;
 
 /// Where the distance along the track comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +71,8 @@ pub struct Track {
     /// The last sample fed (time, speed, distance) and the first odometer reading.
     last: Option<(f64, f64, f64)>,
     odometer_origin_m: Option<f64>,
+    /// The last odometer reading and the time it was first read at, s.
+    odometer_since: Option<(f64, f64)>,
     /// How distances are made.
     pub source: Option<Distance>,
     /// Channels present, fixed by the first block.
@@ -95,11 +104,13 @@ impl Track {
     }
 
     /// Appends a block. `speed_kmh`: the record's one speed, if it has one; `assumed_kmh`: the
-    /// speed distances are made at when it has none.
-    pub fn push(&mut self, block: Block, speed_kmh: Option<f64>, assumed_kmh: f64) -> Result<(), DetectError> {
+    /// speed distances are made at when it has none. The error (a message the caller puts
+    /// the record's name to): channels that change, or an odometer that does not give each
+    /// sample its place ([`ODOMETER_MAX_STEP_M`]).
+    pub fn push(&mut self, block: Block, speed_kmh: Option<f64>, assumed_kmh: f64) -> Result<(), String> {
         let channels = [block.aba[0].is_some(), block.aba[1].is_some()];
         if *self.channels.get_or_insert(channels) != channels {
-            return Err(DetectError::record("<stream>", "a block's ABA channels differ from the record's"));
+            return Err("a block's ABA channels differ from the record's".into());
         }
         let source = *self.source.get_or_insert(if block.odometer_m.is_some() {
             Distance::Odometer
@@ -123,6 +134,7 @@ impl Track {
             let d = match source {
                 Distance::Odometer => {
                     let odo = block.odometer_m.as_ref().map_or(f64::NAN, |o| o[i]);
+                    self.check_odometer(odo, t, v, self.end() + i)?;
                     (odo - *self.odometer_origin_m.get_or_insert(odo)).abs()
                 }
                 _ => match self.last {
@@ -144,6 +156,34 @@ impl Track {
                 held.get_or_insert_with(Vec::new).extend_from_slice(&new);
             }
         }
+        Ok(())
+    }
+
+    /// Checks that odometer reading `odo` (m) of sample `k`, at `t` s and a stated speed of
+    /// `v` km/h (NaN: none), places the sample: it moved at most [`ODOMETER_MAX_STEP_M`] from
+    /// the sample before, and a train moving at `v` has not run farther than that since the
+    /// reading last changed.
+    fn check_odometer(&mut self, odo: f64, t: f64, v: f64, k: usize) -> Result<(), String> {
+        let limit = ODOMETER_MAX_STEP_M;
+        let (held, since) = *self.odometer_since.get_or_insert((odo, t));
+        if odo == held {
+            let run_m = v / 3.6 * (t - since);
+            if run_m > limit {
+                return Err(format!(
+                    "the odometer (position column) stands at {} m from t = {} s to {} s (sample {k}) while the speed is {} km/h: expected a distance for every sample, moving with the train (drop the column to place events by the speed)",
+                    Num(held), Num(since), Num(t), Num(v)
+                ));
+            }
+            return Ok(());
+        }
+        let step = (odo - held).abs();
+        if self.last.is_some() && step > limit {
+            return Err(format!(
+                "the odometer (position column) moves {} m between samples {} and {k} (t = {} s): expected at most {limit} m a sample, a distance for every sample (a reading held between fixes, or printed to 0.1 km, is not; drop the column to place events by the speed)",
+                Num(step), k - 1, Num(t)
+            ));
+        }
+        self.odometer_since = Some((odo, t));
         Ok(())
     }
 
@@ -250,4 +290,41 @@ pub fn record_blocks(record: &Record, rows: usize) -> impl Iterator<Item = Block
             odometer_m: odometer.map(|(v, unit)| v[lo..hi].iter().map(|x| x * unit).collect()),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A block of `n` samples at 10 kHz from `t0`, both channels quiet, with these odometer
+    /// readings (m).
+    fn block(t0: f64, odometer_m: Vec<f64>) -> Block {
+        let n = odometer_m.len();
+        let time_s: Vec<f64> = (0..n).map(|i| t0 + i as f64 * 1e-4).collect();
+        Block { time_s, aba: [Some(vec![0.5; n]), Some(vec![0.5; n])], speed_kmh: None, odometer_m: Some(odometer_m) }
+    }
+
+    #[test]
+    fn an_odometer_that_places_every_sample_is_read_and_a_held_or_coarse_one_is_refused() {
+        // 300 km/h at 10 kHz: 8.3 mm a sample, printed to the millimetre, read in two blocks.
+        let step = 300.0 / 3.6 * 1e-4;
+        let fine = |k: usize| ((1000.0 + k as f64 * step) * 1e3).round() / 1e3;
+        let mut t = Track::default();
+        t.push(block(0.0, (0..500).map(fine).collect()), Some(300.0), 10.0).unwrap();
+        t.push(block(0.05, (500..1000).map(fine).collect()), Some(300.0), 10.0).unwrap();
+        assert!((t.distance_m[999] - 999.0 * step).abs() < 1e-3, "{}", t.distance_m[999]);
+
+        // Printed to 1 m: it stands while the stated speed runs the train past 0.5 m.
+        let coarse: Vec<f64> = (0..1000).map(|k| (1000.0 + k as f64 * step).floor()).collect();
+        let e = Track::default().push(block(0.0, coarse.clone()), Some(300.0), 10.0).unwrap_err();
+        assert!(e.contains("stands at 1000 m") && e.contains("300 km/h"), "{e}");
+        // Without a stated speed the step itself gives it away.
+        let e = Track::default().push(block(0.0, coarse), None, 10.0).unwrap_err();
+        assert!(e.contains("moves 1 m between samples 119 and 120"), "{e}");
+        // A column that never moves, with a stated speed.
+        let e = Track::default().push(block(0.0, vec![5.0; 1000]), Some(300.0), 10.0).unwrap_err();
+        assert!(e.contains("stands at 5 m"), "{e}");
+        // A standing train (no speed stated, the reading still) is not refused.
+        Track::default().push(block(0.0, vec![5.0; 1000]), None, 10.0).unwrap();
+    }
 }
