@@ -281,3 +281,35 @@ fn a_smooth_rail_quieter_than_any_weld_beside_a_louder_one_is_within_limits() {
         assert_eq!(a[side]["status"], "not-assessable", "{a}");
     }
 }
+
+/// A 1.6 mm convex weld at 300 km/h (the solver's force about 1000 kN) whose sign the
+/// detector is not sure of (0.93 < 0.95) exceeds: read as any swept weld, of either sign
+/// and any length, its rails are over the 170 kN limit, so the answer is `exceeds` (exit 1)
+/// with `exceeds-any-reading`, not `not-assessable`, and no allowable speed is given.
+#[test]
+fn a_weld_over_the_limit_read_as_any_weld_exceeds_though_its_sign_is_uncertain() {
+    let dir = scratch();
+    let tall = crate::util::simulated(dir.path(), "tall.csv", &["--weld", "1.6", "--speed", "300"]);
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&tall), "--json"]).expect_code(1).stdout)[0];
+    assert_eq!(a["status"], "exceeds", "{a}");
+    let detector: Vec<&str> = a["detection"]["reasons"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
+    assert!(detector.contains(&"sign-uncertain"), "the case this checks: {a}");
+    for side in ["left", "right"] {
+        assert_eq!(a[side]["status"], "exceeds", "{a}");
+        assert!(a[side]["notes"].as_array().unwrap().iter().any(|n| n["code"] == "exceeds-any-reading"), "{a}");
+        assert!(a[side]["allowable_speed_kmh"].is_null(), "{a}");
+    }
+    // A weld within reach of the limit under some reading stays not assessable: the same
+    // weld at 0.3 mm with its right channel gone.
+    let one = crate::util::simulated(dir.path(), "one.csv", &["--weld", "0.3", "--speed", "300"]);
+    let text = std::fs::read_to_string(&one).unwrap();
+    let left_only: String = text
+        .lines()
+        .map(|l| if l.starts_with('#') { l.to_string() } else { l.split(',').enumerate().filter(|(i, _)| *i != 2).map(|(_, c)| c).collect::<Vec<_>>().join(",") })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.path().join("left_only.csv");
+    std::fs::write(&path, left_only).unwrap();
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&path), "--json"]).expect_code(3).stdout)[0];
+    assert_eq!(a["status"], "not-assessable", "{a}");
+}

@@ -93,8 +93,8 @@ pub const MAX_WELD_MM: f64 = 2.0;
 pub enum OutOfDomain {
     #[error("train speed {} km/h: the force surface is validated to {top} km/h, the solver's range the calibration is made for", Num(*speed_kmh))]
     Speed { speed_kmh: f64, top: f64 },
-    // A computed value: four decimals say what went wrong.
-    #[error("{side} rail: {quantity} would be {value:.4}: expected {expected}")]
+    // A computed value: four decimals say what went wrong (an exponent where it is huge).
+    #[error("{side} rail: {quantity} would be {}: expected {expected}", if value.abs() < 1e9 { format!("{value:.4}") } else { format!("{value:.4e}") })]
     Value { side: &'static str, quantity: &'static str, value: f64, expected: &'static str },
     #[error("{side} rail: force limit {limit_kn} kN: at δ {} mm the calibrated limit is passed at any speed, so the law cannot be scaled to it; assess with the calibration's limit", Num(*delta_mm))]
     Scaling { side: &'static str, limit_kn: f64, delta_mm: f64 },
@@ -434,18 +434,36 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         quiet_beside_louder(&mut left, &right, limit);
         quiet_beside_louder(&mut right, &left, limit);
     }
-    let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
-    for s in &sides {
+    for s in left.iter().chain(right.iter()) {
         for c in s.reasons() {
             if !reasons.contains(&c) {
                 reasons.push(c);
             }
         }
     }
-    let status = if !record_inside {
-        Status::NotAssessable
-    } else if sides.iter().any(|s| s.status == Status::Exceeds) {
+    // A record that cannot name its weld still exceeds where a rail is over the limit read as
+    // any weld the calibration swept.
+    if !record_inside && names_the_weld_only(&reasons, &verdict.reasons) {
+        let quantiles = cal.spread.as_ref().and_then(|s| s.error_quantiles(speed, load.source != WheelLoadSource::Calibration));
+        for s in [&mut left, &mut right].into_iter().flatten() {
+            if let Some((lo, what)) = lowest_force_any_reading(s.max_up_aba, speed, record.sample_rate_hz(), shift_kn, cal, quantiles).filter(|(lo, _)| *lo > limit) {
+                // Its allowable speed is the unknown weld's: not known.
+                s.status = Status::Exceeds;
+                s.recommendation = "grind".to_string();
+                s.allowable_speed_kmh = f64::NAN;
+                s.allowable_speed_interval_kmh = (f64::NAN, f64::NAN);
+                s.notes.push(Note::new(
+                    NoteCode::ExceedsAnyReading,
+                    format!("ABA {:.0} m/s² is over the {limit} kN limit read as any weld the calibration swept: {lo:.1} kN at the least ({what}, the force interval's lower end), though which weld it is is not known", s.max_up_aba),
+                ));
+            }
+        }
+    }
+    let sides: Vec<&SideAssessment> = left.iter().chain(right.iter()).collect();
+    let status = if sides.iter().any(|s| s.status == Status::Exceeds) {
         Status::Exceeds
+    } else if !record_inside {
+        Status::NotAssessable
     } else if sides.iter().any(|s| s.status == Status::NotAssessable) {
         Status::NotAssessable
     } else {
@@ -696,6 +714,74 @@ fn non_negative(
     if value.is_finite() && value >= 0.0 { Ok(()) } else { Err(out(quantity, value, expected)) }
 }
 
+/// The half-width of the force read on the relations `used`, kN: every cross-validation
+/// residual of the relations read, pooled, at the calibration's level (NaN where too few).
+fn chain_half_width(used: &[(f64, Relation)], cal: &Calibration) -> f64 {
+    let resid: Vec<f64> = used.iter().flat_map(|(_, r)| r.cross_validate()).collect();
+    let n = resid.len() as f64;
+    let rms = (resid.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
+    let t = crate::stats::t_two_sided(cal.level, n - 1.0).unwrap_or(f64::NAN);
+    t * rms * (1.0 + 1.0 / n).sqrt()
+}
+
+/// The interval about `force` (kN) of half-width `half`, widened to the spread over drawn
+/// systems and rough rail (`quantiles`, where the calibration file has it).
+fn force_interval(force: f64, half: f64, quantiles: Option<(f64, f64)>) -> (f64, f64) {
+    let interval = ((force - half).max(0.0), force + half);
+    quantiles.map_or(interval, |q| crate::spread::widen(force, interval, q))
+}
+
+/// Why a record may be not assessable and still exceed: every reason is about which weld it
+/// is (its sign, class, length, the other rail or its channel), not about whether its ABA
+/// reads on the calibration (speed, sample rate, wheel load, units, an unknown speed).
+fn names_the_weld_only(reasons: &[NoteCode], detector: &[NoteCode]) -> bool {
+    use NoteCode as C;
+    let weld_only = |c: &NoteCode| {
+        matches!(
+            c,
+            C::DetectorNotAssessable
+                | C::ClassOutsideCalibrated
+                | C::WavelengthOutsideCalibrated
+                | C::ChannelsFewer
+                | C::EstimateOutOfRange
+                | C::HeightAboveTrained
+        )
+    };
+    let detector_weld_only = |c: &NoteCode| matches!(c, C::SignUncertain | C::WeakEvidence | C::ChannelsFewer | C::ChannelFlat | C::HeightAboveTrained);
+    reasons.iter().all(weld_only) && detector.iter().all(detector_weld_only)
+}
+
+/// The lowest force the calibration reads off a rail's max upward ABA `aba` (m/s²) at speed
+/// v and rate fs, whatever weld it is, kN (at the record's load: `shift_kn` added), with the
+/// reading it came from: over every swept class with a weld on this rail (either sign, a pair,
+/// one-sided or mixed) and every swept weld length, the relation's lowest force
+/// ([`Relation::lowest_force`]) at its interval's lower end. None where the class sweep has
+/// no relation or a width is not finite.
+fn lowest_force_any_reading(aba: f64, speed: f64, rate_hz: f64, shift_kn: f64, cal: &Calibration, quantiles: Option<(f64, f64)>) -> Option<(f64, String)> {
+    let rels = cal.class_relations()?;
+    let mut lowest: Option<(f64, String)> = None;
+    for (class, signs) in crate::relation::CLASSES {
+        for rail in (0..2).filter(|&r| signs[r] != 0.0) {
+            for &lambda in &rels.def.wavelengths_m {
+                let used = rels.around(class.as_str(), rail, lambda, rate_hz);
+                if used.is_empty() {
+                    continue;
+                }
+                let force = used.iter().map(|(w, r)| w * r.lowest_force(aba, speed)).sum::<f64>() + shift_kn;
+                let lo = force_interval(force, chain_half_width(&used, cal), quantiles).0;
+                if !lo.is_finite() {
+                    return None;
+                }
+                if lowest.as_ref().is_none_or(|(f, _)| lo < *f) {
+                    let role = if class == Class::Mixed { if rail == 0 { " (its convex rail)" } else { " (its concave rail)" } } else { "" };
+                    lowest = Some((lo, format!("{class}{role}, λ {lambda} m")));
+                }
+            }
+        }
+    }
+    lowest
+}
+
 /// What to do with a side within the limit whose force interval reaches it (at this speed or,
 /// for a dip, a lower one): the note (`force-interval-reaches-limit`) says where.
 const WATCH: &str = "within limits, but the force interval reaches the limit: re-measure or watch it";
@@ -770,25 +856,18 @@ fn assess_side_by_class(
         ));
     }
     if !(delta <= MAX_WELD_MM) {
-        return Err(out("the weld height from the class relation", delta, "at most 2 mm, the solver's weld range the relation extrapolates"));
+        return Err(out("the weld height (mm) from the class relation", delta, "at most 2 mm, the solver's weld range the relation extrapolates"));
     }
     if !(force.is_finite() && force >= 0.0) {
         return Err(out("the max contact force from the class relation", force, "a finite force ≥ 0 kN"));
     }
-    // The chain's spread: every cross-validation residual of the relations read, pooled.
-    let resid: Vec<f64> = used.iter().flat_map(|(_, r)| r.cross_validate()).collect();
-    let n = resid.len() as f64;
-    let rms = (resid.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
-    let t = crate::stats::t_two_sided(cal.level, n - 1.0).unwrap_or(f64::NAN);
-    let half = t * rms * (1.0 + 1.0 / n).sqrt();
+    let half = chain_half_width(&used, cal);
     if !half.is_finite() {
         return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
     }
-    // Widened to the spread over drawn systems and rough rail where the file has it.
     let quantiles_at = |v: f64| cal.spread.as_ref().and_then(|s| s.error_quantiles(v, at.load_stated));
     let spread = quantiles_at(speed);
-    let interval = ((force - half).max(0.0), force + half);
-    let interval = spread.map_or(interval, |q| crate::spread::widen(force, interval, q));
+    let interval = force_interval(force, half, spread);
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest::of(&used, speed, rels, class);
@@ -935,7 +1014,7 @@ fn assess_side(
     let mut notes = reading.notes;
     let delta = reading.delta_mm.max(0.0);
     if !(delta <= MAX_WELD_MM) {
-        return Err(out("the weld height from the ABA table", delta, "at most 2 mm, the solver's weld range the table extrapolates"));
+        return Err(out("the weld height (mm) from the ABA table", delta, "at most 2 mm, the solver's weld range the table extrapolates"));
     }
     let force = surf.force_kn(delta, speed);
     // Positive for a validated surface at δ ≥ 0 and 0–500 km/h; finite unless δ is huge.

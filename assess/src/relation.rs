@@ -306,6 +306,21 @@ impl Relation {
         }
     }
 
+    /// The lowest force any height of this relation reads off max upward ABA `aba` at speed
+    /// v, kN: over every segment whose ABA spans it (the ABA need not rise with δ: a dip's
+    /// saturates), the least; outside the swept welds' ABA, the reading's ([`Relation::read`]:
+    /// above the largest, along the master line of the relation's own nodes).
+    pub fn lowest_force(&self, aba: f64, speed_kmh: f64) -> f64 {
+        let (j0, j1, w) = bracket(&self.speeds, speed_kmh);
+        let at = |t: &Vec<Vec<f64>>, i: usize| (1.0 - w) * t[i][j0] + w * t[i][j1];
+        let nodes: Vec<(f64, f64)> = (0..self.deltas.len()).map(|i| (at(&self.aba, i), at(&self.force, i))).collect();
+        let crossing = nodes.windows(2).filter(|p| p[0].0.min(p[1].0) <= aba && aba <= p[0].0.max(p[1].0));
+        let lowest = crossing
+            .map(|p| if p[1].0 == p[0].0 { p[0].1.min(p[1].1) } else { p[0].1 + (aba - p[0].0) / (p[1].0 - p[0].0) * (p[1].1 - p[0].1) })
+            .fold(f64::INFINITY, f64::min);
+        if lowest.is_finite() { lowest } else { self.read(aba, speed_kmh).force_kn }
+    }
+
     /// The max upward ABA of the smallest swept weld at speed v, m/s².
     pub fn smallest_weld_aba(&self, speed_kmh: f64) -> f64 {
         let (j0, j1, w) = bracket(&self.speeds, speed_kmh);
@@ -505,6 +520,19 @@ impl ClassRelations<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_lowest_force_is_the_least_over_every_height_whose_aba_it_is() {
+        // The ABA rises then falls with δ (a dip's saturates): 175 m/s² is both 0.175 and
+        // 0.25 mm, whose forces are 137.5 and 175 kN.
+        let r = Relation { deltas: vec![0.1, 0.2, 0.3], speeds: vec![300.0], aba: vec![vec![100.0], vec![200.0], vec![150.0]], force: vec![vec![100.0], vec![150.0], vec![200.0]] };
+        assert!((r.lowest_force(175.0, 300.0) - 137.5).abs() < 1e-9);
+        assert!((r.read(175.0, 300.0).force_kn - 175.0).abs() < 1e-9, "read takes the taller");
+        // Outside the swept ABA, the reading's.
+        for aba in [50.0, 400.0] {
+            assert_eq!(r.lowest_force(aba, 300.0), r.read(aba, 300.0).force_kn);
+        }
+    }
 
     #[test]
     fn sampled_peak_of_a_slow_tone_is_its_amplitude_and_factor_one_is_the_max() {

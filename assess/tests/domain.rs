@@ -23,7 +23,9 @@ fn all_physical(a: &RecordAssessment) {
     assert!(a.allowable_speed_kmh.is_nan() || (a.allowable_speed_kmh.is_finite() && a.allowable_speed_kmh >= 0.0), "{a:?}");
     for (_, s) in a.sides() {
         if s.max_force_kn.is_nan() {
-            assert_eq!(s.status, Status::NotAssessable, "{s:?}");
+            // Exceeds only when over the limit read as any weld.
+            let exceeds_any = s.notes.iter().any(|n| n.code == NoteCode::ExceedsAnyReading);
+            assert_eq!(s.status, if exceeds_any { Status::Exceeds } else { Status::NotAssessable }, "{s:?}");
             assert!(s.notes.iter().any(|n| n.code == NoteCode::EstimateOutOfRange), "{s:?}");
             continue;
         }
@@ -79,9 +81,13 @@ fn an_aba_beyond_any_weld_is_not_assessable_without_numbers() {
     let a = assess_record(&rec, &cal, &AssessOptions::default()).unwrap();
     assert_ne!(a.status, Status::Ok);
     let right = a.right.as_ref().unwrap();
-    assert_eq!(right.status, Status::NotAssessable);
+    // No numbers: not assessable, or (where only the weld is unknown) over the limit read as
+    // any swept weld, `exceeds-any-reading`.
+    assert!(right.max_force_kn.is_nan() && right.allowable_speed_kmh.is_nan(), "{right:?}");
+    let exceeds_any = right.notes.iter().any(|n| n.code == NoteCode::ExceedsAnyReading);
+    assert_eq!(right.status, if exceeds_any { Status::Exceeds } else { Status::NotAssessable }, "{right:?}");
     let m = &right.notes[0].message;
-    assert!(m.starts_with("right rail: the weld height from the class relation would be ") && m.contains("expected at most 2 mm"), "{m}");
+    assert!(m.starts_with("right rail: the weld height (mm) from the class relation would be ") && m.contains("expected at most 2 mm"), "{m}");
     assert!(a.reasons.contains(&NoteCode::EstimateOutOfRange), "{:?}", a.reasons);
     all_physical(&a);
 }

@@ -69,6 +69,9 @@ pub enum NoteCode {
     /// A rail's estimate left the range its relation holds in (no number is given): not
     /// assessable.
     EstimateOutOfRange,
+    /// A rail whose weld the record cannot name (its sign, class, length or other rail not
+    /// known) reads over the force limit whatever weld it is: exceeds.
+    ExceedsAnyReading,
     /// The speed is outside the ABA table's speeds: the table was held at its edge.
     HeightTableHeld,
     /// The ABA is above the table: the weld height was extrapolated.
