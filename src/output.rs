@@ -22,13 +22,16 @@ pub enum Kind {
     /// line: its events, or this).
     #[serde(rename = "no-event")]
     NoEvent,
+    /// A scanned record with events, part of whose track a rail could not be judged along (a
+    /// flat channel): the answer for the track outside its events.
+    Unjudged,
 }
 
 /// The body of a `no-event` line.
 #[derive(Serialize)]
 pub struct NoEventLine<'a> {
     pub file: &'a str,
-    /// Always 0: no weld event was found along the record.
+    /// The record's weld events: 0 on a `no-event` line, their number on an `unjudged` one.
     pub events: usize,
     /// `judged`, or `not-assessable` with its `reasons` where the record lies outside what the
     /// detector was trained on, and what to know of the answer (`scan::no_event_verdict`).
@@ -55,6 +58,15 @@ pub fn print_no_event_text(file: &str, verdict: &weldcheck_detect::scan::NoEvent
             println!("{file}: no weld event found, but not assessable: the record lies outside what the detector was trained on (see the notes), so a weld may have been missed")
         }
     }
+    for note in &verdict.notes {
+        println!("  note: {note}");
+    }
+}
+
+/// The text answer for the track outside a record's events where a rail's channel is flat
+/// along it (`scan::flat_stretch_verdict`).
+pub fn print_unjudged_text(file: &str, verdict: &weldcheck_detect::scan::NoEventVerdict) {
+    println!("{file}: outside its events, not assessable along part of the record: a rail's ABA is flat there (see the notes), so a weld on it may have been missed");
     for note in &verdict.notes {
         println!("  note: {note}");
     }
@@ -94,6 +106,8 @@ pub struct Summary {
     pub not_assessable: usize,
     /// Records without events answered `not-assessable` (their `no-event` line's status).
     pub no_event_not_assessable: usize,
+    /// Records with events whose track outside them is not assessable (an `unjudged` line).
+    pub unjudged: usize,
 }
 
 /// What a folder run found, record by record.
@@ -111,6 +125,8 @@ pub struct Tally {
     pub not_assessable: usize,
     /// Records without events answered `not-assessable`.
     pub no_event_not_assessable: usize,
+    /// Records with events and an `unjudged` line.
+    pub unjudged: usize,
     /// Records that could not be read or judged, and refused entries.
     pub failed: usize,
 }
@@ -127,12 +143,15 @@ impl Tally {
             exceeds: with_limits.then_some(self.exceeds),
             not_assessable: self.not_assessable,
             no_event_not_assessable: self.no_event_not_assessable,
+            unjudged: self.unjudged,
         }
     }
 
-    /// Counts a record answered without events where it is not assessable.
-    pub fn count_no_event(&mut self, verdict: Option<&weldcheck_detect::scan::NoEventVerdict>) {
+    /// Counts a record answered without events where it is not assessable, and one with events
+    /// and an `unjudged` line.
+    pub fn count_no_event(&mut self, verdict: Option<&weldcheck_detect::scan::NoEventVerdict>, unjudged: Option<&weldcheck_detect::scan::NoEventVerdict>) {
         self.no_event_not_assessable += usize::from(verdict.is_some_and(|v| v.status == weldcheck_detect::Judgement::NotAssessable));
+        self.unjudged += usize::from(unjudged.is_some());
     }
 
     /// `detect`'s summary.
@@ -141,15 +160,15 @@ impl Tally {
     }
 
     /// 2 when any record was not judged (the run is incomplete, whatever the others say),
-    /// else 1 when any weld event exceeds, else 3 when any event (or a record without events)
-    /// is not assessable, else 0.
+    /// else 1 when any weld event exceeds, else 3 when any event (or a record without events,
+    /// or the track outside a record's events: an `unjudged` line) is not assessable, else 0.
     pub fn exit_code(&self) -> std::process::ExitCode {
         use std::process::ExitCode;
         if self.failed > 0 {
             ExitCode::from(2)
         } else if self.exceeds > 0 {
             ExitCode::from(1)
-        } else if self.not_assessable + self.no_event_not_assessable > 0 {
+        } else if self.not_assessable + self.no_event_not_assessable + self.unjudged > 0 {
             ExitCode::from(3)
         } else {
             ExitCode::SUCCESS

@@ -21,7 +21,7 @@ fn assess_folder_prints_each_error_once() {
     // Within limits (a limit no weld reaches): the unreadable record alone decides.
     let r = weldcheck(&["assess", path_str(d.path()), "--force-limit", "5000"]).expect_code(2);
     assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
-    assert!(r.stdout.contains("2 records: 1 within limits, 0 exceed, 0 not assessable, 1 unreadable"), "{}", r.stdout);
+    assert!(r.stdout.contains("2 records (1 unreadable), 1 weld event: 1 within limits, 0 exceed, 0 not assessable"), "{}", r.stdout);
 }
 
 #[test]
@@ -118,7 +118,7 @@ fn special_entries_are_refused_one_line_each() {
         eprintln!("{cmd} on the folder: {took:?}");
     }
     let r = weldcheck(&["assess", path_str(dir)]).expect_code(2);
-    assert!(r.stdout.contains("5 records: 0 within limits, 1 exceed, 0 not assessable, 4 unreadable"), "{}", r.stdout);
+    assert!(r.stdout.contains("5 records (4 unreadable), 1 weld event: 0 within limits, 1 exceed, 0 not assessable"), "{}", r.stdout);
     // Named directly, the FIFO is one refusal at once.
     for cmd in ["assess", "detect"] {
         let (r, took) = weldcheck_within(&[cmd, path_str(&dir.join("pipe.csv"))], Duration::from_secs(10));
@@ -167,7 +167,7 @@ fn several_paths_are_judged_in_the_order_given_with_one_summary() {
     // Without the missing one: both judged, the exit status is the records' own (the example
     // exceeds 170 kN).
     let r = weldcheck(&["assess", path_str(&a), path_str(&b)]).expect_code(1);
-    assert!(r.stdout.contains("2 records: 0 within limits, 2 exceed, 0 not assessable, 0 unreadable"), "{}", r.stdout);
+    assert!(r.stdout.contains("2 records (0 unreadable), 2 weld events: 0 within limits, 2 exceed, 0 not assessable"), "{}", r.stdout);
 }
 
 /// Pictures of several PATHs go into a folder, one per record, named by its stem; two records

@@ -626,7 +626,7 @@ fn a_record_without_a_weld_is_judged_at_every_speed_it_runs_at_and_on_the_rails_
 /// is not assessable with `channel-flat` on the right rail alone; one with both dead, which
 /// the model would call smooth, is not assessable on both; and a weld-free 60 m run with its
 /// right channel dead, all along or from 30 m on, gives a `not-assessable` no-event line, read
-/// whole and as a stream.
+/// whole and as a stream; with a weld at 10 m, its event and an `unjudged` line.
 #[test]
 fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
     let dir = scratch();
@@ -667,8 +667,8 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
         let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
         assert_eq!((&lines[0]["status"], &lines[0]["reasons"]), (&"not-assessable".into(), &serde_json::json!(["channel-flat"])), "stream {stream}: {lines:?}");
         let m = lines[0]["notes"][0]["message"].as_str().unwrap();
-        // Whole 5 m stretches from 30 m to the last one begun before 60 m: 25 m.
-        assert!(m.starts_with("right rail: its ABA is flat over 25 m of the record, from 30.0 m on"), "stream {stream}: {m}");
+        // The 5 m stretches from 30 m to the record's end, the last one too: 30 m.
+        assert!(m.starts_with("right rail: its ABA is flat over 30 m of the record, from 30.0 m on"), "stream {stream}: {m}");
     }
     let run = dead(&live, "dead60.csv", &["aba_right"]);
     for stream in [false, true] {
@@ -681,4 +681,25 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
         assert_eq!(lines[0]["reasons"], serde_json::json!(["channel-flat"]), "stream {stream}: {lines:?}");
         assert_eq!(flat_rails(&lines[0]), ["right"], "stream {stream}: {lines:?}");
     }
+    // A weld before the channel dies: its event is judged, and the track after 30 m, where
+    // the right rail could not be read, is not cleared (an `unjudged` line, exit 3).
+    let welds = dir.path().join("one.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n10,both,0.3,0.1\n").unwrap();
+    let welded = dir.path().join("welded60.csv");
+    weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&welded)]).expect_code(0);
+    let part = dead_from(&welded, "part60.csv", &["aba_right"], 30.0 / (300.0 / 3.6));
+    for stream in [false, true] {
+        let mut args = vec!["detect", path_str(&part), "--json"];
+        if stream {
+            args.push("--stream");
+        }
+        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        let kinds: Vec<&str> = lines.iter().map(|l| l["kind"].as_str().unwrap()).collect();
+        assert_eq!(kinds, ["event", "unjudged"], "stream {stream}: {lines:?}");
+        assert_eq!(lines[0]["status"], "judged", "stream {stream}: {lines:?}");
+        assert_eq!((&lines[1]["events"], &lines[1]["reasons"]), (&1.into(), &serde_json::json!(["channel-flat"])), "stream {stream}: {lines:?}");
+        assert_eq!(flat_rails(&lines[1]), ["right"], "stream {stream}: {lines:?}");
+    }
+    let text = weldcheck(&["detect", path_str(&part)]).expect_code(3).stdout;
+    assert!(text.contains("outside its events, not assessable along part of the record") && text.contains("from 30.0 m on"), "{text}");
 }

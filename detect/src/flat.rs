@@ -19,6 +19,11 @@ pub const FLAT_ABA_RMS_MPS2: f64 = 0.05;
 /// dies part way along a record is flat over each stretch after, whatever the rest spreads.
 pub const FLAT_STRETCH_M: f64 = 5.0;
 
+/// Shortest last stretch (the record's end, shorter than [`FLAT_STRETCH_M`]) that is checked,
+/// m: at 60 km/h 60 ms, ten times the 5 ms over which the quietest running wheelset still
+/// spreads above [`FLAT_ABA_RMS_MPS2`].
+pub const FLAT_LAST_STRETCH_M: f64 = 1.0;
+
 /// A running mean and spread of a channel's samples (Welford's update: no loss of precision
 /// on a long record with an offset).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -74,9 +79,11 @@ pub struct DeadStretches {
     from_m: Option<f64>,
     /// The finished stretches' samples.
     done: Spread,
-    /// Where the first flat stretch began, m, and the length of all of them.
-    pub first_m: Option<f64>,
-    pub total_m: f64,
+    /// Where the first finished flat stretch began, m, and the length of all of them.
+    first_m: Option<f64>,
+    total_m: f64,
+    /// The last sample's distance, m.
+    last_m: f64,
 }
 
 impl DeadStretches {
@@ -92,6 +99,19 @@ impl DeadStretches {
             (self.stretch, self.from_m) = (Spread::default(), Some(at_m));
         }
         self.stretch.push(x);
+        self.last_m = at_m;
+    }
+
+    /// Where the first flat stretch begins, m, and the length of all of them, m: the finished
+    /// stretches, and the last, open one where it spans [`FLAT_LAST_STRETCH_M`] or more (a
+    /// channel dead to the record's end is dead to its end).
+    pub fn flat_span(&self) -> (Option<f64>, f64) {
+        let (mut first, mut total) = (self.first_m, self.total_m);
+        if let Some(from) = self.from_m.filter(|&f| self.last_m - f >= FLAT_LAST_STRETCH_M && self.stretch.is_flat()) {
+            first.get_or_insert(from);
+            total += self.last_m - from;
+        }
+        (first, total)
     }
 
     /// The spread of every sample pushed.
@@ -125,12 +145,11 @@ pub fn scan_flat_notes(dead: [Option<DeadStretches>; 2]) -> Vec<Note> {
     for (side, d) in Side::BOTH.into_iter().zip(dead) {
         // A channel flat over the whole record has its note already.
         let Some(d) = d.filter(|d| !d.whole().is_flat()) else { continue };
-        let Some(first) = d.first_m else { continue };
+        let (Some(first), total_m) = d.flat_span() else { continue };
         notes.push(Note::new(
             NoteCode::ChannelFlat,
             format!(
-                "{side} rail: its ABA is flat over {:.0} m of the record, from {first:.1} m on (under {FLAT_ABA_RMS_MPS2} m/s² rms about its mean over each {FLAT_STRETCH_M} m): a sensor or cable dead there, so no weld on that rail there can be found",
-                d.total_m
+                "{side} rail: its ABA is flat over {total_m:.0} m of the record, from {first:.1} m on (under {FLAT_ABA_RMS_MPS2} m/s² rms about its mean over each {FLAT_STRETCH_M} m): a sensor or cable dead there, so no weld on that rail there can be found"
             ),
         ));
     }
@@ -178,9 +197,17 @@ mod tests {
         }
         assert!(!whole.is_flat());
         assert!((dead.whole().rms() - whole.rms()).abs() < 1e-12);
-        assert!((dead.first_m.unwrap() - 20.0).abs() < 0.02 && (dead.total_m - 25.0).abs() < 0.1, "{dead:?}");
+        // To the record's end: the last, open stretch (45–49.99 m) counts.
+        let (first, total) = dead.flat_span();
+        assert!((first.unwrap() - 20.0).abs() < 0.02 && (total - 30.0).abs() < 0.1, "{dead:?}");
         let notes = scan_flat_notes([Some(dead), None]);
         assert_eq!(notes.len(), 1);
-        assert!(notes[0].message.starts_with("left rail: its ABA is flat over 25 m of the record, from 20.0 m on"), "{}", notes[0].message);
+        assert!(notes[0].message.starts_with("left rail: its ABA is flat over 30 m of the record, from 20.0 m on"), "{}", notes[0].message);
+        // Dead over the last 0.5 m only: too short a stretch to tell.
+        let mut end = DeadStretches::default();
+        for i in 0..1050 {
+            end.push(if i < 1000 { if i % 2 == 0 { 1.0 } else { -1.0 } } else { 0.0 }, i as f64 * 0.01);
+        }
+        assert_eq!(end.flat_span(), (None, 0.0));
     }
 }

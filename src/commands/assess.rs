@@ -153,12 +153,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok((events, no_event)) => {
+            Ok((events, no_event, unjudged)) => {
                 tally.judged += 1;
                 for a in &events {
                     count(&mut tally, &a.assessment);
                 }
-                tally.count_no_event(no_event.as_ref());
+                tally.count_no_event(no_event.as_ref(), unjudged.as_ref());
                 if args.json {
                     if let Some(nv) = &no_event {
                         println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, verdict: nv }));
@@ -166,8 +166,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                     for a in &events {
                         println!("{}", output::line(COMMAND, Kind::Event, a));
                     }
+                    if let Some(u) = &unjudged {
+                        println!("{}", output::line(COMMAND, Kind::Unjudged, output::NoEventLine { file: &file, events: events.len(), verdict: u }));
+                    }
                 } else {
                     print_text(&file, &events, no_event.as_ref(), args.order);
+                    if let Some(u) = &unjudged {
+                        output::print_unjudged_text(&file, u);
+                    }
                 }
             }
             Err(e) if !records.folder => return Err(e),
@@ -196,11 +202,13 @@ fn print_summary(tally: &Tally, json: bool) {
     if json {
         println!("{}", output::line(COMMAND, Kind::Summary, tally.summary_with(true)));
     } else {
-        let Tally { ok, exceeds, not_assessable, no_event_not_assessable, failed, judged, events } = *tally;
+        let Tally { ok, exceeds, not_assessable, no_event_not_assessable, unjudged, failed, judged, events } = *tally;
         let without = if no_event_not_assessable > 0 { format!("; {no_event_not_assessable} record(s) without a weld event not assessable") } else { String::new() };
+        let part = if unjudged > 0 { format!("; {unjudged} record(s) not assessable along part of their track outside their events") } else { String::new() };
         println!(
-            "{} records: {ok} within limits, {exceeds} exceed, {not_assessable} not assessable, {failed} unreadable (counted per weld event: {events} in all{without})",
-            judged + failed
+            "{} records ({failed} unreadable), {events} weld event{}: {ok} within limits, {exceeds} exceed, {not_assessable} not assessable{without}{part}",
+            judged + failed,
+            if events == 1 { "" } else { "s" }
         );
     }
 }
@@ -231,7 +239,7 @@ pub fn assess_events(input: Input, scan: &ScanOptions, model: &Model, cal: &Cali
 
 /// Assesses every event of one record and draws its pictures, named after `path`: the
 /// record's report with the worst event's window, and that event against the calibration.
-fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Option<NoEventVerdict>), CliError> {
+fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts: &AssessOptions, pictures: &Pictures) -> Result<(Vec<Assessed>, Option<NoEventVerdict>, Option<NoEventVerdict>), CliError> {
     let record_png = pictures.record.as_ref().map(|t| t.claim(path)).transpose()?;
     let calibration_png = pictures.calibration.as_ref().map(|t| t.claim(path)).transpose()?;
     let judged = assess_events(input, &ScanOptions::default(), model, cal, opts)?;
@@ -257,7 +265,7 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
         let report = crate::report::calibration_report(cal, title, Some(&a.assessment));
         crate::report::write_calibration_png(target, &report)?;
     }
-    Ok((judged.events, judged.no_event))
+    Ok((judged.events, judged.no_event, judged.unjudged))
 }
 
 /// An event as the run map shows it: its status, ranked by the larger side's max force.

@@ -162,7 +162,7 @@ pub fn judge_record(input: Input, opts: &ScanOptions, model: &Model, cal: &Calib
 
 /// Judges every event of a record, numbered along it, and draws the record's report to `png`:
 /// the events, and the answer for a record without any (`scan::no_event_verdict`).
-fn detect_record(input: Input, path: &Path, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Option<NoEventVerdict>), CliError> {
+fn detect_record(input: Input, path: &Path, model: &Model, cal: &Calibration, png: Option<&Path>, aba_limit_ms2: Option<f64>) -> Result<(Vec<Detected>, Option<NoEventVerdict>, Option<NoEventVerdict>), CliError> {
     let judged = judge_record(input, &ScanOptions::default(), model, cal)?;
     let mut events = judged.events;
     for (k, d) in events.iter_mut().enumerate() {
@@ -177,7 +177,7 @@ fn detect_record(input: Input, path: &Path, model: &Model, cal: &Calibration, pn
             }
         }
     }
-    Ok((events, judged.no_event))
+    Ok((events, judged.no_event, judged.unjudged))
 }
 
 /// An event as the run map shows it: no status (detect gives no force), ranked by the larger |δ|.
@@ -350,11 +350,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut tally = Tally { failed: records.print_refused(COMMAND, args.json), ..Tally::default() };
     for (file, r) in results {
         match r {
-            Ok((mut events, no_event)) => {
+            Ok((mut events, no_event, unjudged)) => {
                 tally.judged += 1;
                 tally.events += events.len();
                 tally.not_assessable += events.iter().filter(|d| d.verdict.status == Judgement::NotAssessable).count();
-                tally.count_no_event(no_event.as_ref());
+                tally.count_no_event(no_event.as_ref(), unjudged.as_ref());
                 if args.json {
                     if let Some(nv) = &no_event {
                         println!("{}", output::line(COMMAND, Kind::NoEvent, output::NoEventLine { file: &file, events: 0, verdict: nv }));
@@ -365,8 +365,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                         }
                         println!("{}", output::line(COMMAND, Kind::Event, &*d));
                     }
+                    if let Some(u) = &unjudged {
+                        println!("{}", output::line(COMMAND, Kind::Unjudged, output::NoEventLine { file: &file, events: events.len(), verdict: u }));
+                    }
                 } else {
                     print_text(&file, &events, no_event.as_ref(), args.order);
+                    if let Some(u) = &unjudged {
+                        output::print_unjudged_text(&file, u);
+                    }
                 }
             }
             Err(e) => {

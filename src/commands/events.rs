@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use rayon::prelude::*;
-use weldcheck_detect::scan::{MERGE_M, NoEventVerdict, ScanEvent, ScanOptions, Scanned, Scanner, TracePoint, is_one_window, no_event_verdict, scan_record};
+use weldcheck_detect::scan::{MERGE_M, NoEventVerdict, ScanEvent, ScanOptions, Scanned, Scanner, TracePoint, flat_stretch_verdict, is_one_window, no_event_verdict, scan_record};
 use weldcheck_detect::{Model, TrainedDomain};
 use weldcheck_record::{ReadOptions, Record, RecordError, RecordStream, read_record};
 
@@ -120,6 +120,9 @@ pub struct Judged<T> {
     pub record: Option<Record>,
     /// The answer for a record without events (`scan::no_event_verdict`); None when it has any.
     pub no_event: Option<NoEventVerdict>,
+    /// For a scanned record with events, the answer for the track outside them where a rail's
+    /// channel is flat along it (`scan::flat_stretch_verdict`): an `unjudged` line.
+    pub unjudged: Option<NoEventVerdict>,
 }
 
 /// Judges every event of `input` with `judge` (in parallel), in order along the record.
@@ -207,7 +210,8 @@ pub fn judge_events<T: Send>(
     }
     let domain = TrainedDomain::of(model);
     let no_event = scanned.filter(|_| events.is_empty()).map(|s| no_event_verdict(&trace, &s, &domain));
-    Ok(Judged { events, trace, record, no_event })
+    let unjudged = scanned.filter(|_| !events.is_empty()).and_then(|s| flat_stretch_verdict(&s));
+    Ok(Judged { events, trace, record, no_event, unjudged })
 }
 
 /// A stream's only block as the record a whole read gives: its times, ABA (already in m/s²,

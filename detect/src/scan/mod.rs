@@ -211,6 +211,15 @@ pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &Traine
     NoEventVerdict { status, reasons, notes, distance_known: scanned.distance.known() }
 }
 
+/// The answer for the track outside the events of a scanned record that has some, where a
+/// rail's channel is flat over the whole record or a stretch of it
+/// ([`crate::flat::scan_flat_notes`]): `not-assessable` with `channel-flat`, since no weld on
+/// that rail there could be found; None where no channel is.
+pub fn flat_stretch_verdict(scanned: &Scanned) -> Option<NoEventVerdict> {
+    let notes = crate::flat::scan_flat_notes(scanned.dead);
+    (!notes.is_empty()).then(|| NoEventVerdict { status: Judgement::NotAssessable, reasons: vec![NoteCode::ChannelFlat], notes, distance_known: scanned.distance.known() })
+}
+
 /// Whether a record is one event window long (see the module doc): judged whole, not scanned.
 pub fn is_one_window(record: &Record) -> bool {
     let span_s = match (record.time_s.first(), record.time_s.last()) {
