@@ -34,6 +34,13 @@ pub fn shipped_model() -> Result<Model, DetectError> {
 /// chain with another anti-alias cut-off and another sampled peak.
 pub const RATE_TOLERANCE: f64 = 0.01;
 
+/// How far, relative, a record's speed may sit outside the trained speeds and still count as
+/// inside: 0.1 %. The training draws' extremes lie within a hair of the generator's bounds
+/// (60.00004 and 449.98 km/h of its 60–450: 72 000 log-uniform draws come within about
+/// 3·10⁻⁵ of each end), so a record at 60 or 450 km/h is a speed the model saw; 0.1 % (0.06
+/// and 0.45 km/h there) is far less than the speed changes a weld's response over.
+pub const SPEED_TOLERANCE: f64 = 0.001;
+
 /// The records a model was trained on: the ranges it may be trusted in.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct TrainedDomain {
@@ -100,7 +107,7 @@ impl TrainedDomain {
                 reasons.push(Note::new(NoteCode::SpeedUnknown, "speed unknown (give --speed): outside what the model can judge"));
                 factor *= 0.25;
             }
-            Some(v) if v < lo || v > hi => {
+            Some(v) if v < lo * (1.0 - SPEED_TOLERANCE) || v > hi * (1.0 + SPEED_TOLERANCE) => {
                 reasons.push(Note::new(
                     NoteCode::SpeedOutsideTrained,
                     format!("speed {v:.0} km/h outside the trained {lo:.0}–{hi:.0} km/h: not judged reliably"),
@@ -397,6 +404,16 @@ fn average_over_phases(p: &mut Prediction, record: &Record, model: &Model, f: &F
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shipped model's domain is its draws' extremes, a hair inside 60–450 km/h: a record
+    /// at 60 or 450 km/h is inside it, one at 59 or 451 km/h is not.
+    #[test]
+    fn the_trained_speeds_ends_are_inside_and_a_kilometre_an_hour_beyond_is_not() {
+        let d = TrainedDomain { speed_kmh: (60.00004, 449.981), sample_rate_hz: (2_000.0, 51_200.0), channels: 1 };
+        let outside = |v: f64| d.check_values(Some(v), 25_600.0, 2).0.iter().any(|n| n.code == NoteCode::SpeedOutsideTrained);
+        assert!(!outside(60.0) && !outside(450.0) && !outside(200.0));
+        assert!(outside(59.0) && outside(451.0));
+    }
     use crate::label::{Class, DefectSide};
 
     /// A quiet two-channel record at `fs` Hz and `speed` km/h.
