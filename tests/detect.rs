@@ -375,6 +375,12 @@ fn a_weld_taller_than_the_trained_ones_is_not_assessable_by_detect_and_exceeds_b
         let h = a[side]["weld_height_mm"].as_f64().unwrap();
         assert!(h > 0.8 && notes.iter().any(|m| m.contains(&format!("{h:.2} mm weld"))), "{side}: {h} {notes:?}");
     }
+    // A weld the relation reads beyond the solver's 2 mm: no numbers on the side, and still
+    // the note (it was dropped with the numbers).
+    let taller = crate::util::simulated(dir.path(), "taller.csv", &["--weld", "2.0", "--speed", "300"]);
+    let v = &crate::util::events(&weldcheck(&["detect", path_str(&taller), "--json"]).expect_code(3).stdout)[0];
+    let notes: Vec<&str> = v["notes"].as_array().unwrap().iter().filter(|n| n["code"] == "height-above-trained").map(|n| n["message"].as_str().unwrap()).collect();
+    assert!(notes.len() == 2 && notes.iter().all(|m| m.contains("beyond the solver's 2 mm")), "{v}");
     let inside = crate::util::simulated(dir.path(), "inside.csv", &["--weld", "0.4", "--speed", "300"]);
     let v = &crate::util::events(&weldcheck(&["detect", path_str(&inside), "--json"]).expect_code(0).stdout)[0];
     assert!(!v["notes"].to_string().contains("height-above-trained"), "{v}");

@@ -96,6 +96,10 @@ pub enum OutOfDomain {
     // A computed value: four decimals say what went wrong (an exponent where it is huge).
     #[error("{side} rail: {quantity} would be {}: expected {expected}", if value.abs() < 1e9 { format!("{value:.4}") } else { format!("{value:.4e}") })]
     Value { side: &'static str, quantity: &'static str, value: f64, expected: &'static str },
+    /// A weld the class relation reads taller than the solver's 2 mm, at least `delta_lo_mm`
+    /// (its height interval's lower end).
+    #[error("{side} rail: the weld height (mm) from the class relation would be {delta_mm:.4}: expected at most 2 mm, the solver's weld range the relation extrapolates")]
+    Taller { side: &'static str, delta_mm: f64, delta_lo_mm: f64 },
     #[error("{side} rail: force limit {limit_kn} kN: at δ {} mm the calibrated limit is passed at any speed, so the law cannot be scaled to it; assess with the calibration's limit", Num(*delta_mm))]
     Scaling { side: &'static str, limit_kn: f64, delta_mm: f64 },
 }
@@ -159,6 +163,10 @@ pub struct SideAssessment {
     pub status: Status,
     pub recommendation: String,
     pub notes: Vec<Note>,
+    /// Where the class relation reads the weld taller than the solver's range (no numbers):
+    /// its height and its interval's lower end, mm, for the detector's trained-height check.
+    #[serde(skip)]
+    pub taller_mm: Option<(f64, f64)>,
 }
 
 impl SideAssessment {
@@ -182,6 +190,7 @@ impl SideAssessment {
             status: Status::NotAssessable,
             recommendation: NOT_ASSESSABLE.into(),
             notes: vec![Note::new(NoteCode::EstimateOutOfRange, why.to_string())],
+            taller_mm: if let OutOfDomain::Taller { delta_mm, delta_lo_mm, .. } = why { Some((*delta_mm, *delta_lo_mm)) } else { None },
         }
     }
 
@@ -633,6 +642,16 @@ pub fn height_above_trained_notes(a: &RecordAssessment) -> Vec<Note> {
             // within the trained depths as deeper (on the run sets, 9 of their concave weld
             // rails wholly beyond 0.5 mm, none of them deeper than 0.5 mm).
             let d = deltas[usize::from(side == Side::Right)].filter(|d| *d > 0.0)?;
+            // Read taller than the solver's 2 mm, the side has no numbers but its lower end.
+            if let Some((height, lo)) = s.taller_mm.filter(|(_, lo)| *lo > top) {
+                return Some(Note::new(
+                    NoteCode::HeightAboveTrained,
+                    format!(
+                        "{side} rail: ABA {:.0} m/s² reads as a {height:.2} mm weld (beyond the solver's 2 mm; its interval from {lo:.2} mm) on the calibration's relation, taller than the tallest weld the detector was trained on ({top} mm): its δ of {d:+.3} mm stays near that height (its size a lower bound)",
+                        s.max_up_aba
+                    ),
+                ));
+            }
             let (lo, hi) = s.weld_height_interval_mm;
             (lo > top).then(|| {
                 Note::new(
@@ -855,20 +874,20 @@ fn assess_side_by_class(
             format!("{side} rail: ABA {aba:.0} m/s² is above {whose} at this speed{}{how}: {what} extrapolated", if how.is_empty() { "" } else { " " }),
         ));
     }
-    if !(delta <= MAX_WELD_MM) {
-        return Err(out("the weld height (mm) from the class relation", delta, "at most 2 mm, the solver's weld range the relation extrapolates"));
-    }
-    if !(force.is_finite() && force >= 0.0) {
-        return Err(out("the max contact force from the class relation", force, "a finite force ≥ 0 kN"));
-    }
     let half = chain_half_width(&used, cal);
-    if !half.is_finite() {
-        return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
-    }
     let quantiles_at = |v: f64| cal.spread.as_ref().and_then(|s| s.error_quantiles(v, at.load_stated));
     let spread = quantiles_at(speed);
     let interval = force_interval(force, half, spread);
     let d_lo = blend(&|r| r.delta_for_force(interval.0 - shift, speed));
+    if !(delta <= MAX_WELD_MM) {
+        return Err(if delta.is_finite() { OutOfDomain::Taller { side, delta_mm: delta, delta_lo_mm: d_lo } } else { out("the weld height (mm) from the class relation", delta, "at most 2 mm, the solver's weld range the relation extrapolates") });
+    }
+    if !(force.is_finite() && force >= 0.0) {
+        return Err(out("the max contact force from the class relation", force, "a finite force ≥ 0 kN"));
+    }
+    if !half.is_finite() {
+        return Err(out("the force interval's half-width", half, "a finite width from the cross-validated spread"));
+    }
     let d_hi = blend(&|r| r.delta_for_force(interval.1 - shift, speed));
     let smallest = Smallest::of(&used, speed, rels, class);
     let status = side_status(SideReading { side, aba, force, interval_hi: interval.1, limit, smooth: at.verdict.label.class == Class::Smooth }, &smallest, &mut notes);
@@ -994,6 +1013,7 @@ fn assess_side_by_class(
         status,
         recommendation,
         notes,
+        taller_mm: None,
     })
 }
 
@@ -1118,5 +1138,6 @@ fn assess_side(
         status,
         recommendation,
         notes,
+        taller_mm: None,
     })
 }
