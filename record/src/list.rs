@@ -135,9 +135,14 @@ fn is_label_file(path: &Path) -> bool {
 
 /// Whether the first line after the `#` lines (within the first 100) is a label file's header:
 /// a manifest's or a run set's (`file,…`) or a run's welds (`position_m,rail,…`), where a record
-/// has its `time_s` column.
+/// has its `time_s` column. Only a regular file is opened: any other entry (a FIFO without a
+/// writer would block the open) is not a label file, so the listing refuses it as it refuses
+/// any entry that is not a regular file.
 fn has_label_header(path: &Path) -> bool {
     use std::io::BufRead;
+    if not_regular(path).is_some() {
+        return false;
+    }
     let Ok(f) = std::fs::File::open(path) else { return false };
     std::io::BufReader::new(f)
         .lines()

@@ -169,3 +169,24 @@ fn list_refuses_special_entries() {
     let l = list_records(only.path()).unwrap();
     assert!(l.records.is_empty() && l.refused.len() == 1);
 }
+
+/// An entry named like a label file (`runs.csv`, `manifest.csv`) that is not a regular file is
+/// refused like any other, never opened to read its header: a FIFO without a writer blocked the
+/// listing (and `weldcheck detect DIR`) forever.
+#[cfg(unix)]
+#[test]
+fn list_refuses_a_fifo_named_like_a_label_file_without_opening_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_path_buf();
+    write_file(&d, "real.csv", "x");
+    for name in ["runs.csv", "manifest.csv", "run_000001_welds.csv"] {
+        assert!(std::process::Command::new("mkfifo").arg(d.join(name)).status().unwrap().success());
+    }
+    let (send, got) = std::sync::mpsc::channel();
+    std::thread::spawn(move || send.send(list_records(&d).map_err(|e| e.to_string())));
+    let listing = got.recv_timeout(std::time::Duration::from_secs(10)).expect("the listing opened a FIFO and blocked").unwrap();
+    assert_eq!(listing.records, [dir.path().join("real.csv")]);
+    let refused: Vec<String> = listing.refused.iter().map(|r| r.path.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(refused, ["manifest.csv", "run_000001_welds.csv", "runs.csv"]);
+    assert!(listing.refused.iter().all(|r| matches!(r.reason, NotRegular::Special("FIFO (named pipe)"))), "{:?}", listing.refused);
+}
