@@ -198,3 +198,23 @@ fn progress_is_plain_lines_when_stderr_is_a_log() {
     assert!(lines.last().is_some_and(|l| l.contains("6/6 records (100.0 %)") && l.contains("done in")), "{}", run.stderr);
     assert!(!run.stderr.contains('\r'), "no terminal control in a log: {:?}", run.stderr);
 }
+
+/// A count above a set's 1 000 000 records (six-digit names) is one line at once, before the
+/// folder is made: 10^15 wrote set.json and then aborted allocating its index list, and a
+/// count just above the bound started hours of work.
+#[test]
+fn a_count_above_the_bound_is_refused_before_the_folder_is_made() {
+    let d = scratch();
+    let out = d.path().join("big");
+    for (flag, count, what) in [("--count", "1000000000000000", "records"), ("--count", "1000001", "records"), ("--runs", "1000001", "runs")] {
+        let mut args = vec!["generate", flag, count, "--seed", "1", "--out", path_str(&out)];
+        if flag == "--runs" {
+            args.extend(["--run-length", "50"]);
+        }
+        let (r, took) = crate::util::weldcheck_within(&args, Duration::from_secs(30));
+        let line = r.expect_code(2).one_line_error().to_string();
+        assert!(line.contains(&format!("{flag} {count}: expected at most 1000000 {what}")), "{line}");
+        assert!(took < Duration::from_secs(2), "{args:?}: refused after {took:?}");
+        assert!(!out.exists(), "{args:?}: the folder was made");
+    }
+}

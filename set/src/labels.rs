@@ -25,6 +25,12 @@ pub struct Labels {
     pub sample_rate_hz: f64,
 }
 
+/// The most records (or runs) a set holds: their names carry six digits (`rec_000000` to
+/// `rec_999999`), so a text sort of a folder or a manifest is index order, as the readers
+/// sort them. At the 6.5 records/s `generate` makes on 2 threads it is 43 hours of work; a
+/// larger count is a slip, refused before anything is made or sized by it.
+pub const MAX_RECORDS: u64 = 1_000_000;
+
 impl Labels {
     /// The record name of index `index`: `rec_000123`.
     pub fn name_of(index: u64) -> String {

@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use weldcheck_detect::synth::{self, Case, Channels, SystemFactors};
 use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string, write_atomic, write_record};
 use weldcheck_set::parquet::{ROW_GROUP_RECORDS, ShardWriter};
-use weldcheck_set::{Labels, SetInfo, ShardInfo};
+use weldcheck_set::{Labels, MAX_RECORDS, SetInfo, ShardInfo};
 use weldcheck_solver::params::{ContactModel, SEAT_SPACING_M};
 use weldcheck_solver::RunParams;
 
@@ -307,6 +307,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if count == 0 {
         return Err(CliError::Usage("--count 0: expected at least one record".into()));
     }
+    check_count("--count", count, "records", "rec_999999")?;
     let (k, n) = match &args.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
@@ -356,6 +357,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Refuses a count above [`MAX_RECORDS`] before the folder is touched or anything is sized by
+/// it (a count of 10^15 made `set.json`, then aborted allocating its index list).
+fn check_count(flag: &str, count: u64, what: &str, last: &str) -> Result<(), CliError> {
+    if count > MAX_RECORDS {
+        return Err(CliError::Usage(format!("{flag} {count}: expected at most {MAX_RECORDS} {what} (six-digit names, {last} the last, so a text sort is index order)")));
+    }
+    Ok(())
+}
+
 /// The base parameters: the --config file, checked once before anything is made, or the
 /// reference system.
 fn base_params(args: &Args) -> Result<RunParams, CliError> {
@@ -370,6 +380,7 @@ fn run_runs(args: &Args, count: u64, length_m: f64) -> Result<ExitCode, CliError
     if count == 0 {
         return Err(CliError::Usage("--runs 0: expected at least one run".into()));
     }
+    check_count("--runs", count, "runs", "run_999999")?;
     let lo = weldcheck_solver::window::MIN_RUN_LENGTH_M.max(runs::FIRST_WELD_M + END_AFTER_WELD_M);
     let hi = weldcheck_solver::window::MAX_RUN_LENGTH_M;
     if !(length_m.is_finite() && (lo..=hi).contains(&length_m)) {
