@@ -218,3 +218,14 @@ fn a_count_above_the_bound_is_refused_before_the_folder_is_made() {
         assert!(!out.exists(), "{args:?}: the folder was made");
     }
 }
+
+/// A shard count above the readers' 1 000 000 shards is refused, so no set is made that train
+/// would refuse to read.
+#[test]
+fn a_shard_count_above_the_bound_is_refused() {
+    let d = scratch();
+    let out = d.path().join("s");
+    let r = weldcheck(&["generate", "--count", "4", "--seed", "1", "--shard", "0/1000001", "--out", path_str(&out)]).expect_code(2);
+    assert!(r.one_line_error().contains("--shard \"0/1000001\": expected K/N with 0 ≤ K < N ≤ 1000000"), "{}", r.stderr);
+    assert!(!out.exists());
+}

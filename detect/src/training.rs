@@ -139,7 +139,10 @@ fn read_manifests(dir: &Path, files: &[PathBuf], allow_incomplete: bool) -> Resu
     for m in files {
         let (info, r) = read_manifest_file(m)?;
         let file = m.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let info = info.or_else(|| set.as_ref().map(|s| described_by_name(&file, s)));
+        let info = match (info, &set) {
+            (None, Some(s)) => Some(described_by_name(m, &file, s)?),
+            (info, _) => info,
+        };
         if let Some(info) = info {
             found.push(Found { file, info, records: r.len() as u64 });
         }
@@ -154,15 +157,20 @@ fn read_manifests(dir: &Path, files: &[PathBuf], allow_incomplete: bool) -> Resu
 }
 
 /// The shard a manifest without `#` lines is, from its name (`manifest.csv`: the whole set, as
-/// one joined by hand) and the set's `set.json`.
-fn described_by_name(file: &str, set: &SetInfo) -> ShardInfo {
+/// one joined by hand) and the set's `set.json`; `m` is its path.
+///
+/// # Errors
+/// A name whose K of N is no shard (`manifest_3_of_2.csv`, N above [`weldcheck_set::MAX_SHARDS`]),
+/// naming the file: a slot is made per shard and taken by K.
+fn described_by_name(m: &Path, file: &str, set: &SetInfo) -> Result<ShardInfo, DetectError> {
     let (shard, shards) = file
         .strip_prefix("manifest_")
         .and_then(|r| r.strip_suffix(".csv"))
         .and_then(|r| r.split_once("_of_"))
         .and_then(|(k, n)| Some((k.parse().ok()?, n.parse().ok()?)))
         .unwrap_or((0, 1));
-    ShardInfo { generator: set.generator.clone(), seed: set.seed, shard, shards, count: set.count }
+    ShardInfo::check_index(shard, shards).map_err(|e| DetectError::Training(format!("{}: named as {e}", m.display())))?;
+    Ok(ShardInfo { generator: set.generator.clone(), seed: set.seed, shard, shards, count: set.count })
 }
 
 /// What the matched filters need of a training record.
@@ -391,5 +399,28 @@ mod tests {
             "M:1: the header has no column \"speed_kmh\", expected the columns file,class,side,left_delta_mm,right_delta_mm,left_lambda_m,right_lambda_m,speed_kmh"
         );
         assert_eq!(error(&format!("{HEADER}\n{}\n", row.replace("smooth", "wavy"))), "M:2: class \"wavy\" unknown");
+    }
+
+    /// A shard number that is no shard, from a manifest's name or its `# shards` line, is one
+    /// error naming the file: `manifest_3_of_2.csv` indexed past the shards' slots (a panic),
+    /// `# shards = 10^17` aborted allocating them.
+    #[test]
+    fn a_shard_number_out_of_range_is_refused_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let set = SetInfo { generator: "weldcheck test".into(), seed: 1, count: 2, shards: 2, fast: true, fixed_system: false, format: "csv".into(), base: serde_json::Value::Null };
+        std::fs::write(dir.path().join(weldcheck_set::SET_FILE), serde_json::to_string(&set).unwrap()).unwrap();
+        let rows = format!("{HEADER}\nrec_000000.csv,smooth,none,0,0,0,0,250,120,121\n");
+        let pairs = "# generator = weldcheck test\n# seed = 1\n# shard = 0\n# count = 2\n";
+        for (name, text, why) in [
+            ("manifest_3_of_2.csv", rows.clone(), "named as shard 3 of 2, expected 0 ≤ shard < shards ≤ 1000000"),
+            ("manifest_0_of_2000000.csv", rows.clone(), "named as shard 0 of 2000000, expected"),
+            ("manifest_0_of_2.csv", format!("{pairs}# shards = 100000000000000000\n{rows}"), "shard 0 of 100000000000000000, expected"),
+        ] {
+            let m = dir.path().join(name);
+            std::fs::write(&m, text).unwrap();
+            let e = read_manifests(dir.path(), std::slice::from_ref(&m), false).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("{}: {why}", m.display())), "{e}");
+            std::fs::remove_file(&m).unwrap();
+        }
     }
 }

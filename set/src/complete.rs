@@ -44,7 +44,9 @@ pub struct Found {
 
 /// Checks that `found` (the shard files of `dir`) make one whole set: one seed, count,
 /// generator and shard count N (those of `set.json` where given, else of the first file),
-/// each shard 0..N exactly once, each with all its records.
+/// each shard 0..N exactly once, each with all its records. Each `found`'s shard K of N is one
+/// [`ShardInfo::check_index`] passes (as read by [`ShardInfo::from_pairs`]): a slot is made
+/// per shard.
 ///
 /// # Errors
 /// The first fault, as above.

@@ -23,4 +23,4 @@ pub use complete::{Found, Incomplete, check_complete};
 pub use error::SetFileError;
 pub use info::{SET_FILE, SetInfo, read_set_info};
 pub use labels::{Labels, MAX_RECORDS};
-pub use shard::ShardInfo;
+pub use shard::{MAX_SHARDS, ShardInfo};

@@ -1,5 +1,11 @@
 //! What one shard file says of itself.
 
+/// The most shards a set is cut into: a shard is a job of a job array, and a set holds at most
+/// [`crate::MAX_RECORDS`] records, so a shard beyond that many would hold none. Bounds what a
+/// file says of itself (`# shards = N`, a name `manifest_K_of_N.csv`) before a slot per shard is
+/// made: 10^17 aborted allocating them.
+pub const MAX_SHARDS: u64 = crate::MAX_RECORDS;
+
 /// The identity of one shard of a set: shard K of N of set `seed` (`count` records in all),
 /// made by `generator`. Held as `key = value` pairs (see [`ShardInfo::pairs`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -49,10 +55,19 @@ impl ShardInfo {
             shards: number("shards")?,
             count: number("count")?,
         };
-        if info.shards == 0 || info.shard >= info.shards {
-            return Err(format!("shard {} of {}, expected 0 ≤ shard < shards", info.shard, info.shards));
-        }
+        Self::check_index(info.shard, info.shards)?;
         Ok(Some(info))
+    }
+
+    /// Checks shard K of N: 0 ≤ K < N ≤ [`MAX_SHARDS`].
+    ///
+    /// # Errors
+    /// What is wrong, as "shard 3 of 2, expected …".
+    pub fn check_index(shard: u64, shards: u64) -> Result<(), String> {
+        if shards == 0 || shard >= shards || shards > MAX_SHARDS {
+            return Err(format!("shard {shard} of {shards}, expected 0 ≤ shard < shards ≤ {MAX_SHARDS}"));
+        }
+        Ok(())
     }
 
     /// Records this shard holds: indices K, K+N, … below the count.
@@ -75,5 +90,23 @@ mod tests {
         assert_eq!(ShardInfo { shard: 1, ..s.clone() }.expected_records(), 3); // 1, 5, 9
         assert_eq!(ShardInfo::from_pairs(|_| None).unwrap(), None);
         assert!(ShardInfo::from_pairs(|k| (k == "seed").then_some("7")).unwrap_err().contains("no generator"));
+    }
+
+    /// A shard count beyond [`MAX_SHARDS`] or a shard not below it is refused, not sized by.
+    #[test]
+    fn shard_numbers_out_of_range_are_refused() {
+        let with = |shard: &'static str, shards: &'static str| {
+            move |k: &str| match k {
+                "generator" => Some("weldcheck 0.1.0"),
+                "shard" => Some(shard),
+                "shards" => Some(shards),
+                _ => Some("2"),
+            }
+        };
+        assert!(ShardInfo::from_pairs(with("0", "1000000")).unwrap().is_some());
+        for (shard, shards) in [("0", "100000000000000000"), ("0", "1000001"), ("3", "2"), ("2", "2"), ("0", "0")] {
+            let e = ShardInfo::from_pairs(with(shard, shards)).unwrap_err();
+            assert_eq!(e, format!("shard {shard} of {shards}, expected 0 ≤ shard < shards ≤ 1000000"));
+        }
     }
 }

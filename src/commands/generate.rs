@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use weldcheck_detect::synth::{self, Case, Channels, SystemFactors};
 use weldcheck_record::{ReadOptions, Record, parse_record, record_to_string, write_atomic, write_record};
 use weldcheck_set::parquet::{ROW_GROUP_RECORDS, ShardWriter};
-use weldcheck_set::{Labels, MAX_RECORDS, SetInfo, ShardInfo};
+use weldcheck_set::{Labels, MAX_RECORDS, MAX_SHARDS, SetInfo, ShardInfo};
 use weldcheck_solver::params::{ContactModel, SEAT_SPACING_M};
 use weldcheck_solver::RunParams;
 
@@ -117,13 +117,12 @@ impl Format {
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), CliError> {
-    let bad = || CliError::Usage(format!("--shard {s:?}: expected K/N with 0 ≤ K < N, e.g. 0/4"));
+    let bad = || CliError::Usage(format!("--shard {s:?}: expected K/N with 0 ≤ K < N ≤ {MAX_SHARDS}, e.g. 0/4"));
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
     let k: u64 = k.trim().parse().map_err(|_| bad())?;
     let n: u64 = n.trim().parse().map_err(|_| bad())?;
-    if n == 0 || k >= n {
-        return Err(bad());
-    }
+    // The readers refuse a shard count above MAX_SHARDS: a set is not made that cannot be read.
+    ShardInfo::check_index(k, n).map_err(|_| bad())?;
     Ok((k, n))
 }
 
