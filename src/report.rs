@@ -80,7 +80,7 @@ impl PngTarget {
         }
         let to_make = (many.is_some() && !png.is_dir()).then(|| flag.to_string());
         if png.is_dir() {
-            check_writable(png, png, flag)?;
+            check_writable(png, png, flag, "PNG")?;
         } else if many.is_none() {
             check_png_file(png, flag)?;
         }
@@ -93,7 +93,7 @@ impl PngTarget {
     pub fn make(&self) -> Result<(), CliError> {
         if let Some(flag) = &self.to_make {
             std::fs::create_dir_all(&self.dest).map_err(CliError::io(&self.dest, format!("{flag}: cannot make the folder")))?;
-            check_writable(&self.dest, &self.dest, flag)?;
+            check_writable(&self.dest, &self.dest, flag, "PNG")?;
         }
         Ok(())
     }
@@ -135,28 +135,35 @@ fn holds_many(input: &Path) -> bool {
 /// Checks that a PNG can be written at `png` (a file path, not a folder): its folder exists and
 /// takes a new file. Nothing is left behind.
 pub fn check_png_file(png: &Path, flag: &str) -> Result<(), CliError> {
-    if png.is_dir() {
-        return Err(CliError::file(png, format!("{flag}: is a folder, expected a PNG file name")));
+    check_out_file(png, flag, "PNG")
+}
+
+/// Checks that the file `what` (a "PNG", a "record") can be written at `path`, a file path, not
+/// a folder: its folder exists and takes a new file. Called before the work that makes it, so a
+/// wrong path is one line at once, not after minutes of computing. Nothing is left behind.
+pub fn check_out_file(path: &Path, flag: &str, what: &str) -> Result<(), CliError> {
+    if path.is_dir() {
+        return Err(CliError::file(path, format!("{flag}: is a folder, expected a {what} file name")));
     }
-    let parent = match png.parent() {
+    let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
     if !parent.is_dir() {
-        return Err(CliError::file(png, format!("{flag}: cannot write the PNG: folder {} does not exist", parent.display())));
+        return Err(CliError::file(path, format!("{flag}: cannot write the {what}: folder {} does not exist", parent.display())));
     }
-    check_writable(parent, png, flag)
+    check_writable(parent, path, flag, what)
 }
 
-/// Creates and removes a probe file in `folder`; the error names `shown`.
-fn check_writable(folder: &Path, shown: &Path, flag: &str) -> Result<(), CliError> {
-    let probe = folder.join(format!(".weldcheck-png-probe-{}", std::process::id()));
+/// Creates and removes a probe file in `folder`; the error names `shown` and the file `what`.
+fn check_writable(folder: &Path, shown: &Path, flag: &str, what: &str) -> Result<(), CliError> {
+    let probe = folder.join(format!(".weldcheck-write-probe-{}", std::process::id()));
     match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);
             Ok(())
         }
-        Err(e) => Err(CliError::io(shown, format!("{flag}: cannot write the PNG in {}", folder.display()))(e)),
+        Err(e) => Err(CliError::io(shown, format!("{flag}: cannot write the {what} in {}", folder.display()))(e)),
     }
 }
 

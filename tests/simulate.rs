@@ -209,3 +209,21 @@ fn a_wheelset_too_light_for_its_parts_is_named_as_its_mass_not_as_a_profile() {
     assert!(line.contains("light.toml: vehicle.wheelset_mass_kg = 400 kg leaves"), "{line}");
     assert!(line.contains("expected at least 50 kg") && !line.contains("parameter vehicle:"), "{line}");
 }
+
+/// The record's and the picture's destinations are checked before the solver runs: a --png in
+/// a missing folder overwrote the file at --out (written first) and then failed.
+#[test]
+fn a_bad_png_or_out_path_is_refused_before_solving_leaving_the_record_as_it_was() {
+    let dir = scratch();
+    let keep = dir.path().join("keep.csv");
+    std::fs::write(&keep, "old\n").unwrap();
+    let png = dir.path().join("missing/x.png");
+    let line = quick_refusal(&["simulate", "--weld", "0.3", "--out", path_str(&keep), "--png", path_str(&png)]);
+    assert!(line.contains(path_str(&png)) && line.contains("--png: cannot write the PNG: folder"), "{line}");
+    assert_eq!(std::fs::read_to_string(&keep).unwrap(), "old\n", "the record was overwritten");
+    let out = dir.path().join("missing/r.csv");
+    let line = quick_refusal(&["simulate", "--weld", "0.3", "--out", path_str(&out)]);
+    assert!(line.contains(path_str(&out)) && line.contains("--out: cannot write the record: folder"), "{line}");
+    let line = quick_refusal(&["simulate", "--weld", "0.3", "--out", path_str(dir.path())]);
+    assert!(line.contains("--out: is a folder, expected a record file name"), "{line}");
+}

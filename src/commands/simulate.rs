@@ -226,6 +226,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         print!("{}", toml::to_string(params.get())?);
         return Ok(ExitCode::SUCCESS);
     }
+    // Checked before the solver runs: a wrong --png no longer fails after the record (written
+    // first) has replaced the file at --out.
+    if let Some(out) = &args.out {
+        crate::report::check_out_file(out, "--out", "record")?;
+    }
+    if let Some(png) = &args.png {
+        crate::report::check_png_file(png, "--png")?;
+    }
     let sim = simulate(&params).map_err(|e| match e {
         SolverError::Param(e) => param_error(&args, e),
         SolverError::Wheelset(w) => match origin(&args, WheelsetError::PARAMETER) {
