@@ -187,6 +187,17 @@ fn calibrate_refuses_a_bad_system_file_before_any_run() {
     assert!(!out.exists(), "nothing written");
 }
 
+/// An --out calibrate cannot write is refused before the sweep (a minute), not after it.
+#[test]
+fn calibrate_refuses_an_unwritable_out_before_any_run() {
+    let dir = scratch();
+    let out = dir.path().join("missing/c.json");
+    let (run, took) = crate::util::weldcheck_within(&["calibrate", "--out", path_str(&out)], std::time::Duration::from_secs(30));
+    let line = run.expect_code(2).one_line_error().to_string();
+    assert!(line.contains(path_str(&out)) && line.contains("--out: cannot write the calibration: folder"), "{line}");
+    assert!(took < std::time::Duration::from_secs(2), "refused after {took:?}");
+}
+
 /// Deep dips (λ 0.1 m) at 400 km/h: the wheel flies over them and the force stays within the
 /// limit (the solver: 112.6 and 114 kN), so the welds are `ok`, but at a lower speed the force
 /// at their height reaches it (the solver: 171.4 kN at 100 km/h for −0.4 mm, 212.0 for

@@ -37,6 +37,18 @@ fn train_progress_is_plain_lines_when_stderr_is_a_log() {
     assert!(!run.stderr.contains('\r'), "no terminal control in a log: {:?}", run.stderr);
 }
 
+/// An --out train cannot write is refused before the sets are read and the model trained
+/// (minutes), not after: here the set folder holds no set, and the --out is what is named.
+#[test]
+fn train_refuses_an_unwritable_out_before_reading_the_set() {
+    let dir = scratch();
+    let out = dir.path().join("missing/m.json");
+    let run = weldcheck(&["train", path_str(dir.path()), "--out", path_str(&out)]).expect_code(2);
+    let line = run.one_line_error();
+    assert!(line.contains(path_str(&out)) && line.contains("--out: cannot write the model: folder"), "{line}");
+    assert!(run.stdout.is_empty(), "{}", run.stdout);
+}
+
 /// A manifest row that does not parse is refused on one line naming the file, line and column.
 #[test]
 fn a_bad_manifest_row_names_file_line_and_column() {

@@ -53,6 +53,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         return Err(CliError::Usage(format!("--force-limit {}: expected a positive number of kN", args.force_limit)));
     }
     // Checked before the sweep, so a wrong path costs a second, not the sweep.
+    crate::report::check_out_file(&args.out, "--out", "calibration")?;
     if let Some(png) = &args.png {
         crate::report::check_png_file(png, "--png")?;
     }

@@ -173,6 +173,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if !(0.0..=1.0).contains(&args.smooth_false_alarm) {
         return Err(CliError::Usage(format!("--smooth-false-alarm {}: expected 0–1", args.smooth_false_alarm)));
     }
+    // Checked before the sets are read and the model trained (minutes), not after.
+    crate::report::check_out_file(&args.out, "--out", "model")?;
     let mut loaded = Vec::new();
     for dir in &args.dirs {
         let started = std::time::Instant::now();
