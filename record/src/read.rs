@@ -342,7 +342,7 @@ fn assemble(
 }
 
 /// A physical bound on a column's magnitude, in the file's units.
-struct Bound {
+pub(crate) struct Bound {
     /// Largest magnitude accepted, in `unit`.
     max: f64,
     unit: &'static str,
@@ -351,14 +351,14 @@ struct Bound {
 }
 
 impl Bound {
-    const FORCE: Bound = Bound {
+    pub(crate) const FORCE: Bound = Bound {
         max: MAX_FORCE_KN,
         unit: "kN",
         why: "MAX_FORCE_KN, 25 times the heaviest static wheel load",
     };
 
     /// [`MAX_ABA_MPS2`] in `units` (`to_mps2` per unit).
-    fn aba(units: Units, to_mps2: f64) -> Bound {
+    pub(crate) fn aba(units: Units, to_mps2: f64) -> Bound {
         Bound {
             max: MAX_ABA_MPS2 / to_mps2,
             unit: units.as_str(),
@@ -368,7 +368,7 @@ impl Bound {
 }
 
 /// Refuses the first value whose magnitude is above the bound; `at(i)` locates value `i`.
-fn check_bound(
+pub(crate) fn check_bound(
     values: &[f64],
     bound: &Bound,
     column: &str,

@@ -45,6 +45,19 @@ pub(crate) fn check_option(speed_kmh: Option<f64>, name: &str) -> Result<(), Rec
     }
 }
 
+/// A `speed_kmh` metadata value, km/h, checked as every speed the reader uses; `at` locates it
+/// (its line in a file, the record of a Parquet row).
+pub(crate) fn header_speed(text: &str, at: Location) -> Result<f64, RecordError> {
+    match clean(text).parse::<f64>() {
+        Ok(v) if valid(v) => Ok(v),
+        _ => Err(RecordError::Speed {
+            at,
+            what: "metadata speed_kmh".into(),
+            found: text.to_string(),
+        }),
+    }
+}
+
 /// The record's speed, km/h. `header` is the `speed_kmh` metadata value and its line;
 /// `column` the `speed_kmh` column. Each source is checked only when it is the one used.
 pub(crate) fn resolve_speed(
@@ -58,14 +71,7 @@ pub(crate) fn resolve_speed(
         return Ok(option);
     }
     if let Some((text, line)) = header {
-        return match clean(text).parse::<f64>() {
-            Ok(v) if valid(v) => Ok(Some(v)),
-            _ => Err(RecordError::Speed {
-                at: Location::line(name, line),
-                what: "metadata speed_kmh".into(),
-                found: text.to_string(),
-            }),
-        };
+        return header_speed(text, Location::line(name, line)).map(Some);
     }
     let Some(values) = column.filter(|v| !v.is_empty()) else {
         return Ok(None);
@@ -148,10 +154,17 @@ mod tests {
 /// Checks a `wheel_load_kn` metadata value and its line, if the record has one: a number of kN
 /// within [`crate::WHEEL_LOAD_RANGE_KN`] (the assessment reads it; the reader names its line).
 pub(crate) fn check_wheel_load(header: Option<(&str, usize)>, name: &str) -> Result<(), RecordError> {
-    let Some((text, line)) = header else { return Ok(()) };
+    match header {
+        Some((text, line)) => check_wheel_load_at(text, Location::line(name, line)),
+        None => Ok(()),
+    }
+}
+
+/// Checks a `wheel_load_kn` metadata value as [`check_wheel_load`] does; `at` locates it.
+pub(crate) fn check_wheel_load_at(text: &str, at: Location) -> Result<(), RecordError> {
     let (lo, hi) = crate::WHEEL_LOAD_RANGE_KN;
     match clean(text).parse::<f64>() {
         Ok(v) if (lo..=hi).contains(&v) => Ok(()),
-        _ => Err(RecordError::WheelLoad { at: Location::line(name, line), found: text.to_string() }),
+        _ => Err(RecordError::WheelLoad { at, found: text.to_string() }),
     }
 }

@@ -582,6 +582,30 @@ mod tests {
         });
     }
 
+    /// A row holds what its CSV file would be refused for (a 1e200 ABA sample, a 700 km/h
+    /// speed): refused as that file is, naming the row and the column or key; the other rows
+    /// read.
+    #[test]
+    fn a_row_beyond_the_readers_bounds_is_refused_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("set.parquet");
+        let info = ShardInfo { generator: "weldcheck test".into(), seed: 3, shard: 0, shards: 1, count: 3 };
+        let rec = parse_record(&csv_text(), "", &ReadOptions::default()).unwrap();
+        let mut huge = rec.clone();
+        huge.aba_left.as_mut().unwrap()[5] = 1e200;
+        let mut fast = rec.clone();
+        fast.set_meta("speed_kmh", 700);
+        let mut writer = ShardWriter::create(&path, &info, "{}").unwrap();
+        writer.write_group(&[(rec, labels(0)), (huge, labels(1)), (fast, labels(2))]).unwrap();
+        writer.finish().unwrap();
+        let rows = ShardReader::open(&path).unwrap().read_group(0, &ReadOptions::default()).unwrap();
+        assert!(rows[0].is_ok());
+        let e = |i: usize| rows[i].as_ref().err().expect("refused").to_string();
+        let name = |i: usize| format!("{}#rec_00000{i}", path.display());
+        assert!(e(1).starts_with(&format!("{}: column aba_left: 1.000e200 m/s^2 is beyond the physical bound", name(1))), "{}", e(1));
+        assert!(e(2).starts_with(&format!("{}: metadata speed_kmh: expected a speed > 0 km/h and at most 600 km/h", name(2))), "{}", e(2));
+    }
+
     #[test]
     fn a_truncated_file_is_named() {
         let dir = tempfile::tempdir().unwrap();
