@@ -132,6 +132,25 @@ fn a_bad_welds_row_is_one_line_naming_the_file_and_line_and_writes_nothing() {
     assert!(msg.contains(&config) && msg.contains("welds"), "{msg}");
 }
 
+/// A run config's type error names its key, and a weld's its index: read through a JSON value,
+/// they said only "invalid type: string …, expected f64" and "welds: unknown variant …".
+#[test]
+fn a_run_configs_type_error_names_its_key_and_weld() {
+    let dir = scratch();
+    let weld = |rail: &str| format!("[[welds]]\nposition_m = 8.0\nrail = \"{rail}\"\nheight_mm = 0.2\nwavelength_m = 0.1\n");
+    let cases = [
+        ("stiff.toml", "run_length_m = 50\n[track]\nfastener_stiffness_n_per_m = \"22e6\"\n".to_string(), "track.fastener_stiffness_n_per_m: invalid type: string \"22e6\", expected f64"),
+        ("rail.toml", format!("run_length_m = 50\n{}{}{}", weld("left"), weld("right"), weld("lft")), "welds[2].rail: unknown variant `lft`, expected one of `left`, `right`, `both`"),
+        ("rail.json", r#"{"run_length_m": 50, "welds": [{"position_m": 8, "rail": 3, "height_mm": 0.2, "wavelength_m": 0.1}]}"#.to_string(), "welds[0].rail: invalid type: integer `3`"),
+        ("short.toml", "run_length_m = 50\n[[welds]]\nposition_m = 8.0\nrail = \"left\"\n".to_string(), "welds[0]: missing field `height_mm`"),
+    ];
+    for (name, text, want) in cases {
+        let config = write(dir.path(), name, &text);
+        let msg = weldcheck(&["simulate", "--config", &config]).expect_code(2).one_line_error().to_string();
+        assert!(msg.contains(&format!("{config}: {want}")), "{name}: {msg}");
+    }
+}
+
 #[test]
 fn generate_runs_writes_labelled_runs_that_simulate_reads_back() {
     let dir = scratch();

@@ -89,14 +89,29 @@ pub fn read_run_config(path: &Path) -> Result<(RunParams, RunConfig), CliError> 
     let mut run = RunConfig::default();
     if let Some(map) = value.as_object_mut() {
         if let Some(w) = map.remove("welds") {
-            run.welds = serde_json::from_value(w).map_err(|e| bad(format!("welds: {e}")))?;
+            run.welds = from_value(w, "welds").map_err(bad)?;
         }
         if let Some(l) = map.remove("run_length_m") {
             run.run_length_m = Some(l.as_f64().ok_or_else(|| bad(format!("run_length_m: expected a number of metres, found {l}")))?);
         }
     }
-    let params: RunParams = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+    let params: RunParams = from_value(value, "").map_err(bad)?;
     Ok((params, run))
+}
+
+/// `value` read as a `T`; an error names its key, `within` and the path below it
+/// (`welds[2].rail: …`, `track.fastener_stiffness_n_per_m: …`): the JSON value a config is read
+/// through has no lines to name, and serde_json's own error names neither.
+fn from_value<T: serde::de::DeserializeOwned>(value: serde_json::Value, within: &str) -> Result<T, String> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let below = e.path().to_string();
+        let key = match below.as_str() {
+            "." => within.to_string(),
+            b if within.is_empty() || b.starts_with('[') => format!("{within}{b}"),
+            b => format!("{within}.{b}"),
+        };
+        if key.is_empty() { e.inner().to_string() } else { format!("{key}: {}", e.inner()) }
+    })
 }
 
 fn one_line(s: &str) -> String {
