@@ -514,17 +514,21 @@ fn a_long_record_without_a_weld_still_has_its_line() {
         assert_eq!(lines[0]["kind"], "no-event", "{cmd}: {}", out.stdout);
         assert_eq!(lines[0]["events"], 0);
         assert!(lines[0]["file"].as_str().unwrap().ends_with("smooth25.csv"));
-        // Too short a record to be sure of: said, the exit status left at 0.
+        // Too short a record to be sure of: said, the exit status left at 0; and the start
+        // the scan does not search (16 ms, 1.3 m at the run's 300 km/h).
         let notes = lines[0]["notes"].as_array().unwrap();
-        assert_eq!(notes.len(), 1, "{cmd}: {}", out.stdout);
+        assert_eq!(notes.len(), 2, "{cmd}: {}", out.stdout);
         assert_eq!(notes[0]["code"], "floor-span-short");
+        assert_eq!(notes[1]["code"], "start-not-searched");
+        assert!(notes[1]["message"].as_str().unwrap().starts_with("the record's first 16 ms (1.3 m at 300 km/h) were not searched"), "{}", notes[1]);
         assert!(notes[0]["message"].as_str().unwrap().contains("spans 25.0 m of track, less than the 50 m"), "{}", notes[0]);
         let text = weldcheck(&[cmd, path_str(&run)]).expect_code(0).stdout;
         assert!(text.contains("no weld event found") && text.contains("  note: the record spans 25.0 m"), "{cmd}: {text}");
         let out = weldcheck(&[cmd, path_str(&long), "--json"]).expect_code(0);
         let lines = json_lines(&out.stdout);
         assert_eq!((lines.len(), &lines[0]["kind"]), (1, &"no-event".into()), "{cmd}: {}", out.stdout);
-        assert_eq!(lines[0]["notes"], serde_json::json!([]), "{cmd}: {}", out.stdout);
+        let codes: Vec<&str> = lines[0]["notes"].as_array().unwrap().iter().map(|n| n["code"].as_str().unwrap()).collect();
+        assert_eq!(codes, ["start-not-searched"], "{cmd}: {}", out.stdout);
         // Inside the trained domain: finding nothing is an answer.
         assert_eq!((&lines[0]["status"], &lines[0]["reasons"]), (&"judged".into(), &serde_json::json!([])), "{cmd}: {}", out.stdout);
     }

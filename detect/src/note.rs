@@ -69,6 +69,9 @@ pub enum NoteCode {
     /// A rail's estimate left the range its relation holds in (no number is given): not
     /// assessable.
     EstimateOutOfRange,
+    /// A scanned record's first milliseconds, where the scan's high-pass settles, were not
+    /// searched for an impact (informs).
+    StartNotSearched,
     /// A rail whose weld the record cannot name (its sign, class, length or other rail not
     /// known) reads over the force limit whatever weld it is: exceeds.
     ExceedsAnyReading,

@@ -80,6 +80,12 @@ pub const LENGTH_TOLERANCE: f64 = weldcheck_record::SPEED_TOLERANCE;
 /// of that error, decaying, is 5 % of it after three time constants.
 pub const START_SETTLE_TIME_CONSTANTS: f64 = 3.0;
 
+/// The time at a scanned record's start in which no onset is sought, s: three time constants
+/// of the scan's high-pass ([`START_SETTLE_TIME_CONSTANTS`], 16 ms at 30 Hz).
+pub fn unsearched_start_s(fs: f64) -> f64 {
+    START_SETTLE_TIME_CONSTANTS / (std::f64::consts::TAU * ImpactOptions::default().highpass_hz.min(0.2 * fs))
+}
+
 /// How a record is scanned.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScanOptions {
@@ -208,6 +214,15 @@ pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &Traine
         notes.push(Note::new(NoteCode::ChannelMissing, format!("{missing} rail: no ABA in the record, so no weld on it was sought: the answer is the other rail's")));
     }
     notes.extend(no_event_notes(trace));
+    let start_s = unsearched_start_s(scanned.sample_rate_hz);
+    let at = scanned.speed_range_kmh.map_or_else(String::new, |(lo, _)| format!(" ({:.1} m at {lo:.0} km/h)", lo / 3.6 * start_s));
+    notes.push(Note::new(
+        NoteCode::StartNotSearched,
+        format!(
+            "the record's first {:.0} ms{at} were not searched for an impact: the scan's high-pass settles there, so a weld in them is not found (a record started a few metres before the first weld reads it)",
+            1e3 * start_s
+        ),
+    ));
     NoEventVerdict { status, reasons, notes, distance_known: scanned.distance.known() }
 }
 
@@ -367,7 +382,7 @@ impl<'a> Scanner<'a> {
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
         // The record's first samples, where the high-pass has not settled: no onset there.
-        let settle = (START_SETTLE_TIME_CONSTANTS * fs / (std::f64::consts::TAU * cutoff_hz)).ceil() as usize;
+        let settle = (unsearched_start_s(fs) * fs).ceil() as usize;
         for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
             if !(lo..hi).contains(&c.onset) || tr.start + c.onset < settle {
                 continue;
