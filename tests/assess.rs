@@ -324,3 +324,30 @@ fn a_weld_over_the_limit_read_as_any_weld_exceeds_though_its_sign_is_uncertain()
     let a = &crate::util::events(&weldcheck(&["assess", path_str(&path), "--json"]).expect_code(3).stdout)[0];
     assert_eq!(a["status"], "not-assessable", "{a}");
 }
+
+/// A DC-coupled sensor's offset (1 g at rest, here added to both channels of the example) is
+/// the record's mean, not ABA: the force is read about it, as without it (before, 210.0 kN
+/// became 213.6 and the allowable speed fell by 5 km/h).
+#[test]
+fn an_aba_offset_is_not_read_as_force() {
+    let dir = scratch();
+    let src = crate::util::repo_root().join("data/synthetic/example_weld.csv");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let header = text.lines().find(|l| l.starts_with("time_s")).unwrap();
+    let cols: Vec<usize> = header.split(',').enumerate().filter(|(_, c)| c.starts_with("aba_")).map(|(i, _)| i).collect();
+    let shifted: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') || l.starts_with("time_s") {
+                return l.to_string();
+            }
+            l.split(',').enumerate().map(|(i, v)| if cols.contains(&i) { format!("{}", v.parse::<f64>().unwrap() + 9.80665) } else { v.to_string() }).collect::<Vec<_>>().join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.path().join("offset.csv");
+    std::fs::write(&path, shifted).unwrap();
+    let force = |p: &std::path::Path| crate::util::events(&weldcheck(&["assess", path_str(p), "--json"]).expect_code(1).stdout)[0]["left"]["max_force_kn"].as_f64().unwrap();
+    let (a, b) = (force(&src), force(&path));
+    assert!((a - b).abs() < 0.05, "{a} kN without the offset, {b} with it");
+}

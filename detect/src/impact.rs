@@ -426,15 +426,20 @@ pub fn passage_window_s(impact: &Impact, after_m: f64, speed_kmh: f64) -> (f64, 
     (impact.start_s, impact.end_s.max(impact.time_s + after_m / (speed_kmh / 3.6)))
 }
 
-/// Largest up and down ABA of each side over `start_s..=end_s` (clipped to the record).
+/// Largest up and down ABA of each side over `start_s..=end_s` (clipped to the record), about
+/// the channel's mean over the whole record: a wheelset's acceleration averages to nearly zero
+/// over a stretch of track (its speed stays bounded; over the example clip −0.43 m/s² against
+/// a 422 m/s² peak), so a mean is the sensor's offset (a DC-coupled accelerometer reading 1 g
+/// at rest), which would add to the peak the force is read from.
 fn peaks_between(record: &Record, start_s: f64, end_s: f64) -> [Option<WindowPeaks>; 2] {
     let (lo, hi) = window_range(record, start_s, end_s);
     Side::BOTH.map(|side| {
         record.aba(side).map(|x| {
+            let offset = x.iter().sum::<f64>() / x.len().max(1) as f64;
             let w = &x[lo..hi.min(x.len())];
             WindowPeaks {
-                max_up: w.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(0.0),
-                max_down: (-w.iter().copied().fold(f64::INFINITY, f64::min)).max(0.0),
+                max_up: (w.iter().copied().fold(f64::NEG_INFINITY, f64::max) - offset).max(0.0),
+                max_down: (offset - w.iter().copied().fold(f64::INFINITY, f64::min)).max(0.0),
             }
         })
     })
