@@ -351,3 +351,28 @@ fn an_aba_offset_is_not_read_as_force() {
     let (a, b) = (force(&src), force(&path));
     assert!((a - b).abs() < 0.05, "{a} kN without the offset, {b} with it");
 }
+
+/// A triggered clip that ends before the weld's passage does (8 ms around a +0.3 mm weld at
+/// 200 km/h, cut 4.8 ms past its centre, before the wheel lands): its peaks are lower bounds,
+/// so its force within the limit is not an answer (`passage-cut`, not assessable, exit 3; it
+/// read 158 kN `ok` against the solver's 174 kN). The whole record says exceeds, with no such
+/// note.
+#[test]
+fn a_clip_cut_before_the_wheel_lands_is_not_judged_within_the_limit() {
+    let dir = scratch();
+    let whole = crate::util::simulated(dir.path(), "whole.csv", &["--weld", "0.3", "--speed", "200"]);
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&whole), "--json"]).expect_code(1).stdout)[0];
+    assert!(a["notes"].as_array().unwrap().iter().all(|n| n["code"] != "passage-cut"), "{a}");
+    let text = std::fs::read_to_string(&whole).unwrap();
+    let weld_s: f64 = text.lines().find_map(|l| l.strip_prefix("# weld_time_s = ")).unwrap().trim().parse().unwrap();
+    let clip: String = text
+        .lines()
+        .filter(|l| l.starts_with('#') || l.starts_with("time_s") || l.split(',').next().unwrap().parse::<f64>().is_ok_and(|t| (weld_s - 3.2e-3..=weld_s + 4.8e-3).contains(&t)))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.path().join("clip.csv");
+    std::fs::write(&path, clip).unwrap();
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&path), "--json"]).expect_code(3).stdout)[0];
+    assert_eq!(a["status"], "not-assessable", "{a}");
+    assert!(a["reasons"].as_array().unwrap().contains(&"passage-cut".into()), "{a}");
+}

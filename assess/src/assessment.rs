@@ -200,6 +200,13 @@ impl SideAssessment {
     }
 }
 
+/// How much of the weld's passage (to `end_after_weld_m` past the weld centre) a record may
+/// lack at its end and still be read whole, m: the ±0.3 m a weld's place is scored within (the
+/// detector places it from the impact; a clip without a place, from the impact itself, which
+/// lies up to about 0.2 m past the centre), while the landing of a wheel that flew off the
+/// baseline weld comes 0.45 m on.
+pub const PASSAGE_SHORT_M: f64 = 0.3;
+
 /// The recommendation of a record or side outside the domain.
 const NOT_ASSESSABLE: &str = "not assessable: outside what the calibration covers (see the notes); measure within it or judge by other means";
 
@@ -465,6 +472,32 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
                     NoteCode::ExceedsAnyReading,
                     format!("ABA {:.0} m/s² is over the {limit} kN limit read as any weld the calibration swept: {lo:.1} kN at the least ({what}, the force interval's lower end), though which weld it is is not known", s.max_up_aba),
                 ));
+            }
+        }
+    }
+    // A record that ends before the weld's passage does (a triggered clip cut short: to
+    // `after_m` past the weld centre, as the calibration's runs, where the detector places it,
+    // else past the impact) read its peaks over part of it: a lower bound, so a side within the
+    // limit is not assessable, while one over it exceeds all the more. A smooth record has no
+    // weld to pass.
+    let record_end_s = record.time_s.last().copied().unwrap_or(f64::NAN);
+    let passage_end_s = verdict.impact_time_s + (verdict.weld_from_impact_m.unwrap_or(0.0) + after_m) / (speed / 3.6);
+    let missing_s = passage_end_s - record_end_s;
+    if verdict.label.class != Class::Smooth && missing_s * speed / 3.6 > PASSAGE_SHORT_M {
+        let over = [&left, &right].into_iter().flatten().any(|s| s.status == Status::Exceeds);
+        notes.push(Note::new(
+            NoteCode::PassageCut,
+            format!(
+                "the record ends {:.1} ms before the weld's passage does ({after_m} m past the weld centre, as the calibration's runs: a wheel that flew off the weld lands in it): its ABA peaks, and the forces, are lower bounds{}",
+                1e3 * missing_s,
+                if over { "" } else { ", so within the limit is not known" }
+            ),
+        ));
+        if !over {
+            reasons.push(NoteCode::PassageCut);
+            for s in [&mut left, &mut right].into_iter().flatten() {
+                s.status = Status::NotAssessable;
+                s.recommendation = NOT_ASSESSABLE.into();
             }
         }
     }

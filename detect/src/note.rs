@@ -69,6 +69,9 @@ pub enum NoteCode {
     /// A rail's estimate left the range its relation holds in (no number is given): not
     /// assessable.
     EstimateOutOfRange,
+    /// A record that ends before the weld's passage does (a clip cut short): its peaks are lower
+    /// bounds; not assessable unless a side is over the limit even so.
+    PassageCut,
     /// A scanned record's first milliseconds, where the scan's high-pass settles, were not
     /// searched for an impact (informs).
     StartNotSearched,
