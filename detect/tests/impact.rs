@@ -98,12 +98,18 @@ fn window_peaks_read_raw_extremes() {
     x[1000] = 250.0;
     x[1003] = -180.0;
     x[2500] = 999.0; // outside the window
-    r.aba_left = Some(x);
+    // Read about the channel's mean (a sensor's offset is not ABA).
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    r.aba_left = Some(x.clone());
     let imp = weldcheck_detect::Impact { time_s: r.time_s[1000], start_s: r.time_s[990], end_s: r.time_s[1100], position_m: None, side: None, score: 1.0 };
     let p = window_peaks(&r, &imp);
-    assert_eq!(p[0].unwrap().max_up, 250.0);
-    assert_eq!(p[0].unwrap().max_down, 180.0);
+    assert!((p[0].unwrap().max_up - (250.0 - mean)).abs() < 1e-12, "{:?}", p[0]);
+    assert!((p[0].unwrap().max_down - (180.0 + mean)).abs() < 1e-12, "{:?}", p[0]);
     assert!(p[1].is_none());
+    // An offset of 1 g moves neither.
+    r.aba_left = Some(x.iter().map(|v| v + 9.80665).collect());
+    let q = window_peaks(&r, &imp);
+    assert!((q[0].unwrap().max_up - p[0].unwrap().max_up).abs() < 1e-9 && (q[0].unwrap().max_down - p[0].unwrap().max_down).abs() < 1e-9, "{q:?}");
 }
 
 #[test]
@@ -114,13 +120,15 @@ fn passage_peaks_reach_the_landing_past_the_window() {
     x[1000] = 250.0;
     x[1400] = 400.0; // 400 samples (15.6 ms) on: 0.52 m at 120 km/h, 1.04 m at 240
     x[2500] = 999.0; // past the passage
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
     r.aba_left = Some(x);
     let imp = weldcheck_detect::Impact { time_s: r.time_s[1000], start_s: r.time_s[990], end_s: r.time_s[1100], position_m: None, side: None, score: 1.0 };
-    assert_eq!(window_peaks(&r, &imp)[0].unwrap().max_up, 250.0);
-    assert_eq!(passage_peaks(&r, &imp, 1.0, 120.0)[0].unwrap().max_up, 400.0);
-    assert_eq!(passage_peaks(&r, &imp, 1.0, 240.0)[0].unwrap().max_up, 250.0);
+    let up = |p: [Option<weldcheck_detect::WindowPeaks>; 2]| p[0].unwrap().max_up + mean;
+    assert_eq!(up(window_peaks(&r, &imp)), 250.0);
+    assert_eq!(up(passage_peaks(&r, &imp, 1.0, 120.0)), 400.0);
+    assert_eq!(up(passage_peaks(&r, &imp, 1.0, 240.0)), 250.0);
     // Never shorter than the impact's own window.
-    assert_eq!(passage_peaks(&r, &imp, 0.0, 120.0)[0].unwrap().max_up, 250.0);
+    assert_eq!(up(passage_peaks(&r, &imp, 0.0, 120.0)), 250.0);
 }
 
 #[test]
