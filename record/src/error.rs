@@ -368,6 +368,15 @@ pub enum RecordError {
     #[error("{at}: metadata wheel_load_kn: expected a static wheel load of {} to {} kN, found {}", number(crate::WHEEL_LOAD_RANGE_KN.0, 0), number(crate::WHEEL_LOAD_RANGE_KN.1, 0), quoted(found))]
     WheelLoad { at: Location, found: String },
 
+    /// A `speed_kmh` header and a `speed_kmh` column that disagree by more than the tolerance.
+    #[error("{at}: column speed_kmh reads {} km/h where the metadata speed_kmh says {} km/h, expected them within {:.0}% of each other (drop one, or give --speed)", short(*column_kmh), short(*header_kmh), 100.0 * tolerance)]
+    SpeedsDisagree {
+        at: Location,
+        header_kmh: f64,
+        column_kmh: f64,
+        tolerance: f64,
+    },
+
     /// A `speed_kmh` column whose values spread more than the tolerance around their mean.
     #[error("{at}: column speed_kmh varies from {} to {} km/h around a mean of {} km/h, expected it within {:.0}% of the mean (give the speed instead)", short(*min_kmh), short(*max_kmh), number(*mean_kmh, 2), 100.0 * tolerance)]
     SpeedVaries {

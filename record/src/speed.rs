@@ -29,6 +29,12 @@ pub fn check_speed_kmh(speed_kmh: f64) -> Result<f64, SpeedOutOfRange> {
     }
 }
 
+/// Whether a column's speed `v` agrees with the metadata's `header` (km/h): within
+/// [`SPEED_TOLERANCE`] of it, the spread a column may have about its own mean.
+pub(crate) fn agrees(v: f64, header_kmh: f64) -> bool {
+    (v - header_kmh).abs() <= SPEED_TOLERANCE * header_kmh
+}
+
 fn valid(speed_kmh: f64) -> bool {
     check_speed_kmh(speed_kmh).is_ok()
 }
@@ -71,7 +77,12 @@ pub(crate) fn resolve_speed(
         return Ok(option);
     }
     if let Some((text, line)) = header {
-        return header_speed(text, Location::line(name, line)).map(Some);
+        let speed = header_speed(text, Location::line(name, line))?;
+        // A column beside it says the same, or the record says two things.
+        if let Some(&v) = column.into_iter().flatten().find(|&&v| !agrees(v, speed)) {
+            return Err(RecordError::SpeedsDisagree { at: Location::file(name), header_kmh: speed, column_kmh: v, tolerance: SPEED_TOLERANCE });
+        }
+        return Ok(Some(speed));
     }
     let Some(values) = column.filter(|v| !v.is_empty()) else {
         return Ok(None);
@@ -109,9 +120,13 @@ mod tests {
             resolve_speed(Some(80.0), Some(("67", 3)), Some(&col), "x").unwrap(),
             Some(80.0)
         );
+        // A header and a column that disagree (61 against 67 km/h) are an error; within 5 %,
+        // the header's.
+        let e = resolve_speed(None, Some(("67", 3)), Some(&col), "x").unwrap_err().to_string();
+        assert!(e.contains("reads 60 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
         assert_eq!(
-            resolve_speed(None, Some(("67", 3)), Some(&col), "x").unwrap(),
-            Some(67.0)
+            resolve_speed(None, Some(("61", 3)), Some(&col), "x").unwrap(),
+            Some(61.0)
         );
         assert_eq!(
             resolve_speed(None, None, Some(&col), "x").unwrap(),

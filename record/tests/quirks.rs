@@ -409,7 +409,7 @@ fn flip_sign_negates_aba_only() {
 
 #[test]
 fn speed_precedence_option_header_column() {
-    let mut text = String::from("# speed_kmh = 67\ntime_s,aba_left,speed_kmh\n");
+    let mut text = String::from("# speed_kmh = 71\ntime_s,aba_left,speed_kmh\n");
     for i in 0..100 {
         text.push_str(&format!(
             "{:.6},1,{}\n",
@@ -417,7 +417,11 @@ fn speed_precedence_option_header_column() {
             70.0 + (i % 3) as f64
         ));
     }
-    assert_eq!(parse(&text).unwrap().speed_kmh, Some(67.0));
+    assert_eq!(parse(&text).unwrap().speed_kmh, Some(71.0));
+    // A header the column disagrees with (71–72 km/h against 67, over 5 %) is an error that
+    // names both; the option overrides both.
+    let e = parse(&text.replace("speed_kmh = 71", "speed_kmh = 67")).unwrap_err().to_string();
+    assert!(e.contains("column speed_kmh reads 71 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
     let opts = ReadOptions {
         speed_kmh: Some(80.0),
         ..ReadOptions::default()
@@ -429,7 +433,7 @@ fn speed_precedence_option_header_column() {
         Some("80"),
         "metadata follows the speed used"
     );
-    let r = parse(&text.replace("# speed_kmh = 67\n", "")).unwrap();
+    let r = parse(&text.replace("# speed_kmh = 71\n", "")).unwrap();
     let mean = (0..100).map(|i| 70.0 + (i % 3) as f64).sum::<f64>() / 100.0;
     assert!((r.speed_kmh.unwrap() - mean).abs() < 1e-12);
     assert!(
