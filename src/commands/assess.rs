@@ -282,8 +282,19 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
         side: crate::commands::run_map::MapEvent::weld_rails(v.label),
         status: Some(r.status),
         severity: force,
-        label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, force),
+        label: format!("{}{}", crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, force), advice(r)),
         why: crate::commands::run_map::MapEvent::why(&reasons),
+    }
+}
+
+/// What an `ok` event asks for beyond "within limits", as its map label says it: a slower
+/// train can exceed (grind it), or its force interval reaches the limit (watch it).
+fn advice(r: &RecordAssessment) -> &'static str {
+    let has = |code: NoteCode| r.sides().any(|(_, s)| s.notes.iter().any(|n| n.code == code));
+    match r.status {
+        Status::Ok if has(NoteCode::AllowableSpeedBelowRunning) => ": grind (a slower train exceeds)",
+        Status::Ok if has(NoteCode::ForceIntervalReachesLimit) => ": watch",
+        _ => "",
     }
 }
 
