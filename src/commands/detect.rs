@@ -57,7 +57,7 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Add `features_used` (the names of the features the record had) to each JSON event.
-    #[arg(long)]
+    #[arg(long, requires = "json")]
     features: bool,
     /// Train speed, km/h (overrides the record).
     #[arg(long, value_name = "KMH")]

@@ -95,8 +95,8 @@ pub struct Args {
     /// one draw per rail from --seed.
     #[arg(long, requires = "seed")]
     pub roughness: bool,
-    /// Seed of the run's roughness.
-    #[arg(long, value_parser = crate::commands::values::whole_u64)]
+    /// Seed of the run's roughness (with --roughness).
+    #[arg(long, value_parser = crate::commands::values::whole_u64, requires = "roughness")]
     pub seed: Option<u64>,
 }
 
@@ -284,9 +284,27 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         if let Some(out) = &args.out {
             println!("  record written to {}", out.display());
+            print_record_peaks(&record, s);
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The written record's own peaks, where they fall short of the solver's (above: its peaks at
+/// every integration step) by more than 1 %: the record holds the solver's output low-passed
+/// and sampled at its rate, and at 2 kHz an impact spans a few samples, so its columns read
+/// less than the solver did.
+fn print_record_peaks(record: &weldcheck_record::Record, s: &weldcheck_solver::Summary) {
+    use weldcheck_record::Side;
+    let max = |x: Option<&[f64]>| x.map_or(f64::NAN, |x| x.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let rows: Vec<(Side, f64, f64, &weldcheck_solver::SideSummary)> = Side::BOTH.into_iter().zip([&s.left, &s.right]).map(|(side, sum)| (side, max(record.force_kn(side)), max(record.aba(side)), sum)).collect();
+    if rows.iter().all(|(_, f, a, sum)| !(f < &(0.99 * sum.max_force_kn)) && !(a < &(0.99 * sum.max_up_aba))) {
+        return;
+    }
+    println!("  the record's columns, at {:.0} Hz (low-passed and sampled), peak lower than the solver did at every step:", record.sample_rate_hz());
+    for (side, f, a, _) in rows {
+        println!("  {:5}  max force {f:8.2} kN   max up ABA {a:8.2} m/s²", side.as_str());
+    }
 }
 
 /// The single-weld flags, refused in a whole run (its welds come from --welds or the config).
