@@ -288,11 +288,12 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
 }
 
 /// What an `ok` event asks for beyond "within limits", as its map label says it: a slower
-/// train can exceed (grind it), or its force interval reaches the limit (watch it).
+/// train can exceed (grind it: its recommendation says why), or its force interval reaches the
+/// limit (watch it).
 fn advice(r: &RecordAssessment) -> &'static str {
     let has = |code: NoteCode| r.sides().any(|(_, s)| s.notes.iter().any(|n| n.code == code));
     match r.status {
-        Status::Ok if has(NoteCode::AllowableSpeedBelowRunning) => ": grind (a slower train exceeds)",
+        Status::Ok if has(NoteCode::AllowableSpeedBelowRunning) => ": grind it",
         Status::Ok if has(NoteCode::ForceIntervalReachesLimit) => ": watch",
         _ => "",
     }
