@@ -50,6 +50,9 @@ fn detect_folder_prints_each_error_once_with_exit_2() {
     assert!(r.one_line_error().contains("b.csv"), "{}", r.stderr);
     let kinds: Vec<_> = json_lines(&r.stdout).iter().map(|v| v["kind"].clone()).collect();
     assert_eq!(kinds, ["event", "error", "summary"], "{}", r.stdout);
+    // In text, a closing line as assess gives.
+    let r = weldcheck(&["detect", path_str(d.path())]).expect_code(2);
+    assert!(r.stdout.contains("2 records (1 unreadable), 1 weld event: 0 not assessable"), "{}", r.stdout);
 }
 
 /// The output contract (docs/output.md): every line of a folder run's --json stdout is one

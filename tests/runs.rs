@@ -206,6 +206,11 @@ fn evaluate_runs_lists_each_missed_weld_and_false_event_its_rows_count() {
     let never = "75.0,both,0.2,0.1,convex,99,0";
     std::fs::write(&welds, format!("{}\n{never}\n", lines.join("\n"))).unwrap();
 
+    // Given to train, or to evaluate as a set, it is named for what it is.
+    for cmd in [vec!["train", path_str(&out), "--out", "never.json"], vec!["evaluate", path_str(&out)]] {
+        let r = weldcheck(&cmd).expect_code(2);
+        assert!(r.one_line_error().contains("a folder of labelled runs") && r.stderr.contains("evaluate --runs"), "{cmd:?}: {}", r.stderr);
+    }
     let plain = weldcheck(&["evaluate", "--runs", path_str(&out)]).expect_code(0).stdout;
     let text = weldcheck(&["evaluate", "--runs", path_str(&out), "--list"]).expect_code(0).stdout;
     let listed = |l: &str| l.starts_with("    missed at ") || l.starts_with("    false event at ");

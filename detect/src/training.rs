@@ -206,6 +206,12 @@ pub fn load_set_full(dir: &Path, opts: &ImpactOptions, allow_incomplete: bool, p
     let manifests = manifest_files(dir)?;
     let shards = parquet_files(dir)?;
     match (manifests.is_empty(), shards.is_empty()) {
+        // A folder of labelled runs (`generate --runs`: runs.csv) is scored, not trained on.
+        (true, true) if dir.join("runs.csv").is_file() => Err(DetectError::Training(format!(
+            "{}: a folder of labelled runs (runs.csv, made by weldcheck generate --runs), not a training set: score it with weldcheck evaluate --runs {}; train on records made by weldcheck generate --count N",
+            dir.display(),
+            dir.display()
+        ))),
         (true, true) => Err(DetectError::Training(format!(
             "{}: no manifest.csv, manifest_K_of_N.csv or *.parquet shard, expected a folder made by weldcheck generate",
             dir.display()
