@@ -68,6 +68,14 @@ fn measured_profile_and_config_files() {
     let run = weldcheck(&["simulate", "--profile", path_str(&prof)]).expect_code(2);
     let line = run.one_line_error();
     assert!(line.contains("weld.csv") && line.contains("line 3"), "{line}");
+    // A header in other names could be in other units; a profile past the cosine weld's ±2 mm
+    // is outside what the solver is checked over.
+    std::fs::write(&prof, "x_mm,y\n-50,0\n0,0.2\n50,0\n").unwrap();
+    let line = weldcheck(&["simulate", "--profile", path_str(&prof)]).expect_code(2).one_line_error().to_string();
+    assert!(line.contains("line 1: header `x_mm,y`: expected `position_m,height_mm`"), "{line}");
+    std::fs::write(&prof, "-0.05,0\n0,3\n0.05,0\n").unwrap();
+    let line = weldcheck(&["simulate", "--profile", path_str(&prof)]).expect_code(2).one_line_error().to_string();
+    assert!(line.contains("height 3 mm is outside ±2 mm"), "{line}");
 
     let cfg = dir.path().join("run.toml");
     std::fs::write(&cfg, "speed_kmh = 250\n[left]\nweld_mm = 0.3\n").unwrap();

@@ -416,8 +416,9 @@ impl Profile {
             if !x.is_finite() || !h.is_finite() {
                 return bad(format!("point {} is not a finite number", i + 1));
             }
-            if h.abs() > 5.0 {
-                return bad(format!("point {}: height {h} mm is outside ±5 mm", i + 1));
+            // The cosine weld's range (`weld_mm`, ±2 mm): what the solver is checked over.
+            if h.abs() > 2.0 {
+                return bad(format!("point {}: height {h} mm is outside ±2 mm, the weld heights the solver is checked over (as weld_mm)", i + 1));
             }
             if x < span_m.0 || x > span_m.1 {
                 return bad(format!(

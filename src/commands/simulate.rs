@@ -445,7 +445,12 @@ pub fn read_profile(path: &Path) -> Result<Profile, CliError> {
         let fields: Vec<&str> = line.split(',').map(|f| f.trim().trim_matches('"')).collect();
         let nums: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok().filter(|v| v.is_finite())).collect();
         if position_m.is_empty() && nums.iter().all(Option::is_none) {
-            continue; // header
+            // A header names the columns in their units, or it could be read in others.
+            let names: Vec<String> = fields.iter().map(|f| f.to_ascii_lowercase()).collect();
+            if names != ["position_m", "height_mm"] {
+                return Err(CliError::file(path, format!("line {}: header `{line}`: expected `position_m,height_mm` (position in m from the weld centre, height in mm; or no header)", i + 1)));
+            }
+            continue;
         }
         match nums.as_slice() {
             [Some(x), Some(h)] => {
