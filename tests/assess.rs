@@ -365,14 +365,18 @@ fn a_clip_cut_before_the_wheel_lands_is_not_judged_within_the_limit() {
     assert!(a["notes"].as_array().unwrap().iter().all(|n| n["code"] != "passage-cut"), "{a}");
     let text = std::fs::read_to_string(&whole).unwrap();
     let weld_s: f64 = text.lines().find_map(|l| l.strip_prefix("# weld_time_s = ")).unwrap().trim().parse().unwrap();
-    let clip: String = text
-        .lines()
-        .filter(|l| l.starts_with('#') || l.starts_with("time_s") || l.split(',').next().unwrap().parse::<f64>().is_ok_and(|t| (weld_s - 3.2e-3..=weld_s + 4.8e-3).contains(&t)))
-        .collect::<Vec<_>>()
-        .join("\n");
-    let path = dir.path().join("clip.csv");
-    std::fs::write(&path, clip).unwrap();
-    let a = &crate::util::events(&weldcheck(&["assess", path_str(&path), "--json"]).expect_code(3).stdout)[0];
-    assert_eq!(a["status"], "not-assessable", "{a}");
-    assert!(a["reasons"].as_array().unwrap().contains(&"passage-cut".into()), "{a}");
+    // Cut 3.2 ms before the weld, and kept from the record's start (where the detector places
+    // the weld 0.5 m early: the impact's own place still says it is cut).
+    for from_s in [weld_s - 3.2e-3, 0.0] {
+        let clip: String = text
+            .lines()
+            .filter(|l| l.starts_with('#') || l.starts_with("time_s") || l.split(',').next().unwrap().parse::<f64>().is_ok_and(|t| (from_s..=weld_s + 4.8e-3).contains(&t)))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let path = dir.path().join("clip.csv");
+        std::fs::write(&path, clip).unwrap();
+        let a = &crate::util::events(&weldcheck(&["assess", path_str(&path), "--json"]).expect_code(3).stdout)[0];
+        assert_eq!(a["status"], "not-assessable", "from {from_s} s: {a}");
+        assert!(a["reasons"].as_array().unwrap().contains(&"passage-cut".into()), "from {from_s} s: {a}");
+    }
 }

@@ -201,10 +201,11 @@ impl SideAssessment {
 }
 
 /// How much of the weld's passage (to `end_after_weld_m` past the weld centre) a record may
-/// lack at its end and still be read whole, m: the ±0.3 m a weld's place is scored within (the
-/// detector places it from the impact; a clip without a place, from the impact itself, which
-/// lies up to about 0.2 m past the centre), while the landing of a wheel that flew off the
-/// baseline weld comes 0.45 m on.
+/// lack at its end and still be read whole, m, and the least track it must hold past the
+/// impact: the ±0.3 m a weld's place is scored within (the detector places it from the impact,
+/// a clip without a place from the impact itself); the latest impacts of 120 whole generated
+/// records (seed 9) lie 0.66 m past the weld centre, 0.34 m before the record's end, while the
+/// landing of a wheel that flew off the baseline weld comes 0.45 m past the centre.
 pub const PASSAGE_SHORT_M: f64 = 0.3;
 
 /// The recommendation of a record or side outside the domain.
@@ -481,9 +482,13 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     // limit is not assessable, while one over it exceeds all the more. A smooth record has no
     // weld to pass.
     let record_end_s = record.time_s.last().copied().unwrap_or(f64::NAN);
-    let passage_end_s = verdict.impact_time_s + (verdict.weld_from_impact_m.unwrap_or(0.0) + after_m) / (speed / 3.6);
+    let v_ms = speed / 3.6;
+    let passage_end_s = verdict.impact_time_s + (verdict.weld_from_impact_m.unwrap_or(0.0) + after_m) / v_ms;
     let missing_s = passage_end_s - record_end_s;
-    if verdict.label.class != Class::Smooth && missing_s * speed / 3.6 > PASSAGE_SHORT_M {
+    // Either way of reading it: the placed weld (which a cut record can place early), or the
+    // impact itself, which a whole record holds at least 0.34 m of track after.
+    let cut = missing_s * v_ms > PASSAGE_SHORT_M || (record_end_s - verdict.impact_time_s) * v_ms < PASSAGE_SHORT_M;
+    if verdict.label.class != Class::Smooth && cut {
         let over = [&left, &right].into_iter().flatten().any(|s| s.status == Status::Exceeds);
         notes.push(Note::new(
             NoteCode::PassageCut,

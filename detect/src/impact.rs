@@ -427,15 +427,17 @@ pub fn passage_window_s(impact: &Impact, after_m: f64, speed_kmh: f64) -> (f64, 
 }
 
 /// Largest up and down ABA of each side over `start_s..=end_s` (clipped to the record), about
-/// the channel's mean over the whole record: a wheelset's acceleration averages to nearly zero
-/// over a stretch of track (its speed stays bounded; over the example clip −0.43 m/s² against
-/// a 422 m/s² peak), so a mean is the sensor's offset (a DC-coupled accelerometer reading 1 g
-/// at rest), which would add to the peak the force is read from.
+/// the channel's median over the whole record: a wheelset's ABA swings about zero, so an offset
+/// is the sensor's (a DC-coupled accelerometer reading 1 g at rest), which would add to the
+/// peak the force is read from. The median, not the mean, since an impact's excursions are a
+/// few samples of the record but move its mean: over the solver's standard clip the median
+/// lies within about 1 m/s² of zero (0.95 m/s² at the baseline, 1.0 for a 1.0 mm weld at
+/// 300 km/h, whose mean is −15.5 against a 1460 m/s² peak).
 fn peaks_between(record: &Record, start_s: f64, end_s: f64) -> [Option<WindowPeaks>; 2] {
     let (lo, hi) = window_range(record, start_s, end_s);
     Side::BOTH.map(|side| {
         record.aba(side).map(|x| {
-            let offset = x.iter().sum::<f64>() / x.len().max(1) as f64;
+            let offset = if x.is_empty() { 0.0 } else { median(x) };
             let w = &x[lo..hi.min(x.len())];
             WindowPeaks {
                 max_up: (w.iter().copied().fold(f64::NEG_INFINITY, f64::max) - offset).max(0.0),

@@ -98,8 +98,8 @@ fn window_peaks_read_raw_extremes() {
     x[1000] = 250.0;
     x[1003] = -180.0;
     x[2500] = 999.0; // outside the window
-    // Read about the channel's mean (a sensor's offset is not ABA).
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    // Read about the channel's median (a sensor's offset is not ABA): here 0.
+    let mean = 0.0;
     r.aba_left = Some(x.clone());
     let imp = weldcheck_detect::Impact { time_s: r.time_s[1000], start_s: r.time_s[990], end_s: r.time_s[1100], position_m: None, side: None, score: 1.0 };
     let p = window_peaks(&r, &imp);
@@ -120,7 +120,7 @@ fn passage_peaks_reach_the_landing_past_the_window() {
     x[1000] = 250.0;
     x[1400] = 400.0; // 400 samples (15.6 ms) on: 0.52 m at 120 km/h, 1.04 m at 240
     x[2500] = 999.0; // past the passage
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let mean = 0.0; // the channel's median
     r.aba_left = Some(x);
     let imp = weldcheck_detect::Impact { time_s: r.time_s[1000], start_s: r.time_s[990], end_s: r.time_s[1100], position_m: None, side: None, score: 1.0 };
     let up = |p: [Option<weldcheck_detect::WindowPeaks>; 2]| p[0].unwrap().max_up + mean;
