@@ -310,9 +310,15 @@ fn a_weld_over_the_limit_read_as_any_weld_exceeds_though_its_sign_is_uncertain()
         assert!(a[side]["notes"].as_array().unwrap().iter().any(|n| n["code"] == "exceeds-any-reading"), "{a}");
         assert!(a[side]["allowable_speed_kmh"].is_null(), "{a}");
     }
-    // A weld within reach of the limit under some reading stays not assessable: the same
-    // weld at 0.3 mm with its right channel gone.
-    let one = crate::util::simulated(dir.path(), "one.csv", &["--weld", "0.3", "--speed", "300"]);
+    // Its sign known, a 2.0 mm weld at 450 km/h (the relation reads it beyond the solver's
+    // 2 mm: no numbers) exceeds read as any convex weld.
+    let taller = crate::util::simulated(dir.path(), "taller.csv", &["--weld", "2.0", "--speed", "450"]);
+    let a = &crate::util::events(&weldcheck(&["assess", path_str(&taller), "--json"]).expect_code(1).stdout)[0];
+    assert!(a["left"]["notes"].as_array().unwrap().iter().any(|n| n["code"] == "exceeds-any-reading"), "{a}");
+    // A rail whose other rail is unseen may be the smooth rail beside the other's weld: a
+    // 2.0 mm weld on the right at 150 km/h read on the left channel alone (the solver's left
+    // force 147 kN) is not called over the limit.
+    let one = crate::util::simulated(dir.path(), "one.csv", &["--left-weld", "0", "--right-weld", "2.0", "--speed", "150"]);
     let text = std::fs::read_to_string(&one).unwrap();
     let left_only: String = text
         .lines()

@@ -458,17 +458,27 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
             }
         }
     }
-    // A record that cannot name its weld still exceeds where a rail is over the limit read as
-    // any weld the calibration swept.
-    if !record_inside && names_the_weld_only(&reasons, &verdict.reasons) {
+    // A record (or rail) that cannot name its weld still exceeds where a rail is over the limit
+    // read as any weld the calibration swept.
+    if !reasons.is_empty() && names_the_weld_only(&reasons, &verdict.reasons) {
         let quantiles = cal.spread.as_ref().and_then(|s| s.error_quantiles(speed, load.source != WheelLoadSource::Calibration));
-        for s in [&mut left, &mut right].into_iter().flatten() {
-            if let Some((lo, what)) = lowest_force_any_reading(s.max_up_aba, speed, record.sample_rate_hz(), shift_kn, cal, quantiles).filter(|(lo, _)| *lo > limit) {
+        let sure = !verdict.reasons.iter().any(|c| matches!(c, NoteCode::SignUncertain | NoteCode::WeakEvidence));
+        let signs = verdict.label.signs();
+        let flat = |k: usize| verdict.notes.iter().any(|n| n.code == NoteCode::ChannelFlat && n.message.starts_with(["left", "right"][k]));
+        let seen = [record.aba_left.is_some() && !flat(0), record.aba_right.is_some() && !flat(1)];
+        for (k, s) in [(0, &mut left), (1, &mut right)] {
+            let Some(s) = s.as_mut().filter(|s| s.status == Status::NotAssessable) else { continue };
+            let may = Readings { sign: (sure && signs[k] != 0.0).then_some(signs[k]), other_unseen: !seen[1 - k] };
+            if let Some((lo, what)) = lowest_force_any_reading(s.max_up_aba, speed, record.sample_rate_hz(), shift_kn, cal, quantiles, &may).filter(|(lo, _)| *lo > limit) {
                 // Its allowable speed is the unknown weld's: not known.
                 s.status = Status::Exceeds;
                 s.recommendation = "grind".to_string();
                 s.allowable_speed_kmh = f64::NAN;
                 s.allowable_speed_interval_kmh = (f64::NAN, f64::NAN);
+                s.over_limit_kmh = None;
+                s.over_limit_ranges_kmh = vec![];
+                s.may_exceed_kmh = None;
+                s.reference_allowable_speed_kmh = f64::NAN;
                 s.notes.push(Note::new(
                     NoteCode::ExceedsAnyReading,
                     format!("ABA {:.0} m/s² is over the {limit} kN limit read as any weld the calibration swept: {lo:.1} kN at the least ({what}, the force interval's lower end), though which weld it is is not known", s.max_up_aba),
@@ -808,17 +818,29 @@ fn names_the_weld_only(reasons: &[NoteCode], detector: &[NoteCode]) -> bool {
     reasons.iter().all(weld_only) && detector.iter().all(detector_weld_only)
 }
 
+/// What a rail's weld may be, for [`lowest_force_any_reading`].
+struct Readings {
+    /// The sign of the rail's weld where the detector is sure of it (no `sign-uncertain` or
+    /// `weak-evidence`, a weld named on this rail): only classes of that sign on it.
+    sign: Option<f64>,
+    /// Whether the other rail is unseen (no channel, or a flat one): then this rail may be the
+    /// smooth rail beside the other's weld, a one-sided pair's.
+    other_unseen: bool,
+}
+
 /// The lowest force the calibration reads off a rail's max upward ABA `aba` (m/s²) at speed
 /// v and rate fs, whatever weld it is, kN (at the record's load: `shift_kn` added), with the
-/// reading it came from: over every swept class with a weld on this rail (either sign, a pair,
-/// one-sided or mixed) and every swept weld length, the relation's lowest force
+/// reading it came from: over every swept class with a weld on this rail (of `may.sign`, else
+/// either, a pair, one-sided or mixed; and where the other rail is unseen, the smooth rail of a
+/// one-sided pair) and every swept weld length, the relation's lowest force
 /// ([`Relation::lowest_force`]) at its interval's lower end. None where the class sweep has
 /// no relation or a width is not finite.
-fn lowest_force_any_reading(aba: f64, speed: f64, rate_hz: f64, shift_kn: f64, cal: &Calibration, quantiles: Option<(f64, f64)>) -> Option<(f64, String)> {
+fn lowest_force_any_reading(aba: f64, speed: f64, rate_hz: f64, shift_kn: f64, cal: &Calibration, quantiles: Option<(f64, f64)>, may: &Readings) -> Option<(f64, String)> {
     let rels = cal.class_relations()?;
     let mut lowest: Option<(f64, String)> = None;
     for (class, signs) in crate::relation::CLASSES {
-        for rail in (0..2).filter(|&r| signs[r] != 0.0) {
+        let possible = |s: f64| if s == 0.0 { may.other_unseen } else { may.sign.is_none_or(|k| k == s) };
+        for rail in (0..2).filter(|&r| possible(signs[r])) {
             for &lambda in &rels.def.wavelengths_m {
                 let used = rels.around(class.as_str(), rail, lambda, rate_hz);
                 if used.is_empty() {
@@ -830,7 +852,12 @@ fn lowest_force_any_reading(aba: f64, speed: f64, rate_hz: f64, shift_kn: f64, c
                     return None;
                 }
                 if lowest.as_ref().is_none_or(|(f, _)| lo < *f) {
-                    let role = if class == Class::Mixed { if rail == 0 { " (its convex rail)" } else { " (its concave rail)" } } else { "" };
+                    let role = match (class, signs[rail]) {
+                        (_, 0.0) => " (its smooth rail, the weld on the other)",
+                        (Class::Mixed, s) if s > 0.0 => " (its convex rail)",
+                        (Class::Mixed, _) => " (its concave rail)",
+                        _ => "",
+                    };
                     lowest = Some((lo, format!("{class}{role}, λ {lambda} m")));
                 }
             }

@@ -415,8 +415,12 @@ fn number(x: Option<f64>, decimals: usize) -> String {
 /// A side's numbers, one line: force and interval against the limit, status, the relation's
 /// height, allowable speed and interval, the study's law and what to do.
 fn print_side_numbers(event: usize, side: &str, s: &weldcheck_assess::SideAssessment, limit_kn: f64) {
+    let kmh = |v: f64| number(Some(v), 0);
+    // A side over the limit read as any weld: its force is the detected class's reading, for
+    // reference, and its allowable speed is not known.
+    let read_as = if s.notes.iter().any(|n| n.code == NoteCode::ExceedsAnyReading) { " (read as the detected class)" } else { "" };
     println!(
-        "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}] vs {} kN: {}; the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}] (study's law: {:.0}); {}",
+        "  event {} {:5}: max upward ABA {:.0} m/s² → max force {:.1} kN [{:.1}, {:.1}]{read_as} vs {} kN: {}; the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {} km/h [{}, {}] (study's law: {}); {}",
         event,
         side,
         s.max_up_aba,
@@ -428,10 +432,10 @@ fn print_side_numbers(event: usize, side: &str, s: &weldcheck_assess::SideAssess
         s.weld_height_mm,
         s.weld_height_interval_mm.0,
         s.weld_height_interval_mm.1,
-        s.allowable_speed_kmh,
-        s.allowable_speed_interval_kmh.0,
-        s.allowable_speed_interval_kmh.1,
-        s.reference_allowable_speed_kmh,
+        kmh(s.allowable_speed_kmh),
+        kmh(s.allowable_speed_interval_kmh.0),
+        kmh(s.allowable_speed_interval_kmh.1),
+        kmh(s.reference_allowable_speed_kmh),
         s.recommendation
     );
 }
