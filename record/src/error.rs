@@ -369,11 +369,13 @@ pub enum RecordError {
     WheelLoad { at: Location, found: String },
 
     /// A `speed_kmh` header and a `speed_kmh` column that disagree by more than the tolerance.
-    #[error("{at}: column speed_kmh reads {} km/h where the metadata speed_kmh says {} km/h, expected them within {:.0}% of each other (drop one, or give --speed)", short(*column_kmh), short(*header_kmh), 100.0 * tolerance)]
+    #[error("{at}: column speed_kmh reads {what}{} km/h where the metadata speed_kmh says {} km/h, expected them within {:.0}% of each other (drop one, or give --speed)", short(*column_kmh), short(*header_kmh), 100.0 * tolerance)]
     SpeedsDisagree {
         at: Location,
         header_kmh: f64,
         column_kmh: f64,
+        /// "a mean of " (a whole column), "" (a row).
+        what: &'static str,
         tolerance: f64,
     },
 

@@ -29,10 +29,11 @@ pub fn check_speed_kmh(speed_kmh: f64) -> Result<f64, SpeedOutOfRange> {
     }
 }
 
-/// Whether a column's speed `v` agrees with the metadata's `header` (km/h): within
-/// [`SPEED_TOLERANCE`] of it, the spread a column may have about its own mean.
-pub(crate) fn agrees(v: f64, header_kmh: f64) -> bool {
-    (v - header_kmh).abs() <= SPEED_TOLERANCE * header_kmh
+/// Whether a column's speed `v` agrees with the metadata's `header` (km/h) within `tolerance`
+/// of it: a whole column's mean within [`SPEED_TOLERANCE`], the spread a column may have about
+/// its own mean; a streamed row, read before the mean is known, within twice that.
+pub(crate) fn agrees(v: f64, header_kmh: f64, tolerance: f64) -> bool {
+    (v - header_kmh).abs() <= tolerance * header_kmh
 }
 
 fn valid(speed_kmh: f64) -> bool {
@@ -78,9 +79,12 @@ pub(crate) fn resolve_speed(
     }
     if let Some((text, line)) = header {
         let speed = header_speed(text, Location::line(name, line))?;
-        // A column beside it says the same, or the record says two things.
-        if let Some(&v) = column.into_iter().flatten().find(|&&v| !agrees(v, speed)) {
-            return Err(RecordError::SpeedsDisagree { at: Location::file(name), header_kmh: speed, column_kmh: v, tolerance: SPEED_TOLERANCE });
+        // A column beside it says the same (its mean), or the record says two things.
+        if let Some(values) = column.filter(|v| !v.is_empty()) {
+            let mean_kmh = values.iter().sum::<f64>() / values.len() as f64;
+            if !agrees(mean_kmh, speed, SPEED_TOLERANCE) {
+                return Err(RecordError::SpeedsDisagree { at: Location::file(name), header_kmh: speed, column_kmh: mean_kmh, what: "a mean of ", tolerance: SPEED_TOLERANCE });
+            }
         }
         return Ok(Some(speed));
     }
@@ -123,7 +127,7 @@ mod tests {
         // A header and a column that disagree (61 against 67 km/h) are an error; within 5 %,
         // the header's.
         let e = resolve_speed(None, Some(("67", 3)), Some(&col), "x").unwrap_err().to_string();
-        assert!(e.contains("reads 60 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
+        assert!(e.contains("reads a mean of 61 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
         assert_eq!(
             resolve_speed(None, Some(("61", 3)), Some(&col), "x").unwrap(),
             Some(61.0)

@@ -374,8 +374,9 @@ impl RecordStream {
             if check_speed_kmh(v).is_err() {
                 return Err(RecordError::Speed { at: at(&self.name), what: "column speed_kmh".into(), found: crate::error::short(v) });
             }
-            if let Some(header_kmh) = self.speed_kmh.filter(|&h| !crate::speed::agrees(v, h)) {
-                return Err(RecordError::SpeedsDisagree { at: at(&self.name), header_kmh, column_kmh: v, tolerance: crate::limits::SPEED_TOLERANCE });
+            let tolerance = 2.0 * crate::limits::SPEED_TOLERANCE;
+            if let Some(header_kmh) = self.speed_kmh.filter(|&h| !crate::speed::agrees(v, h, tolerance)) {
+                return Err(RecordError::SpeedsDisagree { at: at(&self.name), header_kmh, column_kmh: v, what: "", tolerance });
             }
             block.speed_kmh.as_mut().expect("a speed per column").push(v);
         }
@@ -589,7 +590,8 @@ mod tests {
         let (_d, p) = file(&format!("time_s,aba_left,speed_kmh\n{}", rows(100, 1e-4, |i, t| format!("{t:.4},1,{}", if i == 50 { 700 } else { 300 }))));
         let e = read_all(&p, &ReadOptions::default(), 256).unwrap_err().to_string();
         assert!(e.contains("r.csv:52") && e.contains("speed_kmh"), "{e}");
-        // A speed column that leaves the header's speed (300 km/h) from row 50 on.
+        // A speed column that leaves the header's speed (300 km/h) from row 50 on (by over 10 %: a
+        // row, read before the column's mean is known, may lie twice the 5 % from it).
         let (_d, p) = file(&format!("# speed_kmh = 300\ntime_s,aba_left,speed_kmh\n{}", rows(100, 1e-4, |i, t| format!("{t:.4},1,{}", if i >= 50 { 150 } else { 300 }))));
         let e = read_all(&p, &ReadOptions::default(), 256).unwrap_err().to_string();
         assert!(e.contains("r.csv:53") && e.contains("reads 150 km/h where the metadata speed_kmh says 300 km/h"), "{e}");

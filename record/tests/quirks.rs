@@ -418,10 +418,10 @@ fn speed_precedence_option_header_column() {
         ));
     }
     assert_eq!(parse(&text).unwrap().speed_kmh, Some(71.0));
-    // A header the column disagrees with (71–72 km/h against 67, over 5 %) is an error that
+    // A header the column disagrees with (a mean of 71 km/h against 67, over 5 %) is an error that
     // names both; the option overrides both.
     let e = parse(&text.replace("speed_kmh = 71", "speed_kmh = 67")).unwrap_err().to_string();
-    assert!(e.contains("column speed_kmh reads 71 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
+    assert!(e.contains("column speed_kmh reads a mean of 70.99 km/h where the metadata speed_kmh says 67 km/h"), "{e}");
     let opts = ReadOptions {
         speed_kmh: Some(80.0),
         ..ReadOptions::default()
