@@ -170,7 +170,7 @@ impl Track {
             let run_m = v / 3.6 * (t - since);
             if run_m > limit {
                 return Err(format!(
-                    "the odometer (position column) stands at {} m from t = {} s to {} s (sample {k}) while the speed is {} km/h: expected a distance for every sample, moving with the train (drop the column to place events by the speed)",
+                    "the odometer (position column) stands at {} m from t = {} s to {} s (sample {k}) while the stated speed is {} km/h: one of them is wrong — a reading held between fixes or counting whole metres (drop the column to place events by the speed) or a train that stopped (give no speed: the odometer reads it)",
                     Num(held), Num(since), Num(t), Num(v)
                 ));
             }
@@ -179,7 +179,7 @@ impl Track {
         let step = (odo - held).abs();
         if self.last.is_some() && step > limit {
             return Err(format!(
-                "the odometer (position column) moves {} m between samples {} and {k} (t = {} s): expected at most {limit} m a sample, a distance for every sample (a reading held between fixes, or printed to 0.1 km, is not; drop the column to place events by the speed)",
+                "the odometer (position column) moves {} m between samples {} and {k} (t = {} s): expected at most {limit} m a sample, a distance for every sample to cut each event's 2.8 m window by (a reading held between fixes, counting whole metres or printed to 0.1 km is not; drop the column to place events by the speed)",
                 Num(step), k - 1, Num(t)
             ));
         }
