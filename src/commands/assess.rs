@@ -31,8 +31,10 @@ pub struct Args {
     /// (outside what the calibration and the detector cover: speed, sample rate, class and
     /// sign, weld length, channels, an ABA below the smallest calibrated weld's — see the
     /// reason codes), or a record without a weld event lies outside the detector's trained
-    /// speeds, sample rates or channels (finding none there clears nothing); 2 for a usage or
-    /// input error. For a folder or several PATHs, a record
+    /// speeds, sample rates or channels (finding none there clears nothing), or a record's rail
+    /// is dead along part of its track (an `unjudged` line); 2 for a usage or input error. A
+    /// rail not assessable only because its weld is not known exceeds where it is over the
+    /// limit read as any weld (`exceeds-any-reading`). For a folder or several PATHs, a record
     /// that cannot be read (or a `*.csv` entry that is not a regular file) makes it 2 even
     /// when another exceeds: the run is incomplete. Every exceedance is still printed and
     /// counted.

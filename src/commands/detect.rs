@@ -41,8 +41,8 @@ pub struct Args {
     /// smallest weld's on every rail it is named on: check the units, or read as a weld taller
     /// than the trained ones, a flat ABA channel: a dead sensor), or when a record
     /// without a weld event lies outside the trained speeds, sample rates or channels, or has a
-    /// flat channel (finding
-    /// none there clears nothing); 2 when any record (or a folder's entry
+    /// flat channel (finding none there clears nothing), or a record with events has a channel
+    /// dead along part of its track (an `unjudged` line); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
     /// cannot be read: each is one error line on stderr, and the other records are still
     /// judged.
