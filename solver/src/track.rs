@@ -87,8 +87,9 @@ const MAX_COARSENING: f64 = 4.0;
 /// elements are fine again. Elements passing under the wheel excite it at speed / element
 /// length: 0.13 m elements pass at 641 Hz at 300 km/h, on the axle's bending mode (644 Hz),
 /// and 0.065 m ones at 150 km/h, and over a long start they ring it up (ABA peaks 1–4.7 %
-/// off). Over two bays (1.3 m: the standard 1.8 m start) they move no peak by 0.5 %, and
-/// save a tenth of the standard pass's work.
+/// off). Over two bays (1.3 m: at the default 0.65 m seat spacing the standard 1.8 m start lies
+/// within them, its mesh as before) they move no peak by 0.5 %, and save a tenth of the
+/// standard pass's work.
 const COARSE_BAYS_UNDER_PATH: f64 = 2.0;
 
 pub fn rail_section(t: &TrackParams) -> Section {

@@ -192,7 +192,7 @@ fn starting_further_before_the_weld_on_a_finer_mesh_moves_no_aba_peak() {
 }
 
 /// The same on the default mesh, whose elements under the wheel's path grow to 0.065 m away
-/// from the weld (`track::MAX_COARSENING_UNDER_PATH`): at the start cases, and at 150 km/h,
+/// from the weld (over `track::COARSE_BAYS_UNDER_PATH` seat bays, fine again beyond): at the start cases, and at 150 km/h,
 /// where those elements pass at 641 Hz, on the axle's ~644 Hz mode. (Elements of 0.13 m
 /// under the path, as the mesh had, passed there at 300 km/h and moved ABA peaks by up to
 /// 4.7 %.)
