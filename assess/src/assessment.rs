@@ -464,8 +464,8 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         let quantiles = cal.spread.as_ref().and_then(|s| s.error_quantiles(speed, load.source != WheelLoadSource::Calibration));
         let sure = !verdict.reasons.iter().any(|c| matches!(c, NoteCode::SignUncertain | NoteCode::WeakEvidence));
         let signs = verdict.label.signs();
-        let flat = |k: usize| verdict.notes.iter().any(|n| n.code == NoteCode::ChannelFlat && n.message.starts_with(["left", "right"][k]));
-        let seen = [record.aba_left.is_some() && !flat(0), record.aba_right.is_some() && !flat(1)];
+        // A rail is seen where its channel is there and not flat (the detector's rule).
+        let seen = [&record.aba_left, &record.aba_right].map(|a| a.as_deref().is_some_and(|x| !weldcheck_detect::flat::Spread::of(x).is_flat()));
         for (k, s) in [(0, &mut left), (1, &mut right)] {
             let Some(s) = s.as_mut().filter(|s| s.status == Status::NotAssessable) else { continue };
             let may = Readings { sign: (sure && signs[k] != 0.0).then_some(signs[k]), other_unseen: !seen[1 - k] };
