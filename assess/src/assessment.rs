@@ -500,11 +500,13 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
     let cut = missing_s * v_ms > PASSAGE_SHORT_M || (record_end_s - verdict.impact_time_s) * v_ms < PASSAGE_SHORT_M;
     if verdict.label.class != Class::Smooth && cut {
         let over = [&left, &right].into_iter().flatten().any(|s| s.status == Status::Exceeds);
+        // The shortfall the message gives: the larger of the two readings'.
+        let short_s = missing_s.max(verdict.impact_time_s + after_m / v_ms - record_end_s);
         notes.push(Note::new(
             NoteCode::PassageCut,
             format!(
                 "the record ends {:.1} ms before the weld's passage does ({after_m} m past the weld centre, as the calibration's runs: a wheel that flew off the weld lands in it): its ABA peaks, and the forces, are lower bounds{}",
-                1e3 * missing_s,
+                1e3 * short_s,
                 if over { "" } else { ", so within the limit is not known" }
             ),
         ));
