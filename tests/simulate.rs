@@ -235,3 +235,38 @@ fn a_bad_png_or_out_path_is_refused_before_solving_leaving_the_record_as_it_was(
     let line = quick_refusal(&["simulate", "--weld", "0.3", "--out", path_str(dir.path())]);
     assert!(line.contains("--out: is a folder, expected a record file name"), "{line}");
 }
+
+/// At 2048 Hz the record's own columns peak below the solver's (its force 174 kN, the force
+/// column 150 kN: an impact spans a few samples), and simulate says so beside the solver's
+/// peaks; at the default 25.6 kHz they agree within 1 % and no such line is printed.
+#[test]
+fn a_record_at_a_low_rate_prints_its_own_lower_peaks() {
+    let dir = scratch();
+    let low = dir.path().join("low.csv");
+    let out = weldcheck(&["simulate", "--weld", "0.3", "--speed", "200", "--sample-rate", "2048", "--out", path_str(&low)]).expect_code(0).stdout;
+    let line = out.lines().position(|l| l.contains("the record's columns, at 2048 Hz")).unwrap_or_else(|| panic!("{out}"));
+    let field = |l: &str, after: &str| -> f64 { l.split(after).nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap() };
+    let solver = out.lines().find(|l| l.trim_start().starts_with("left ") && l.contains("min force")).unwrap();
+    let record = out.lines().skip(line + 1).find(|l| l.trim_start().starts_with("left")).unwrap();
+    let (f_solver, f_record) = (field(solver, "max force"), field(record, "max force"));
+    assert!(f_record < 0.95 * f_solver, "{f_record} against {f_solver}: {out}");
+    // The record's peak is its force column's.
+    let text = std::fs::read_to_string(&low).unwrap();
+    let header: Vec<&str> = text.lines().find(|l| l.starts_with("time_s")).unwrap().split(',').collect();
+    let col = header.iter().position(|c| *c == "force_left_kn").unwrap();
+    let peak = text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("time_s")).map(|l| l.split(',').nth(col).unwrap().parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
+    assert!((peak - f_record).abs() < 0.01, "{peak} against {f_record}");
+    let high = dir.path().join("high.csv");
+    let out = weldcheck(&["simulate", "--weld", "0.3", "--speed", "200", "--out", path_str(&high)]).expect_code(0).stdout;
+    assert!(!out.contains("the record's columns"), "{out}");
+}
+
+/// A flag that does nothing without its partner is refused, not ignored: --seed without
+/// --roughness, detect --features without --json.
+#[test]
+fn a_flag_without_its_partner_is_refused() {
+    for args in [vec!["simulate", "--weld", "0.2", "--seed", "3"], vec!["detect", "data/synthetic/example_weld.csv", "--features"]] {
+        let r = weldcheck(&args).expect_code(2);
+        assert!(r.stderr.contains("required arguments were not provided"), "{args:?}: {}", r.stderr);
+    }
+}
