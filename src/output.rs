@@ -154,6 +154,17 @@ impl Tally {
         self.unjudged += usize::from(unjudged.is_some());
     }
 
+    /// A folder run's closing line in text: the records and events, then `verdicts` (each
+    /// command's counts of its events), then the records not assessable without events or
+    /// along part of their track.
+    pub fn text_line(&self, verdicts: &str) -> String {
+        let (n, u) = (self.no_event_not_assessable, self.unjudged);
+        let without = if n > 0 { format!("; {n} record(s) without a weld event not assessable") } else { String::new() };
+        let part = if u > 0 { format!("; {u} record(s) not assessable along part of their track outside their events") } else { String::new() };
+        let plural = if self.events == 1 { "" } else { "s" };
+        format!("{} records ({} unreadable), {} weld event{plural}: {verdicts}{without}{part}", self.judged + self.failed, self.failed, self.events)
+    }
+
     /// `detect`'s summary.
     pub fn summary(&self) -> Summary {
         self.summary_with(false)

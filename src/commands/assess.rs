@@ -204,14 +204,8 @@ fn print_summary(tally: &Tally, json: bool) {
     if json {
         println!("{}", output::line(COMMAND, Kind::Summary, tally.summary_with(true)));
     } else {
-        let Tally { ok, exceeds, not_assessable, no_event_not_assessable, unjudged, failed, judged, events } = *tally;
-        let without = if no_event_not_assessable > 0 { format!("; {no_event_not_assessable} record(s) without a weld event not assessable") } else { String::new() };
-        let part = if unjudged > 0 { format!("; {unjudged} record(s) not assessable along part of their track outside their events") } else { String::new() };
-        println!(
-            "{} records ({failed} unreadable), {events} weld event{}: {ok} within limits, {exceeds} exceed, {not_assessable} not assessable{without}{part}",
-            judged + failed,
-            if events == 1 { "" } else { "s" }
-        );
+        let Tally { ok, exceeds, not_assessable, .. } = *tally;
+        println!("{}", tally.text_line(&format!("{ok} within limits, {exceeds} exceed, {not_assessable} not assessable")));
     }
 }
 

@@ -384,10 +384,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if records.folder && args.json {
         println!("{}", output::line(COMMAND, Kind::Summary, tally.summary()));
     } else if records.folder {
-        let Tally { judged, failed, events, not_assessable, no_event_not_assessable, unjudged, .. } = tally;
-        let without = if no_event_not_assessable > 0 { format!("; {no_event_not_assessable} record(s) without a weld event not assessable") } else { String::new() };
-        let part = if unjudged > 0 { format!("; {unjudged} record(s) not assessable along part of their track outside their events") } else { String::new() };
-        println!("{} records ({failed} unreadable), {events} weld event{}: {not_assessable} not assessable{without}{part}", judged + failed, if events == 1 { "" } else { "s" });
+        println!("{}", tally.text_line(&format!("{} not assessable", tally.not_assessable)));
     }
     Ok(tally.exit_code())
 }
