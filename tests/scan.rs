@@ -659,16 +659,20 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
         assert!(v["reasons"].as_array().unwrap().contains(&"channel-flat".into()), "{v}");
         assert_eq!(flat_rails(v), rails, "{v}");
     }
+    // `detect --json` on a record read whole or as a stream: its lines (exit 3).
+    let detect_json = |rec: &Path, stream: bool| {
+        let mut args = vec!["detect", path_str(rec), "--json"];
+        if stream {
+            args.push("--stream");
+        }
+        json_lines(&weldcheck(&args).expect_code(3).stdout)
+    };
     let live = weld_free_run(dir.path(), "smooth60.csv", "60", &[]);
     // Dead from 30 m on (at the run's 300 km/h): its whole spread is a live channel's, its
     // stretches after 30 m are flat.
     let half = dead_from(&live, "half60.csv", &["aba_right"], 30.0 / (300.0 / 3.6));
     for stream in [false, true] {
-        let mut args = vec!["detect", path_str(&half), "--json"];
-        if stream {
-            args.push("--stream");
-        }
-        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        let lines = detect_json(&half, stream);
         assert_eq!((&lines[0]["status"], &lines[0]["reasons"]), (&"not-assessable".into(), &serde_json::json!(["channel-flat"])), "stream {stream}: {lines:?}");
         let m = lines[0]["notes"][0]["message"].as_str().unwrap();
         // The 5 m stretches from 30 m to the record's end, the last one too: 30 m.
@@ -676,11 +680,7 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
     }
     let run = dead(&live, "dead60.csv", &["aba_right"]);
     for stream in [false, true] {
-        let mut args = vec!["detect", path_str(&run), "--json"];
-        if stream {
-            args.push("--stream");
-        }
-        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        let lines = detect_json(&run, stream);
         assert_eq!((lines.len(), &lines[0]["kind"], &lines[0]["status"]), (1, &"no-event".into(), &"not-assessable".into()), "stream {stream}: {lines:?}");
         assert_eq!(lines[0]["reasons"], serde_json::json!(["channel-flat"]), "stream {stream}: {lines:?}");
         assert_eq!(flat_rails(&lines[0]), ["right"], "stream {stream}: {lines:?}");
@@ -693,11 +693,7 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
     weldcheck(&["simulate", "--welds", path_str(&welds), "--run-length", "60", "--roughness", "--seed", "3", "--out", path_str(&welded)]).expect_code(0);
     let part = dead_from(&welded, "part60.csv", &["aba_right"], 30.0 / (300.0 / 3.6));
     for stream in [false, true] {
-        let mut args = vec!["detect", path_str(&part), "--json"];
-        if stream {
-            args.push("--stream");
-        }
-        let lines = json_lines(&weldcheck(&args).expect_code(3).stdout);
+        let lines = detect_json(&part, stream);
         let kinds: Vec<&str> = lines.iter().map(|l| l["kind"].as_str().unwrap()).collect();
         assert_eq!(kinds, ["event", "unjudged"], "stream {stream}: {lines:?}");
         assert_eq!(lines[0]["status"], "judged", "stream {stream}: {lines:?}");

@@ -80,10 +80,16 @@ pub const LENGTH_TOLERANCE: f64 = weldcheck_record::SPEED_TOLERANCE;
 /// of that error, decaying, is 5 % of it after three time constants.
 pub const START_SETTLE_TIME_CONSTANTS: f64 = 3.0;
 
+/// The cut-off of the scan's high-pass at sample rate `fs`, Hz: the impact finder's, at most a
+/// fifth of the rate.
+fn scan_highpass_hz(fs: f64) -> f64 {
+    ImpactOptions::default().highpass_hz.min(0.2 * fs)
+}
+
 /// The time at a scanned record's start in which no onset is sought, s: three time constants
 /// of the scan's high-pass ([`START_SETTLE_TIME_CONSTANTS`], 16 ms at 30 Hz).
 pub fn unsearched_start_s(fs: f64) -> f64 {
-    START_SETTLE_TIME_CONSTANTS / (std::f64::consts::TAU * ImpactOptions::default().highpass_hz.min(0.2 * fs))
+    START_SETTLE_TIME_CONSTANTS / (std::f64::consts::TAU * scan_highpass_hz(fs))
 }
 
 /// How a record is scanned.
@@ -367,7 +373,7 @@ impl<'a> Scanner<'a> {
         let tr = &self.track;
         let io = ImpactOptions::default();
         let half = *self.half.get_or_insert(((io.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1));
-        let cutoff_hz = io.highpass_hz.min(0.2 * fs);
+        let cutoff_hz = scan_highpass_hz(fs);
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
             a.as_ref().map(|x| {
                 let hp = high_pass_settled(x, fs, cutoff_hz);

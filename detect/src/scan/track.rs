@@ -177,7 +177,7 @@ impl Track {
             return Ok(());
         }
         let step = (odo - held).abs();
-        if self.last.is_some() && step > limit {
+        if step > limit {
             return Err(format!(
                 "the odometer (position column) moves {} m between samples {} and {k} (t = {} s): expected at most {limit} m a sample, a distance for every sample to cut each event's 2.8 m window by (a reading held between fixes, counting whole metres or printed to 0.1 km is not; drop the column to place events by the speed)",
                 Num(step), k - 1, Num(t)
