@@ -128,51 +128,30 @@ fn exit_codes_aggregate_over_events() {
     assert_eq!((&summary["records"], &summary["events"], &summary["errors"]), (&2.into(), &4.into(), &1.into()), "{summary}");
 }
 
-/// Open (issue 15): the scan finds none of these welds for four roughness draws in five
-/// (seeds 1–5: 0, 0, 2, 0, 0 events with the shipped model, seed 3's at the +0.3 and −0.25 mm
-/// welds; 0, 0, 3, 0, 0 with the model before it; 0, 1, 0, 0, 0 before runs started after a
-/// run-up, when a run's record began at the solver's static start). The 9 m record has no quiet stretch to
-/// read a threshold from: before the run-up its 18 blocks were the solver's first metre or so,
-/// where the response to the roughness built up (block peaks 16–58 m/s² against 90–170
-/// further on); now they are steady rolling, but three ring-downs 2.5 m apart each stay above
-/// the roughness for 1.5–2 m at 300 km/h. Setting the loud blocks aside (`scan::floor::quiet_threshold`) does
-/// not help where the lowest blocks are the start-up: the threshold stays at 360–620 m/s²
-/// (seeds 1–3), above the welds' block peaks of 130–370; no floor read from this record's
-/// own blocks is both quiet and of the roughness the welds ring in. In a 50 m record with
-/// the same welds the threshold is 200–230 m/s² and the split (`scan::split`) now parts the
-/// stretch that chained the welds: seeds 1–5 give 3, 2, 2, 2 and 2 events with the shipped
-/// model, the +0.3 mm weld at 2.0 m and the −0.25 mm one at 7.0 m found apart in all five, but
-/// the +0.15 mm weld at 4.5 m rings no louder than the first's tail and the roughness between
-/// them (the profile stays above half its peak), so it stays in the first's event (found for
-/// seed 1 only, convex, 0.21 mm): open too. (With the model before: 2, 2, 2, 2 and 3, the
-/// 7.0 m weld called smooth for seed 2 and a roughness event at 9.47 m kept.)
-///
-/// Without roughness the record is no easier. Each weld rings for metres (at 200 km/h the
-/// +0.3 mm weld's block peaks fall from 276 to 120 m/s² over 1.5 m and the ring still stands
-/// at 45 m/s² against the clean rail's 3.5 at the record's end; the 500–5000 Hz band rings as
-/// long, the wheelset's lightly damped modes), so 16 of the 19 blocks ring and the threshold
-/// (695 m/s²) is over every impact: no event at 200 and 400 km/h, two at 300. At 400 km/h the
-/// +0.15 mm weld at 4.5 m adds nothing a block shows to the first weld's ring-down (block
-/// peaks 238, 236, 172, 155, 91 m/s² from 3.0 to 5.0 m), in either band. A threshold read
-/// from the few quiet blocks alone (the lowest blocks taken as quiet where they stand six
-/// logarithmic spreads below the rest) found 2 of 3 at 200 km/h and 7 of 10 welds set 3 m
-/// apart, but fired on one stationary background of 20 blocks in 5 % of draws (its spread,
-/// read from a few blocks, is too uncertain): a ring-down's peaks spread evenly in logarithm,
-/// so no spread of the blocks' values tells a crowded record from a quiet one. What would
-/// is the time order (an onset, then a decay), not tried.
+/// The issue's 9 m record (three welds 2.5 m apart, rough rail, seed 2) is three events at
+/// their welds, and so is the same record at 200 km/h. Each weld rings for metres (the
+/// wheelset's bending modes are lightly damped: the +0.3 mm weld's ring still stands at
+/// 100 m/s² 5 m on, against 30–70 m/s² of rough rail before it), so nearly every block of the
+/// ABA envelope rings and its threshold stands over the welds: the scan found 0 or 2 of the 3
+/// on its envelopes and matched filters alone. It finds them on the prediction residual
+/// (`scan::innovation`), which a free ring does not fill, and splits the stretch there.
+/// Over roughness seeds 1–6 (README, "Long records"): at 200 km/h 3 of 3 in all six, at
+/// 300 km/h in five (seed 3 loses the +0.15 mm weld), and in 50 m records of the same welds
+/// likewise; at 400 km/h the +0.15 mm weld is placed 0.33 m early where it is found.
 #[test]
-#[ignore = "open: 0 or 2 of 3 welds found in a 9 m record (2 for one roughness draw in five): no quiet stretch in it; 2–3 in a 50 m one (issue 15)"]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
     let welds = dir.path().join("welds.csv");
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n2.0,both,0.3,0.1\n4.5,both,0.15,0.1\n7.0,both,-0.25,0.1\n").unwrap();
-    let run = simulated(dir.path(), "run9.csv", &["--welds", path_str(&welds), "--run-length", "9", "--roughness", "--seed", "2"]);
-    let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
-    let ev = events(&out.stdout);
-    assert_eq!(ev.len(), 3, "{}", out.stdout);
-    for (e, (at, sign)) in ev.iter().zip([(2.0, 1.0), (4.5, 1.0), (7.0, -1.0)]) {
-        assert!((num(e, "position_m") - at).abs() < 0.3, "{e}");
-        assert!(num(e, "left_delta_mm") * sign > 0.05, "{e}");
+    for speed in ["300", "200"] {
+        let run = simulated(dir.path(), &format!("run9_{speed}.csv"), &["--welds", path_str(&welds), "--run-length", "9", "--roughness", "--seed", "2", "--speed", speed]);
+        let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
+        let ev = events(&out.stdout);
+        assert_eq!(ev.len(), 3, "{speed} km/h: {}", out.stdout);
+        for (e, (at, sign)) in ev.iter().zip([(2.0, 1.0), (4.5, 1.0), (7.0, -1.0)]) {
+            assert!((num(e, "position_m") - at).abs() < 0.3, "{speed} km/h: {e}");
+            assert!(num(e, "left_delta_mm") * sign > 0.05, "{speed} km/h: {e}");
+        }
     }
 }
 
@@ -301,7 +280,10 @@ fn a_scanned_weld_cut_at_its_onset_gets_no_no_impact_note() {
     // The library: the window's impact test fails, and judged whole the window gets the note.
     let rec = weldcheck_record::read_record(&run, &Default::default()).unwrap();
     let model = weldcheck_detect::verdict::shipped_model().unwrap();
-    let (scanned, _, _) = weldcheck_detect::scan::scan_record(&rec, &Default::default(), model.matched_filters.as_ref()).unwrap();
+    let (mut scanned, _, _) = weldcheck_detect::scan::scan_record(&rec, &Default::default(), model.matched_filters.as_ref()).unwrap();
+    // The scan's candidates at the weld (others, in the roughness, the model calls smooth and
+    // `detect` drops).
+    scanned.retain(|e| (e.position_m.unwrap() - 12.0).abs() < 0.3);
     assert_eq!(scanned.len(), 1);
     let whole = weldcheck_detect::judge(&scanned[0].window, &model).unwrap();
     assert!(!whole.impact_found && whole.notes.iter().any(|n| n.code == weldcheck_detect::NoteCode::NoImpact));

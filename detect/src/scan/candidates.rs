@@ -15,10 +15,13 @@ use weldcheck_record::Side;
 use super::floor::Blocks;
 use super::split;
 
-/// One side's high-passed ABA and its moving-RMS envelope over the held track.
+/// One side's signals over the held track: the high-passed ABA's moving-RMS envelope, its
+/// prediction residual ([`super::innovation`]; NaN where the predictor has no full past) and
+/// that residual's envelope.
 pub struct SideSignal {
-    pub hp: Vec<f64>,
     pub env: Vec<f64>,
+    pub residual: Vec<f64>,
+    pub residual_env: Vec<f64>,
 }
 
 /// A candidate event (indices into the held track).
@@ -33,10 +36,12 @@ pub struct Candidate {
 }
 
 /// The candidates of a held track, in order: where any of `channels` (the blocks' channels: the
-/// sides' envelopes, then any other statistic) passes its block's threshold. `half`: the
-/// envelope's half window, samples; `ring_half`: half the split profile's window, samples
-/// (half of [`split::P2_HALF_PERIOD_S`]).
-pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], blocks: &Blocks, merge_m: f64, half: usize, ring_half: usize) -> Vec<Candidate> {
+/// sides' envelopes, then any other statistic) passes its block's threshold, split and their
+/// onsets' cores read on the channels `profile` names, each `(index into channels, half the
+/// window its split profile is read over, samples)`: half of [`split::P2_HALF_PERIOD_S`] for
+/// a channel that follows a ring-down's cycles, the envelope's for one that does not. `half`:
+/// the envelope's half window, samples.
+pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], profile: &[(usize, usize)], blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
     // Stretches where either side is above its block's threshold.
     let n = distance_m.len();
     let mut above = vec![false; n];
@@ -72,15 +77,15 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
     let block_of = |i: usize| blocks.range.partition_point(|&(_, hi)| hi <= i).min(blocks.range.len() - 1);
     let mut out = Vec::new();
     for (s, e) in merged {
-        // The stretch's profiles: each sample's largest channel over its block's threshold,
-        // read over the envelope's window (for the onset) and over half a P2 period (for the
-        // split: the envelope follows the ring-down's half cycles).
+        // The stretch's profiles: each sample's largest `profile` channel over its block's
+        // threshold, read over the envelope's window (for the onset) and over the channel's
+        // split window (for the split: an envelope follows the ring-down's half cycles).
         let ratio = |k: usize, c: &[f64]| -> Vec<f64> { (s..e).map(|i| c[i] / blocks.threshold[k][block_of(i)]).map(|r| if r.is_finite() { r } else { f64::NAN }).collect() };
         let (mut fine, mut ring) = (vec![f64::NAN; e - s], vec![f64::NAN; e - s]);
-        for (k, c) in channels.iter().enumerate() {
-            let Some(c) = c else { continue };
+        for &(k, split_half) in profile {
+            let Some(c) = channels[k] else { continue };
             let r = ratio(k, c);
-            for (acc, h) in [(&mut fine, half), (&mut ring, ring_half.max(half))] {
+            for (acc, h) in [(&mut fine, half), (&mut ring, split_half.max(half))] {
                 for (a, v) in acc.iter_mut().zip(split::window_max(&r, h)) {
                     if v > *a || a.is_nan() {
                         *a = v;
@@ -106,8 +111,8 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
 
 /// The candidate of one impact's part `[s, e)` of a stretch, its onset sought in `[s2, e2)`.
 fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], blocks: &Blocks, block_of: &dyn Fn(usize) -> usize, (s, e): (usize, usize), (s2, e2): (usize, usize)) -> Candidate {
-    let peak = sides.iter().flatten().map(|x| x.hp[s2..e2].iter().fold(0.0f64, |m, v| m.max(v.abs()))).fold(0.0, f64::max);
-    let onset = (s2..e2).find(|&j| sides.iter().flatten().any(|x| x.hp[j].abs() >= 0.5 * peak)).unwrap_or(s);
+    let peak = sides.iter().flatten().map(|x| x.residual[s2..e2].iter().fold(0.0f64, |m, v| if v.abs() > m { v.abs() } else { m })).fold(0.0, f64::max);
+    let onset = (s2..e2).find(|&j| sides.iter().flatten().any(|x| x.residual[j].abs() >= 0.5 * peak)).unwrap_or(s);
     let mut best: Option<(Side, f64)> = None;
     for (k, side) in Side::BOTH.into_iter().enumerate() {
         let Some(x) = &sides[k] else { continue };
@@ -149,9 +154,9 @@ mod tests {
     fn scan(d: &[f64], env: &[f64]) -> (Vec<Candidate>, Blocks) {
         let channels = [Some(env), None, None];
         let blocks = Blocks::new(d, &channels, &[6.0, 6.0, 6.0]);
-        // The envelope stands in for the high-passed ABA: the onset is where it reaches half.
-        let sides = [Some(SideSignal { hp: env.to_vec(), env: env.to_vec() }), None];
-        (candidates(d, &sides, &channels, &blocks, MERGE_M, 2, 10), blocks)
+        // The envelope stands in for the prediction residual: the onset is where it reaches half.
+        let sides = [Some(SideSignal { env: env.to_vec(), residual: env.to_vec(), residual_env: env.to_vec() }), None];
+        (candidates(d, &sides, &channels, &[(0, 10)], &blocks, MERGE_M, 2), blocks)
     }
 
     #[test]

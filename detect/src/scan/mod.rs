@@ -4,8 +4,10 @@
 //! of [`CORE_SAMPLES`] samples with [`CONTEXT_M`] of track either side, so memory does not
 //! grow with the record. On the held stretch each side's ABA is high-passed at 30 Hz (from
 //! its first period's mean level, [`crate::signal::high_pass_settled`]) and turned into a
-//! 1 ms moving-RMS envelope (as [`crate::impact`] does); the threshold of each block of
-//! track comes from the quiet blocks around it ([`floor`]). With the model's matched filters,
+//! 1 ms moving-RMS envelope (as [`crate::impact`] does), and so is what a linear predictor of
+//! it does not predict ([`innovation`]: a weld's ring-down fills the envelope for metres, not
+//! the residual); the threshold of each block of track comes from the quiet blocks around it
+//! ([`floor`]). With the model's matched filters,
 //! their detection statistic along the record (the strongest filter's response, in background
 //! standard deviations) is a third channel with its own threshold: it finds the welds that
 //! ring no harder than the roughness. A stretch where any channel passes its threshold is a
@@ -29,6 +31,7 @@
 
 pub mod candidates;
 pub mod floor;
+pub mod innovation;
 pub mod split;
 pub mod track;
 
@@ -168,8 +171,8 @@ pub struct TracePoint {
 /// What to say of a scanned record in which no event was found ([`TracePoint`]s of its
 /// blocks): where it spans less track than a block's threshold is read over
 /// ([`floor::FLOOR_SPAN_M`]), its quiet blocks may be too few to read the threshold from, and
-/// welds a few metres apart, ringing through most of it, can raise the threshold above
-/// themselves (the ignored test `three_welds_in_a_nine_metre_run_are_three_events`).
+/// welds a few metres apart, ringing through most of it, can raise the envelopes' threshold
+/// above themselves (the prediction residuals, [`innovation`], find most such welds).
 pub fn no_event_notes(trace: &[TracePoint]) -> Vec<Note> {
     let (Some(first), Some(last)) = (trace.first(), trace.last()) else { return Vec::new() };
     let span_m = last.position_m - first.position_m;
@@ -377,19 +380,31 @@ impl<'a> Scanner<'a> {
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
             a.as_ref().map(|x| {
                 let hp = high_pass_settled(x, fs, cutoff_hz);
-                let env = moving_rms(&hp, half);
-                SideSignal { hp, env }
+                // The prediction residual ([`innovation`]) and its envelope: a channel that a
+                // ring-down does not fill, and where an impact starts within one.
+                let residual = innovation::prediction_residual(&hp, fs);
+                SideSignal { env: moving_rms(&hp, half), residual_env: innovation::envelope(&residual, fs, half), residual }
             })
         });
-        let channels = [sides[0].as_ref().map(|s| s.env.as_slice()), sides[1].as_ref().map(|s| s.env.as_slice()), z.as_deref()];
-        let blocks = Blocks::new(&tr.distance_m, &channels, &[self.opts.threshold_sigmas, self.opts.threshold_sigmas, self.opts.matched_sigmas]);
+        fn channel(s: &Option<SideSignal>, residual: bool) -> Option<&[f64]> {
+            s.as_ref().map(|s| if residual { s.residual_env.as_slice() } else { s.env.as_slice() })
+        }
+        let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true)];
+        let t = self.opts.threshold_sigmas;
+        let blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, t, t]);
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
         // The record's first samples, where the high-pass has not settled: no onset there.
         let settle = (unsearched_start_s(fs) * fs).ceil() as usize;
-        for c in candidates(&tr.distance_m, &sides, &channels, &blocks, MERGE_M, half, ring_half) {
+        // Stretches are split, and onsets sought, on the matched statistic and the residuals:
+        // a ring-down fills the envelopes between two impacts, not the residuals. Each split
+        // profile is read over half a P2 period (the statistic follows the ring's cycles; the
+        // residuals' read over the envelope's window alone placed the +0.15 mm weld of the 9 m
+        // three-weld record 0.76 m early, and split no more staggered welds).
+        let profile = [(2, ring_half), (3, ring_half), (4, ring_half)];
+        for c in candidates(&tr.distance_m, &sides, &channels, &profile, &blocks, MERGE_M, half) {
             if !(lo..hi).contains(&c.onset) || tr.start + c.onset < settle {
                 continue;
             }

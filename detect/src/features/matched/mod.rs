@@ -33,6 +33,7 @@ mod bank;
 mod fft;
 mod fit;
 mod scan;
+pub use scan::WELD_BEFORE_IMPACT_M;
 #[cfg(test)]
 mod tests;
 mod trace;
@@ -124,7 +125,8 @@ pub struct Matched {
     pub side: [MatchedSide; 2],
     pub from_impact_m: f64,
     /// `[side][0 convex, 1 concave]`: that side's filters of that sign at their strongest
-    /// within [`crate::scan::MERGE_M`] of the impact (NaN for a side the trace lacks).
+    /// from [`WELD_BEFORE_IMPACT_M`] before the impact to [`crate::scan::MERGE_M`] after it
+    /// (NaN for a side the trace lacks).
     pub strongest: [[ScanPeak; 2]; 2],
 }
 
@@ -146,19 +148,7 @@ impl ScanPeak {
     pub const NAN: ScanPeak = ScanPeak { z: f64::NAN, from_impact_m: f64::NAN };
 }
 
-/// Dot product in eight independent partial sums (so it vectorises; the sum's order is fixed).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    acc.iter().sum::<f64>() + tail
-}
+use crate::signal::dot;
 
 /// [`dot`]`(&a[p..p + w.len()], w)` for the `L` positions p = 0, 1, …, each summed in
 /// exactly `dot`'s order (the same bits): the `L` sums are independent, so they run side by

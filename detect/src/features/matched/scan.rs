@@ -5,6 +5,13 @@ use super::{Boxes, Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, Mat
 #[cfg(target_arch = "x86_64")]
 use super::dots4_avx2;
 
+/// How far before its impact a weld's centre may lie, m: the tolerance a located event must
+/// lie within of its weld ([`crate::verdict::CUT_FROM_ONSET_M`]), twice half the longest
+/// trained wavelength (the impact comes at the weld's far half, 0.15 m after the centre of a
+/// λ 0.3 m weld at most). A filter peak farther before the impact answers the ring of the weld
+/// before it (in a 9 m record of welds 2.5 m apart, 0.81 m before the second weld's impact).
+pub const WELD_BEFORE_IMPACT_M: f64 = crate::verdict::CUT_FROM_ONSET_M;
+
 impl FilterBank {
     /// The filters' responses over the track within [`SCAN_M`] of the impact (track
     /// position `impact_m` from the record's first sample), for the record's speed band: the
@@ -23,9 +30,10 @@ impl FilterBank {
         }
         let from_impact = |i: usize| trace.start_m + (scan.lo + i) as f64 * GRID_STEP_M - impact_m;
         out.from_impact_m = from_impact(scan.event);
-        // The weld's own peaks lie within a merge distance of its impact; farther, a peak may be
-        // a neighbouring weld's, which the scan makes an event of its own.
-        let near = (0..scan.len()).filter(|&i| from_impact(i).abs() <= crate::scan::MERGE_M);
+        // The weld's own peaks lie within a merge distance after its impact and at most
+        // WELD_BEFORE_IMPACT_M before it; farther, a peak may be a neighbouring weld's, which
+        // the scan makes an event of its own, or the ring of the weld before.
+        let near = (0..scan.len()).filter(|&i| (-WELD_BEFORE_IMPACT_M..=crate::scan::MERGE_M).contains(&from_impact(i)));
         let within = near.clone().next().zip(near.last()).map_or(0..0, |(a, b)| a..b + 1);
         for side in (0..2).filter(|&s| channels[s]) {
             for (sign, convex) in [true, false].into_iter().enumerate() {
