@@ -34,6 +34,9 @@ pub struct Args {
     /// With --runs: the same for the matched filters' statistic.
     #[arg(long, value_name = "SIGMAS", requires = "runs")]
     matched_sigmas: Option<f64>,
+    /// With --runs: the same for the prediction residuals' envelopes.
+    #[arg(long, value_name = "SIGMAS", requires = "runs")]
+    residual_sigmas: Option<f64>,
     /// With --runs: under each run's row, a line for each weld site no event matched (its
     /// position, class, heights and lengths) and each false event (its position, class and status).
     #[arg(long, requires = "runs")]
@@ -72,6 +75,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         if let Some(t) = args.matched_sigmas {
             scan.matched_sigmas = t;
+        }
+        if let Some(t) = args.residual_sigmas {
+            scan.residual_sigmas = t;
         }
         scan.validate().map_err(|e| CliError::Usage(e.to_string()))?;
         crate::commands::evaluate_runs::report(dir, &model, (lo, hi), &scan, args.list)?;

@@ -103,18 +103,20 @@ pub struct ScanOptions {
     pub threshold_sigmas: f64,
     /// The same for the matched filters' statistic.
     pub matched_sigmas: f64,
+    /// The same for the prediction residuals' envelopes ([`innovation`]).
+    pub residual_sigmas: f64,
 }
 
 impl Default for ScanOptions {
     fn default() -> Self {
-        ScanOptions { threshold_sigmas: 6.0, matched_sigmas: 6.0 }
+        ScanOptions { threshold_sigmas: 6.0, matched_sigmas: 6.0, residual_sigmas: 7.0 }
     }
 }
 
 impl ScanOptions {
     /// Checks the options; the error names the option and its range.
     pub fn validate(&self) -> Result<(), DetectError> {
-        for (name, t) in [("threshold_sigmas", self.threshold_sigmas), ("matched_sigmas", self.matched_sigmas)] {
+        for (name, t) in [("threshold_sigmas", self.threshold_sigmas), ("matched_sigmas", self.matched_sigmas), ("residual_sigmas", self.residual_sigmas)] {
             if !(t.is_finite() && (0.0..=1e6).contains(&t)) {
                 return Err(DetectError::Option { name, value: t, expected: "0–1e6" });
             }
@@ -391,7 +393,8 @@ impl<'a> Scanner<'a> {
         }
         let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true)];
         let t = self.opts.threshold_sigmas;
-        let blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, t, t]);
+        let r = self.opts.residual_sigmas;
+        let blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, r, r]);
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
