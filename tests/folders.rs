@@ -208,3 +208,27 @@ fn several_paths_draw_into_a_folder_and_refuse_records_of_one_name() {
     assert!(r.one_line_error().contains("--calibration-png"), "{}", r.stderr);
     assert!(!other.exists(), "--png's folder made for a refused run");
 }
+
+/// A folder's subfolders are not read (the listing is not recursive) and the run says so on
+/// stderr, naming them; a folder holding only subfolders is an error that says it.
+#[test]
+fn subfolders_are_named_as_not_read() {
+    let d = scratch();
+    std::fs::copy(repo_root().join(EXAMPLE), d.path().join("a.csv")).unwrap();
+    for sub in ["day1", "day2"] {
+        std::fs::create_dir(d.path().join(sub)).unwrap();
+        std::fs::copy(repo_root().join(EXAMPLE), d.path().join(sub).join("b.csv")).unwrap();
+    }
+    let r = weldcheck(&["detect", path_str(d.path()), "--json"]).expect_code(0);
+    assert_eq!(json_lines(&r.stdout).iter().filter(|l| l["kind"] == "event").count(), 1, "{}", r.stdout);
+    assert!(r.stderr.contains("2 subfolders not read (day1, day2): folders are not searched recursively, name them as PATHs"), "{}", r.stderr);
+    // Named as PATHs, they are read.
+    let (one, two) = (d.path().join("day1"), d.path().join("day2"));
+    let r = weldcheck(&["detect", path_str(&one), path_str(&two), "--json"]).expect_code(0);
+    assert_eq!(json_lines(&r.stdout).iter().filter(|l| l["kind"] == "event").count(), 2, "{}", r.stdout);
+    assert!(!r.stderr.contains("not read"), "{}", r.stderr);
+    let only = scratch();
+    std::fs::create_dir(only.path().join("day1")).unwrap();
+    let r = weldcheck(&["assess", path_str(only.path())]).expect_code(2);
+    assert!(r.one_line_error().contains("no *.csv record files or *.parquet shards in this folder (its one subfolder is not read"), "{}", r.stderr);
+}

@@ -26,6 +26,15 @@ fn shown(name: &str) -> Cow<'_, str> {
     }
 }
 
+/// What [`RecordError::NoRecords`] adds about a folder's subfolders.
+fn subfolders_not_read(n: usize) -> String {
+    match n {
+        0 => String::new(),
+        1 => " (its one subfolder is not read: folders are not searched recursively, name it as a PATH)".into(),
+        n => format!(" (its {n} subfolders are not read: folders are not searched recursively, name them as PATHs)"),
+    }
+}
+
 /// A path as shown in a message (see [`shown`]).
 fn shown_path(path: &Path) -> String {
     shown(&path.display().to_string()).into_owned()
@@ -169,9 +178,10 @@ pub enum RecordError {
     #[error("{}: is a {kind}, expected a regular record file", shown_path(path))]
     NotARegularFile { path: PathBuf, kind: &'static str },
 
-    /// A folder holds no `*.csv` or `*.parquet` files.
-    #[error("{}: no *.csv record files or *.parquet shards in this folder", shown_path(path))]
-    NoRecords { path: PathBuf },
+    /// A folder holds no `*.csv` or `*.parquet` files (`subfolders`: how many subfolders it
+    /// has, which are not read).
+    #[error("{}: no *.csv record files or *.parquet shards in this folder{}", shown_path(path), subfolders_not_read(*subfolders))]
+    NoRecords { path: PathBuf, subfolders: usize },
 
     /// The input is larger than `ReadOptions::max_bytes` (checked before reading).
     #[error(

@@ -14,6 +14,9 @@ pub struct Listing {
     pub records: Vec<PathBuf>,
     /// Entries refused, sorted by path: each is one line when displayed.
     pub refused: Vec<Refused>,
+    /// A folder's subfolders (not named as records), sorted by path: not read, since the
+    /// listing is not recursive, and a caller says so.
+    pub subfolders: Vec<PathBuf>,
 }
 
 /// A path named as a record (or a folder's `*.csv` entry) that is not a regular file.
@@ -49,7 +52,8 @@ pub enum NotRegular {
 /// records (a training set's `manifest.csv` and `manifest_K_of_N.csv`, a run set's `runs.csv`
 /// and `run_N_welds.csv`: not records), so a generated folder can be judged as it is. A named file or
 /// `*.csv` entry that is not a regular file (a folder, a FIFO, a device, a dangling or looping
-/// symbolic link) goes to [`Listing::refused`] without being opened.
+/// symbolic link) goes to [`Listing::refused`] without being opened; the folder's other
+/// subfolders go to [`Listing::subfolders`].
 ///
 /// # Errors
 /// A missing path, an unreadable folder, or a folder without `*.csv` or `*.parquet` entries.
@@ -68,7 +72,7 @@ pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
     if !meta.is_dir() {
         return Ok(classify_all(vec![path.to_path_buf()]));
     }
-    let mut named = Vec::new();
+    let (mut named, mut subfolders) = (Vec::new(), Vec::new());
     for entry in std::fs::read_dir(path).map_err(|e| fail("list folder", e))? {
         let entry_path = entry.map_err(|e| fail("list folder", e))?.path();
         let is_listed = entry_path
@@ -76,15 +80,19 @@ pub fn list_records(path: &Path) -> Result<Listing, RecordError> {
             .is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("parquet"));
         if is_listed && !is_label_file(&entry_path) {
             named.push(entry_path);
+        } else if entry_path.is_dir() {
+            subfolders.push(entry_path);
         }
     }
+    subfolders.sort();
     if named.is_empty() {
         return Err(RecordError::NoRecords {
             path: path.to_path_buf(),
+            subfolders: subfolders.len(),
         });
     }
     named.sort();
-    Ok(classify_all(named))
+    Ok(Listing { subfolders, ..classify_all(named) })
 }
 
 fn classify_all(paths: Vec<PathBuf>) -> Listing {

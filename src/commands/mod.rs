@@ -104,6 +104,19 @@ pub struct Records {
     pub stream: bool,
 }
 
+/// The note on a folder's subfolders, which are not read (the listing is not recursive): one
+/// line naming the folder, how many, the first few, and what to do.
+fn subfolders_note(folder: &Path, subfolders: &[PathBuf]) -> String {
+    const SHOWN: usize = 3;
+    let names: Vec<String> = subfolders.iter().take(SHOWN).map(|p| p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())).collect();
+    let more = if subfolders.len() > SHOWN { format!(", … {} more", subfolders.len() - SHOWN) } else { String::new() };
+    let (count, them) = match subfolders.len() {
+        1 => ("1 subfolder".to_string(), "it"),
+        n => (format!("{n} subfolders"), "them"),
+    };
+    format!("note: {}: {count} not read ({}{more}): folders are not searched recursively, name {them} as PATHs", folder.display(), names.join(", "))
+}
+
 impl Records {
     /// Lists PATH. A file that is not a regular file (a FIFO, say) or a Parquet file that is
     /// not a readable shard is the error itself.
@@ -114,6 +127,9 @@ impl Records {
         }
         let listing = list_records(path)?;
         let folder = path.is_dir();
+        if !listing.subfolders.is_empty() {
+            eprintln!("{}", subfolders_note(path, &listing.subfolders));
+        }
         let mut refused: Vec<(String, CliError)> =
             listing.refused.into_iter().map(|r| (r.path.display().to_string(), CliError::from(weldcheck_record::RecordError::from(r)))).collect();
         if !folder && !refused.is_empty() {
