@@ -386,3 +386,22 @@ fn a_clip_cut_before_the_wheel_lands_is_not_judged_within_the_limit() {
         assert!(a["reasons"].as_array().unwrap().contains(&"passage-cut".into()), "from {from_s} s: {a}");
     }
 }
+
+/// The study's critical-speed law is for its 170 kN limit: under another `--force-limit` it is
+/// not given (JSON null, and the text says so), while the calibrated law is scaled.
+#[test]
+fn the_studys_law_is_given_only_at_its_own_limit() {
+    // The example's 209.7 kN exceeds 170 kN (exit 1) and not 250 (exit 0).
+    let at = |limit: &str, code: i32| {
+        let run = weldcheck(&["assess", EXAMPLE, "--json", "--force-limit", limit]).expect_code(code);
+        crate::util::events(&run.stdout).remove(0)
+    };
+    let own = at("170", 1);
+    assert!(own["left"]["reference_allowable_speed_kmh"].as_f64().is_some_and(|v| v > 60.0), "{own}");
+    let other = at("250", 0);
+    assert!(other["left"]["reference_allowable_speed_kmh"].is_null() && other["right"]["reference_allowable_speed_kmh"].is_null(), "{other}");
+    assert!(other["left"]["allowable_speed_kmh"].as_f64().is_some_and(|v| v > own["left"]["allowable_speed_kmh"].as_f64().unwrap()), "{other}");
+    assert!(other["notes"].to_string().contains("the study's law, for its 170 kN, is not given"), "{other}");
+    let text = weldcheck(&["assess", EXAMPLE, "--force-limit", "250"]).expect_code(0);
+    assert!(text.stdout.contains("(study's law: for 170 kN only)"), "{}", text.stdout);
+}

@@ -10,6 +10,7 @@ use crate::error::AssessError;
 use crate::estimator::AbaTable;
 use crate::calibration::WAVELENGTH_RATIO;
 use crate::root::BRACKET_KMH;
+use crate::study;
 use weldcheck_detect::error::Num;
 use weldcheck_detect::impact::{passage_peaks, passage_window_s};
 use weldcheck_detect::verdict::RATE_TOLERANCE;
@@ -158,7 +159,8 @@ pub struct SideAssessment {
     /// The same for the force interval's upper end, km/h: the speeds at which the force may
     /// be over the limit (from `allowable_speed_interval_kmh`'s lower end).
     pub may_exceed_kmh: Option<(f64, f64)>,
-    /// The reference study's law at this height, km/h.
+    /// The reference study's law at this height, km/h: its speed at its own 170 kN limit,
+    /// NaN (none) under another force limit, which the study's law is not for.
     pub reference_allowable_speed_kmh: f64,
     pub status: Status,
     pub recommendation: String,
@@ -411,8 +413,9 @@ pub fn assess_verdict(record: &Record, verdict: Verdict, cal: &Calibration, opts
         notes.push(Note::new(
             NoteCode::ForceLimitDiffers,
             format!(
-                "force limit {limit} kN differs from the calibration's {} kN: the allowable speed is scaled from the calibrated law",
-                cal.force_limit_kn
+                "force limit {limit} kN differs from the calibration's {} kN: the allowable speed is scaled from the calibrated law{}",
+                cal.force_limit_kn,
+                if limit != study::FORCE_LIMIT_KN { format!(", and the study's law, for its {} kN, is not given", study::FORCE_LIMIT_KN) } else { String::new() }
             ),
         ));
     }
@@ -1040,7 +1043,13 @@ fn assess_side_by_class(
     }
     // The study's law at this rail's own height: a one-sided pair's smooth rail has none (the
     // law's speed at a vanishing height, capped as the law's speeds are).
-    let reference = if sign == 0.0 { BRACKET_KMH.1 } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1) };
+    let reference = if limit != study::FORCE_LIMIT_KN {
+        f64::NAN
+    } else if sign == 0.0 {
+        BRACKET_KMH.1
+    } else {
+        cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1)
+    };
     let recommendation = if let Some(ranges) = &slower_range {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed ({ranges}): grind it")
     } else {
@@ -1051,7 +1060,8 @@ fn assess_side_by_class(
         ("the allowable speed", allowable),
         ("the allowable speed interval's lower end", a_int.0),
         ("the allowable speed interval's upper end", a_int.1),
-        ("the reference law's allowable speed", reference),
+        // Not given under another limit (NaN on purpose): nothing to check then.
+        ("the reference law's allowable speed", if limit != study::FORCE_LIMIT_KN { 0.0 } else { reference }),
         ("the master line's force", master_line_force_kn),
         ("the weld height interval's lower end", d_lo),
         ("the weld height interval's upper end", d_hi),
@@ -1164,14 +1174,15 @@ fn assess_side(
         allowable = top;
     }
     a_int = (a_int.0.min(top), a_int.1.min(top));
-    let reference = cal.reference_law.speed_kmh(delta.max(1e-9)).min(top);
+    let reference = if limit != study::FORCE_LIMIT_KN { f64::NAN } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(top) };
     let recommendation = recommend(status, notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit), a_int.0, BRACKET_KMH.0);
     let master_line_force_kn = cal.master_line.line().predict(aba);
     for (quantity, value) in [
         ("the allowable speed", allowable),
         ("the allowable speed interval's lower end", a_int.0),
         ("the allowable speed interval's upper end", a_int.1),
-        ("the reference law's allowable speed", reference),
+        // Not given under another limit (NaN on purpose): nothing to check then.
+        ("the reference law's allowable speed", if limit != study::FORCE_LIMIT_KN { 0.0 } else { reference }),
     ] {
         // 0 is an answer (the limit is reached at any speed: grind); below or NaN is not.
         non_negative(quantity, value, "a speed ≥ 0 km/h", &out)?;

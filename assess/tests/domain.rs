@@ -41,9 +41,15 @@ fn all_physical(a: &RecordAssessment) {
             s.allowable_speed_kmh,
             s.allowable_speed_interval_kmh.0,
             s.allowable_speed_interval_kmh.1,
-            s.reference_allowable_speed_kmh,
         ];
         assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{s:?}");
+        // The study's law is given at its own limit only.
+        let r = s.reference_allowable_speed_kmh;
+        if a.force_limit_kn == weldcheck_assess::study::FORCE_LIMIT_KN {
+            assert!(r.is_finite() && r >= 0.0, "{s:?}");
+        } else {
+            assert!(r.is_nan(), "{s:?}");
+        }
     }
 }
 

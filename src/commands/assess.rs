@@ -431,7 +431,11 @@ fn print_side_numbers(event: usize, side: &str, s: &weldcheck_assess::SideAssess
         kmh(s.allowable_speed_kmh),
         kmh(s.allowable_speed_interval_kmh.0),
         kmh(s.allowable_speed_interval_kmh.1),
-        kmh(s.reference_allowable_speed_kmh),
+        if s.reference_allowable_speed_kmh.is_nan() && limit_kn != weldcheck_assess::study::FORCE_LIMIT_KN {
+            format!("for {} kN only", weldcheck_assess::study::FORCE_LIMIT_KN)
+        } else {
+            kmh(s.reference_allowable_speed_kmh)
+        },
         s.recommendation
     );
 }
