@@ -129,7 +129,7 @@ fn exit_codes_aggregate_over_events() {
 }
 
 /// The 9 m record (three welds 2.5 m apart, rough rail, seed 2) is three events at
-/// their welds, and so is the same record at 200 km/h. Each weld rings for metres (the
+/// their welds, and so is the same record at 200 and 400 km/h. Each weld rings for metres (the
 /// wheelset's bending modes are lightly damped: the +0.3 mm weld's ring still stands at
 /// 100 m/s² 5 m on, against 30–70 m/s² of rough rail before it), so nearly every block of the
 /// ABA envelope rings and its threshold stands over the welds: the scan found 0 or 2 of the 3
@@ -137,13 +137,16 @@ fn exit_codes_aggregate_over_events() {
 /// (`scan::innovation`), which a free ring does not fill, and splits the stretch there.
 /// Over roughness seeds 1–6 (README, "Long records"): at 200 km/h 3 of 3 in all six, at
 /// 300 km/h in five (seed 3 loses the +0.15 mm weld), and in 50 m records of the same welds
-/// likewise; at 400 km/h the +0.15 mm weld is placed 0.33 m early where it is found.
+/// likewise; at 400 km/h in four (two lose the −0.25 mm weld). At 400 km/h the +0.15 mm weld's
+/// window finds no impact of its own in the first's ring and fell back on the ring's loudest
+/// moment, and the matched filters placed it from there 0.34 m early: an event is now kept
+/// within 0.3 m before the scan's onset (`EventInput::place`).
 #[test]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
     let welds = dir.path().join("welds.csv");
     std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n2.0,both,0.3,0.1\n4.5,both,0.15,0.1\n7.0,both,-0.25,0.1\n").unwrap();
-    for speed in ["300", "200"] {
+    for speed in ["300", "200", "400"] {
         let run = simulated(dir.path(), &format!("run9_{speed}.csv"), &["--welds", path_str(&welds), "--run-length", "9", "--roughness", "--seed", "2", "--speed", speed]);
         let out = weldcheck(&["detect", path_str(&run), "--json"]).expect_answered();
         let ev = events(&out.stdout);

@@ -9,6 +9,7 @@ use std::path::Path;
 use rayon::prelude::*;
 use weldcheck_detect::scan::{MERGE_M, NoEventVerdict, ScanEvent, ScanOptions, Scanned, Scanner, TracePoint, flat_stretch_verdict, is_one_window, no_event_verdict, scan_record};
 use weldcheck_detect::{Model, TrainedDomain};
+use weldcheck_detect::features::matched::WELD_BEFORE_IMPACT_M;
 use weldcheck_record::{ReadOptions, Record, RecordError, RecordStream, read_record};
 
 use crate::error::CliError;
@@ -66,8 +67,8 @@ impl EventInput {
         self.onset_s
     }
 
-    /// Where the event lies, s: a scanned event's onset (as the scan located it on the
-    /// record's envelopes and matched filters), else the judged impact time `impact_s`.
+    /// Where the event lies, s: a scanned event's onset (as the scan located it, where the
+    /// record's prediction residuals rise), else the judged impact time `impact_s`.
     pub fn time_s(&self, impact_s: f64) -> f64 {
         self.onset_s.unwrap_or(impact_s)
     }
@@ -75,11 +76,17 @@ impl EventInput {
     /// Where an event lies, as (`time_s`, `position_m`): the weld centre's time where the
     /// matched filters place it (`weld_from_impact_m` from the judged impact at `impact_s`,
     /// turned into time at the record's speed, on whose track grid the filters read it), else
-    /// [`EventInput::time_s`]; and that time's distance.
+    /// [`EventInput::time_s`]; and that time's distance. A scanned event's weld lies at most
+    /// [`WELD_BEFORE_IMPACT_M`] before the scan's onset, where its blow starts: placed farther
+    /// before it (the window's impact test fell back on the loudest moment, the ring of the
+    /// weld before), the event is at its onset.
     pub fn place(&self, impact_s: f64, weld_from_impact_m: Option<f64>) -> (f64, Option<f64>) {
         let speed_mps = self.record.known_speed_kmh().map(|v| v / 3.6);
         let t = match weld_from_impact_m.zip(speed_mps) {
-            Some((dx, v)) => impact_s + dx / v,
+            Some((dx, v)) => match self.onset_s {
+                Some(onset) if impact_s + dx / v < onset - WELD_BEFORE_IMPACT_M / v => onset,
+                _ => impact_s + dx / v,
+            },
             None => self.time_s(impact_s),
         };
         (t, self.position_at(t))
