@@ -202,8 +202,16 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
             caption.lines.push(format!("{}: max upward ABA {:.0} m/s² → no force estimate ({})", capitalised(side.as_str()), s.max_up_aba, s.status.as_str()));
             continue;
         }
+        // A speed, or "-" where there is none (a weld over the limit read as any weld); the
+        // study's law is for its own 170 kN only.
+        let kmh = |v: f64| if v.is_finite() { format!("{v:.0}") } else { "-".to_string() };
+        let study = if s.reference_allowable_speed_kmh.is_nan() && a.force_limit_kn != weldcheck_assess::study::FORCE_LIMIT_KN {
+            format!("for {} kN only", weldcheck_assess::study::FORCE_LIMIT_KN)
+        } else {
+            format!("{} km/h", kmh(s.reference_allowable_speed_kmh))
+        };
         caption.lines.push(format!(
-            "{}: max upward ABA {:.0} m/s² → force {:.1} kN [{:.0}, {:.0}] ({}); the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {:.0} km/h [{:.0}, {:.0}], study's law {:.0} km/h",
+            "{}: max upward ABA {:.0} m/s² → force {:.1} kN [{:.0}, {:.0}] ({}); the relation's height {:.3} mm [{:.3}, {:.3}]; allowable speed {} km/h [{}, {}], study's law {study}",
             capitalised(side.as_str()),
             s.max_up_aba,
             s.max_force_kn,
@@ -213,10 +221,9 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
             s.weld_height_mm,
             s.weld_height_interval_mm.0,
             s.weld_height_interval_mm.1,
-            s.allowable_speed_kmh,
-            s.allowable_speed_interval_kmh.0,
-            s.allowable_speed_interval_kmh.1,
-            s.reference_allowable_speed_kmh,
+            kmh(s.allowable_speed_kmh),
+            kmh(s.allowable_speed_interval_kmh.0),
+            kmh(s.allowable_speed_interval_kmh.1),
         ));
     }
     // Side notes: once if both rails say the same, else naming the rail.
@@ -234,12 +241,19 @@ pub fn assessment_report(record: &Record, a: &RecordAssessment, cal: &Calibratio
     for n in &a.notes {
         caption.lines.push(format!("Note: {n}"));
     }
-    caption.lines.push(format!(
-        "ABA limit +{:.0} m/s² = where the calibration's master line (on the upward peak) reaches {} kN; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)",
-        cal.master_line.aba_limit_ms2, cal.force_limit_kn, window_s.0, window_s.1
-    ));
+    // The ABA limit at the force limit the record was judged against (`--force-limit`, else
+    // the calibration's), on the master line.
+    let aba_limit = if a.force_limit_kn == cal.force_limit_kn { Some(cal.master_line.aba_limit_ms2) } else { cal.master_line.line().solve_for_x(a.force_limit_kn) };
+    let aba_limit = aba_limit.and_then(positive);
+    caption.lines.push(match aba_limit {
+        Some(aba) => format!(
+            "ABA limit +{aba:.0} m/s² = where the calibration's master line (on the upward peak) reaches {} kN; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)",
+            a.force_limit_kn, window_s.0, window_s.1
+        ),
+        None => format!("No ABA limit: the calibration's master line does not reach {} kN at a positive ABA; the ABA peaks' window {:.4}–{:.4} s shaded (the impact and the wheel's landing)", a.force_limit_kn, window_s.0, window_s.1),
+    });
     let mut r = record_report(record, vec![window_s], caption);
-    r.aba_limit_ms2 = positive(cal.master_line.aba_limit_ms2);
+    r.aba_limit_ms2 = aba_limit;
     r.force_limit_kn = a.force_limit_kn;
     r
 }

@@ -227,6 +227,12 @@ fn subfolders_are_named_as_not_read() {
     let r = weldcheck(&["detect", path_str(&one), path_str(&two), "--json"]).expect_code(0);
     assert_eq!(json_lines(&r.stdout).iter().filter(|l| l["kind"] == "event").count(), 2, "{}", r.stdout);
     assert!(!r.stderr.contains("not read"), "{}", r.stderr);
+    // Named beside their folder, they are read once each and not said to be unread; the one
+    // not named still is.
+    let top = d.path().to_path_buf();
+    let r = weldcheck(&["detect", path_str(&one), path_str(&top), "--json"]).expect_code(0);
+    assert_eq!(json_lines(&r.stdout).iter().filter(|l| l["kind"] == "event").count(), 2, "{}", r.stdout);
+    assert!(r.stderr.contains("1 subfolder not read (day2)") && !r.stderr.contains("day1"), "{}", r.stderr);
     let only = scratch();
     std::fs::create_dir(only.path().join("day1")).unwrap();
     let r = weldcheck(&["assess", path_str(only.path())]).expect_code(2);

@@ -137,10 +137,8 @@ fn exit_codes_aggregate_over_events() {
 /// (`scan::innovation`), which a free ring does not fill, and splits the stretch there.
 /// Over roughness seeds 1–6 (README, "Long records"): at 200 km/h 3 of 3 in all six, at
 /// 300 km/h in five (seed 3 loses the +0.15 mm weld), and in 50 m records of the same welds
-/// likewise; at 400 km/h in four (two lose the −0.25 mm weld). At 400 km/h the +0.15 mm weld's
-/// window finds no impact of its own in the first's ring and fell back on the ring's loudest
-/// moment, and the matched filters placed it from there 0.34 m early: an event is now kept
-/// within 0.3 m before the scan's onset (`EventInput::place`).
+/// likewise; at 400 km/h the +0.15 mm weld is placed 0.33–0.34 m early in three draws of six
+/// (its window's impact is the first weld's ring) and two lose the −0.25 mm weld.
 #[test]
 fn three_welds_in_a_nine_metre_run_are_three_events() {
     let dir = scratch();
@@ -345,8 +343,8 @@ fn an_event_is_placed_at_its_weld_centre() {
 
 /// A long record starts at an arbitrary point of its vibration, and its start is no impact: the
 /// scan's high-pass starts at the first period's mean level, not at the first sample (which it
-/// would read as the level, leaving minus that sample decaying over 5 ms), and no onset is
-/// sought in the record's first 16 ms, where the filter has not settled. Three roughness
+/// would read as the level, leaving minus that sample decaying over 5 ms), and in the record's
+/// first 16 ms, where the filter has not settled, only the prediction residuals are read. Three roughness
 /// draws of 40 m with one weld at 35 m whose first samples stand high (of 40 draws at 200 and
 /// 331 km/h, the three that gave an event in the first 0.5 m before) give that weld alone.
 #[test]
@@ -500,12 +498,13 @@ fn a_long_record_without_a_weld_still_has_its_line() {
         assert_eq!(lines[0]["events"], 0);
         assert!(lines[0]["file"].as_str().unwrap().ends_with("smooth25.csv"));
         // Too short a record to be sure of: said, the exit status left at 0; and the start
-        // the scan does not search (16 ms, 1.3 m at the run's 300 km/h).
+        // the scan does not search (4.7 ms, 0.4 m at the run's 300 km/h) or searches only on
+        // the residuals (16 ms, 1.3 m).
         let notes = lines[0]["notes"].as_array().unwrap();
         assert_eq!(notes.len(), 2, "{cmd}: {}", out.stdout);
         assert_eq!(notes[0]["code"], "floor-span-short");
         assert_eq!(notes[1]["code"], "start-not-searched");
-        assert!(notes[1]["message"].as_str().unwrap().starts_with("the record's first 16 ms (1.3 m at 300 km/h) were not searched"), "{}", notes[1]);
+        assert!(notes[1]["message"].as_str().unwrap().starts_with("the record's first 4.7 ms (0.4 m at 300 km/h) were not searched for an impact, and its first 16 ms (1.3 m at 300 km/h) only on the prediction residuals"), "{}", notes[1]);
         assert!(notes[0]["message"].as_str().unwrap().contains("spans 25.0 m of track, less than the 50 m"), "{}", notes[0]);
         let text = weldcheck(&[cmd, path_str(&run)]).expect_code(0).stdout;
         assert!(text.contains("no weld event found") && text.contains("  note: the record spans 25.0 m"), "{cmd}: {text}");
@@ -687,4 +686,38 @@ fn a_dead_aba_channel_is_not_assessable_and_clears_nothing() {
     }
     let text = weldcheck(&["detect", path_str(&part)]).expect_code(3).stdout;
     assert!(text.contains("outside its events, not assessable along part of the record") && text.contains("from 30.0 m on"), "{text}");
+}
+
+/// A weld in a record's first metre is found beside a later one: the first 16 ms, where the
+/// scan's high-pass settles (1.3 m at 300 km/h), are read on the prediction residuals. Before,
+/// they were not searched, and a record with other events lost such a weld without a word.
+#[test]
+fn a_weld_in_the_records_first_metre_is_found() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n0.6,both,0.2,0.1\n20.0,left,0.3,0.1\n").unwrap();
+    for speed in ["200", "300", "400"] {
+        let run = simulated(dir.path(), &format!("start_{speed}.csv"), &["--welds", path_str(&welds), "--run-length", "30", "--roughness", "--seed", "4", "--speed", speed]);
+        let ev = events(&weldcheck(&["detect", path_str(&run), "--json"]).expect_answered().stdout);
+        let at: Vec<f64> = ev.iter().map(|e| num(e, "position_m")).collect();
+        assert_eq!(at.len(), 2, "{speed} km/h: {at:?}");
+        assert!((at[0] - 0.6).abs() < 0.3 && (at[1] - 20.0).abs() < 0.3, "{speed} km/h: {at:?}");
+    }
+}
+
+/// `assess --order worst` ranks, among `ok` events, one a slower train can take over the limit
+/// ("grind it") before those whose force interval only reaches it ("watch"): a −0.3 mm dip at
+/// 300 km/h whose force passes 170 kN at 64–209 km/h came fourth of five, below two "watch"
+/// welds of larger force.
+#[test]
+fn worst_first_puts_grind_it_before_watch() {
+    let dir = scratch();
+    let welds = dir.path().join("welds.csv");
+    std::fs::write(&welds, "position_m,rail,height_mm,wavelength_m\n10.0,left,0.3,0.1\n11.2,right,0.3,0.1\n20.0,right,0.25,0.1\n22.0,left,-0.3,0.1\n30.0,left,0.2,0.1\n33.0,right,0.2,0.1\n").unwrap();
+    let run = simulated(dir.path(), "b300.csv", &["--welds", path_str(&welds), "--run-length", "40", "--roughness", "--seed", "7"]);
+    let text = weldcheck(&["assess", path_str(&run), "--order", "worst"]).expect_answered().stdout;
+    let rows: Vec<&str> = text.lines().skip(2).take_while(|l| !l.starts_with("  event ")).collect();
+    let grind = rows.iter().position(|r| r.contains("a slower train can exceed"));
+    let watch = rows.iter().position(|r| r.contains("watch it"));
+    assert!(grind.is_some() && watch.is_some() && grind < watch, "{text}");
 }

@@ -252,19 +252,17 @@ pub fn judge(record: &Record, model: &Model) -> Result<Verdict, DetectError> {
     judge_cut(record, model, None)
 }
 
-/// How far after the scan's onset a scanned event's features are cut, at most, m: the ±0.3 m a
+/// How far from the scan's onset a scanned event's features are cut, at most, m: the ±0.3 m a
 /// located event must lie within of its weld.
 pub const CUT_FROM_ONSET_M: f64 = 0.3;
 
 /// Judges a scanned event on its window (`scan::ScanEvent::window`), which the scan located at
 /// `onset_s` against the record's quiet stretches: as [`judge`], except where the features are
 /// cut. They are cut at the event's own impact: the strongest impact of the window whose onset
-/// lies from one envelope window (1 ms) before the scan's to [`CUT_FROM_ONSET_M`] after it (at
-/// the scan's assumed speed when the record has none), else the loudest moment there. The
-/// scan's onset is where the prediction residual rises (`scan::innovation`), which a ring does
-/// not move: an impact whose own onset (read on the ABA, whose half-maximum a ring reaches
-/// early) lies earlier by more than the envelope's window is what came before, not this weld.
-/// The window holds 1.8 m of track before the onset,
+/// lies within [`CUT_FROM_ONSET_M`] of the scan's (at the scan's assumed speed when the record
+/// has none), else the loudest moment there. (Sought only from 1 ms before the scan's onset,
+/// the cut moved to a long one-sided weld's landing, whose residual rises more than the first
+/// contact's, and its class was lost.) The window holds 1.8 m of track before the onset,
 /// where a neighbour's impact (or the ring-down of the weld before, when this event is its
 /// tail) may be the window's loudest, and the event must not be judged by it. In a rough run
 /// the window's median envelope is the roughness the event rings in, so the test that a clip's
@@ -290,8 +288,7 @@ pub const WELD_ODDS: f64 = 0.5;
 /// The one chain, with the scan's onset for a window.
 fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
     let speed_kmh = record.known_speed_kmh().unwrap_or(FALLBACK_SPEED_KMH);
-    let before_s = 1e-3 * ImpactOptions::default().envelope_ms;
-    let near = onset_s.map(|t| (t - before_s, t + CUT_FROM_ONSET_M * 3.6 / speed_kmh));
+    let near = onset_s.map(|t| (t - CUT_FROM_ONSET_M * 3.6 / speed_kmh, t + CUT_FROM_ONSET_M * 3.6 / speed_kmh));
     let f = crate::features::extract_near(record, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
     let mut p = model.predict(&f.values);
     let (mut reasons, factor) = TrainedDomain::of(model).check(record);

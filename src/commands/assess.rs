@@ -295,18 +295,21 @@ fn advice(r: &RecordAssessment) -> &'static str {
     }
 }
 
-/// The events, worst first: exceeding, then not assessable, then ok; each by the larger side's
-/// max force, then along the record.
+/// The events, worst first: exceeding, then not assessable, then ok (those a slower train can
+/// take over the limit, "grind it", before those whose force interval reaches it, "watch",
+/// before the rest); each by the larger side's max force, then along the record.
 fn worst_first(events: &[Assessed]) -> Vec<&Assessed> {
-    let rank = |s: Status| match s {
-        Status::Exceeds => 0,
-        Status::NotAssessable => 1,
-        Status::Ok => 2,
+    let rank = |a: &RecordAssessment| match (a.status, advice(a)) {
+        (Status::Exceeds, _) => 0,
+        (Status::NotAssessable, _) => 1,
+        (Status::Ok, ": grind it") => 2,
+        (Status::Ok, ": watch") => 3,
+        (Status::Ok, _) => 4,
     };
     let force = |a: &Assessed| a.assessment.sides().map(|(_, s)| s.max_force_kn).fold(f64::NEG_INFINITY, f64::max);
     let mut v: Vec<&Assessed> = events.iter().collect();
     v.sort_by(|a, b| {
-        rank(a.assessment.status).cmp(&rank(b.assessment.status)).then(force(b).total_cmp(&force(a))).then(a.event.cmp(&b.event))
+        rank(&a.assessment).cmp(&rank(&b.assessment)).then(force(b).total_cmp(&force(a))).then(a.event.cmp(&b.event))
     });
     v
 }

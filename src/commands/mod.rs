@@ -119,17 +119,25 @@ fn subfolders_note(folder: &Path, subfolders: &[PathBuf]) -> String {
 
 impl Records {
     /// Lists PATH. A file that is not a regular file (a FIFO, say) or a Parquet file that is
-    /// not a readable shard is the error itself.
+    /// not a readable shard is the error itself. A folder's subfolders, which are not read, are
+    /// named on stderr.
     pub fn list(path: &Path) -> Result<Records, CliError> {
+        let (records, subfolders) = Records::list_quiet(path)?;
+        if !subfolders.is_empty() {
+            eprintln!("{}", subfolders_note(path, &subfolders));
+        }
+        Ok(records)
+    }
+
+    /// [`Records::list`], and PATH's subfolders instead of the note on them.
+    fn list_quiet(path: &Path) -> Result<(Records, Vec<PathBuf>), CliError> {
         if let Some((file, name)) = shard_row(path) {
             let shard = Arc::new(ShardReader::open(&file)?);
-            return Ok(Records { sources: vec![Source::Row { shard, name }], refused: Vec::new(), folder: false, stream: false });
+            return Ok((Records { sources: vec![Source::Row { shard, name }], refused: Vec::new(), folder: false, stream: false }, Vec::new()));
         }
         let listing = list_records(path)?;
         let folder = path.is_dir();
-        if !listing.subfolders.is_empty() {
-            eprintln!("{}", subfolders_note(path, &listing.subfolders));
-        }
+        let subfolders = listing.subfolders;
         let mut refused: Vec<(String, CliError)> =
             listing.refused.into_iter().map(|r| (r.path.display().to_string(), CliError::from(weldcheck_record::RecordError::from(r)))).collect();
         if !folder && !refused.is_empty() {
@@ -151,22 +159,28 @@ impl Records {
             }
         }
         let many = folder || sources.iter().any(|s| matches!(s, Source::Group { .. }));
-        Ok(Records { sources, refused, folder: many, stream: false })
+        Ok((Records { sources, refused, folder: many, stream: false }, subfolders))
     }
 
     /// Lists every PATH given, in the order given: one PATH as [`Records::list`]; several are
     /// read as a folder's records are (a PATH that cannot be listed is an error line of its
-    /// own, and the others are still judged).
+    /// own, and the others are still judged). A folder's subfolders that are not among the
+    /// PATHs are named on stderr as not read.
     pub fn list_all(paths: &[PathBuf]) -> Result<Records, CliError> {
         if let [one] = paths {
             return Records::list(one);
         }
         let mut all = Records { sources: Vec::new(), refused: Vec::new(), folder: true, stream: false };
+        let given: Vec<PathBuf> = paths.iter().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone())).collect();
         for path in paths {
-            match Records::list(path) {
-                Ok(r) => {
+            match Records::list_quiet(path) {
+                Ok((r, subfolders)) => {
                     all.sources.extend(r.sources);
                     all.refused.extend(r.refused);
+                    let unread: Vec<PathBuf> = subfolders.into_iter().filter(|s| !given.contains(&s.canonicalize().unwrap_or_else(|_| s.clone()))).collect();
+                    if !unread.is_empty() {
+                        eprintln!("{}", subfolders_note(path, &unread));
+                    }
                 }
                 Err(e) => all.refused.push((path.display().to_string(), e)),
             }

@@ -163,7 +163,7 @@ fn extract_cut(record: &Record, opts: &ImpactOptions, near: Option<(f64, f64)>) 
             .filter(|b| b.1 > 0.5 * fs)
             .map(|b| format!("{}–{} Hz", b.0, b.1))
             .collect();
-        notes.push(Note::new(NoteCode::BandsAboveNyquist, format!("sample rate {:.0} Hz: band(s) {} above Nyquist, missing", fs, lost.join(", "))));
+        notes.push(Note::new(NoteCode::BandsAboveNyquist, format!("sample rate {:.0} Hz: band(s) {} reach above its Nyquist frequency ({:.0} Hz), so their features are missing", fs, lost.join(", "), 0.5 * fs)));
     }
     // The boxes' paths and the stretch of track where they move most: near the impact when
     // one was found, anywhere in the record when not (a low weld slope hides below the ABA

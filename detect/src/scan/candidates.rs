@@ -1,9 +1,10 @@
 //! Candidate events of a held stretch: where any channel (either side's envelope, the matched
-//! filters' statistic) passes its block's threshold, the stretches joined when closer than
-//! [`super::MERGE_M`], then split into one candidate per impact ([`super::split`]: peaks at
-//! least the ring-down apart with a dip to half between them). Each is located at its onset:
-//! the first sample whose high-passed |ABA| on either side reaches half the largest, as
-//! [`crate::impact`] locates an impact, both sought in the impact's half-maximum core (the
+//! filters' statistic, either side's prediction residual) passes its block's threshold, the
+//! stretches joined when closer than [`super::MERGE_M`], then split into one candidate per
+//! impact ([`super::split`]: peaks of the profile channels at least the ring-down apart with a
+//! dip to half between them). Each is located at its onset: the first sample whose prediction
+//! residual on either side reaches half the largest (where the blow starts, which a ring does
+//! not move), sought in the impact's half-maximum core (the
 //! samples around its peak where the profile stays at half the peak or more, read over the
 //! envelope's window), not over its whole part: the part's far ends hold roughness, or a
 //! neighbour's tail, that in a part found by the matched filters (a weld ringing no harder
@@ -40,8 +41,10 @@ pub struct Candidate {
 /// onsets' cores read on the channels `profile` names, each `(index into channels, half the
 /// window its split profile is read over, samples)`: half of [`split::P2_HALF_PERIOD_S`] for
 /// a channel that follows a ring-down's cycles, the envelope's for one that does not. `half`:
-/// the envelope's half window, samples.
-pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], profile: &[(usize, usize)], blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
+/// the envelope's half window, samples. `from[k]`: the first sample at which channel `k` is
+/// read (before it, as if it had no value: the record's start, where a channel has not
+/// settled).
+pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
     // Stretches where either side is above its block's threshold.
     let n = distance_m.len();
     let mut above = vec![false; n];
@@ -49,7 +52,7 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
         let Some(c) = c else { continue };
         for (j, &(lo, hi)) in blocks.range.iter().enumerate() {
             let thr = blocks.threshold[k][j];
-            for i in lo..hi {
+            for i in lo.max(from[k])..hi {
                 above[i] |= c[i] > thr;
             }
         }
@@ -80,7 +83,7 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
         // The stretch's profiles: each sample's largest `profile` channel over its block's
         // threshold, read over the envelope's window (for the onset) and over the channel's
         // split window (for the split: an envelope follows the ring-down's half cycles).
-        let ratio = |k: usize, c: &[f64]| -> Vec<f64> { (s..e).map(|i| c[i] / blocks.threshold[k][block_of(i)]).map(|r| if r.is_finite() { r } else { f64::NAN }).collect() };
+        let ratio = |k: usize, c: &[f64]| -> Vec<f64> { (s..e).map(|i| if i < from[k] { f64::NAN } else { c[i] / blocks.threshold[k][block_of(i)] }).map(|r| if r.is_finite() { r } else { f64::NAN }).collect() };
         let (mut fine, mut ring) = (vec![f64::NAN; e - s], vec![f64::NAN; e - s]);
         for &(k, split_half) in profile {
             let Some(c) = channels[k] else { continue };
@@ -103,20 +106,20 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
             let (c_lo, c_hi) = (s + c_lo, s + c_hi);
             let s2 = if k == 0 { c_lo.saturating_sub(half) } else { c_lo.saturating_sub(half).max(lo) };
             let e2 = if k == last { (c_hi + half).min(n) } else { (c_hi + half).min(hi) };
-            out.push(candidate(sides, channels, blocks, &block_of, (lo, hi), (s2, e2)));
+            out.push(candidate(sides, channels, from, blocks, &block_of, (lo, hi), (s2, e2)));
         }
     }
     out
 }
 
 /// The candidate of one impact's part `[s, e)` of a stretch, its onset sought in `[s2, e2)`.
-fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], blocks: &Blocks, block_of: &dyn Fn(usize) -> usize, (s, e): (usize, usize), (s2, e2): (usize, usize)) -> Candidate {
+fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], blocks: &Blocks, block_of: &dyn Fn(usize) -> usize, (s, e): (usize, usize), (s2, e2): (usize, usize)) -> Candidate {
     let peak = sides.iter().flatten().map(|x| x.residual[s2..e2].iter().fold(0.0f64, |m, v| if v.abs() > m { v.abs() } else { m })).fold(0.0, f64::max);
     let onset = (s2..e2).find(|&j| sides.iter().flatten().any(|x| x.residual[j].abs() >= 0.5 * peak)).unwrap_or(s);
     let mut best: Option<(Side, f64)> = None;
     for (k, side) in Side::BOTH.into_iter().enumerate() {
         let Some(x) = &sides[k] else { continue };
-        let over_thr = (s..e).fold(0.0f64, |m, i| m.max(x.env[i] / blocks.threshold[k][block_of(i)]));
+        let over_thr = (s.max(from[k])..e).fold(0.0f64, |m, i| m.max(x.env[i] / blocks.threshold[k][block_of(i)]));
         if best.is_none_or(|b| over_thr > b.1) {
             best = Some((side, over_thr));
         }
@@ -125,7 +128,7 @@ fn candidate(sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], block
     // The other channels' margins count too (a weld the matched filters find).
     for (k, c) in channels.iter().enumerate().skip(2) {
         let Some(c) = c else { continue };
-        for i in s..e {
+        for i in s.max(from[k])..e {
             over_threshold = over_threshold.max(c[i] / blocks.threshold[k][block_of(i)]);
         }
     }
@@ -156,7 +159,7 @@ mod tests {
         let blocks = Blocks::new(d, &channels, &[6.0, 6.0, 6.0]);
         // The envelope stands in for the prediction residual: the onset is where it reaches half.
         let sides = [Some(SideSignal { env: env.to_vec(), residual: env.to_vec(), residual_env: env.to_vec() }), None];
-        (candidates(d, &sides, &channels, &[(0, 10)], &blocks, MERGE_M, 2), blocks)
+        (candidates(d, &sides, &channels, &[0, 0, 0], &[(0, 10)], &blocks, MERGE_M, 2), blocks)
     }
 
     #[test]

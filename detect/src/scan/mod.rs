@@ -77,10 +77,12 @@ pub const SLOWEST_KMH: f64 = crate::synth::SPEED_RANGE_KMH.0;
 /// up to this much longer than one window is still one.
 pub const LENGTH_TOLERANCE: f64 = weldcheck_record::SPEED_TOLERANCE;
 
-/// The record's first stretch where no event is sought, in time constants of the scan's
-/// high-pass (16 ms at 30 Hz): its start, read from the first period's mean level, is the level
-/// only to within the vibration that does not average out over that period, and what is left
-/// of that error, decaying, is 5 % of it after three time constants.
+/// The record's first stretch where the envelopes and the matched statistic are not read, in
+/// time constants of the scan's high-pass (16 ms at 30 Hz): its start, read from the first
+/// period's mean level, is the level only to within the vibration that does not average out
+/// over that period, and what is left of that error, decaying, is 5 % of it after three time
+/// constants. The prediction residuals are read there: a predictor reads that smooth decay as
+/// the signal's own past.
 pub const START_SETTLE_TIME_CONSTANTS: f64 = 3.0;
 
 /// The cut-off of the scan's high-pass at sample rate `fs`, Hz: the impact finder's, at most a
@@ -89,10 +91,23 @@ fn scan_highpass_hz(fs: f64) -> f64 {
     ImpactOptions::default().highpass_hz.min(0.2 * fs)
 }
 
-/// The time at a scanned record's start in which no onset is sought, s: three time constants
-/// of the scan's high-pass ([`START_SETTLE_TIME_CONSTANTS`], 16 ms at 30 Hz).
-pub fn unsearched_start_s(fs: f64) -> f64 {
+/// The time at a scanned record's start in which only the prediction residuals are read, s:
+/// three time constants of the scan's high-pass ([`START_SETTLE_TIME_CONSTANTS`], 16 ms at
+/// 30 Hz).
+pub fn settling_start_s(fs: f64) -> f64 {
     START_SETTLE_TIME_CONSTANTS / (std::f64::consts::TAU * scan_highpass_hz(fs))
+}
+
+/// The envelope's half window at sample rate `fs`, samples (the impact finder's 1 ms envelope).
+fn envelope_half(fs: f64) -> usize {
+    ((ImpactOptions::default().envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1)
+}
+
+/// The samples at a scanned record's start in which no onset is sought: until the prediction
+/// residuals' envelope has a full past ([`innovation::first_residual`] and half a window;
+/// about 4.7 ms at 25.6 kHz, 4.4 ms at 2048 Hz).
+pub fn unsearched_start_samples(fs: f64) -> usize {
+    innovation::first_residual(fs) + envelope_half(fs)
 }
 
 /// How a record is scanned.
@@ -225,13 +240,17 @@ pub fn no_event_verdict(trace: &[TracePoint], scanned: &Scanned, domain: &Traine
         notes.push(Note::new(NoteCode::ChannelMissing, format!("{missing} rail: no ABA in the record, so no weld on it was sought: the answer is the other rail's")));
     }
     notes.extend(no_event_notes(trace));
-    let start_s = unsearched_start_s(scanned.sample_rate_hz);
-    let at = scanned.speed_range_kmh.map_or_else(String::new, |(lo, _)| format!(" ({:.1} m at {lo:.0} km/h)", lo / 3.6 * start_s));
+    let fs = scanned.sample_rate_hz;
+    let (unsearched_s, settling_s) = (unsearched_start_samples(fs) as f64 / fs, settling_start_s(fs));
+    let at = |s: f64| scanned.speed_range_kmh.map_or_else(String::new, |(lo, _)| format!(" ({:.1} m at {lo:.0} km/h)", lo / 3.6 * s));
     notes.push(Note::new(
         NoteCode::StartNotSearched,
         format!(
-            "the record's first {:.0} ms{at} were not searched for an impact: the scan's high-pass settles there, so a weld in them is not found (a record started a few metres before the first weld reads it)",
-            1e3 * start_s
+            "the record's first {:.1} ms{} were not searched for an impact, and its first {:.0} ms{} only on the prediction residuals, where the scan's high-pass settles: a weld there may be missed (a record started a few metres before the first weld reads it)",
+            1e3 * unsearched_s,
+            at(unsearched_s),
+            1e3 * settling_s,
+            at(settling_s)
         ),
     ));
     NoEventVerdict { status, reasons, notes, distance_known: scanned.distance.known() }
@@ -376,8 +395,7 @@ impl<'a> Scanner<'a> {
         }
         let z = self.bank.and_then(|bank| matched_statistic(bank, &mut self.track));
         let tr = &self.track;
-        let io = ImpactOptions::default();
-        let half = *self.half.get_or_insert(((io.envelope_ms * 1e-3 * fs * 0.5).round() as usize).max(1));
+        let half = *self.half.get_or_insert(envelope_half(fs));
         let cutoff_hz = scan_highpass_hz(fs);
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
             a.as_ref().map(|x| {
@@ -399,16 +417,21 @@ impl<'a> Scanner<'a> {
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
-        // The record's first samples, where the high-pass has not settled: no onset there.
-        let settle = (unsearched_start_s(fs) * fs).ceil() as usize;
+        // The record's first samples, where the high-pass has not settled: the envelopes and
+        // the matched statistic are not read there, the residuals are (a predictor reads the
+        // high-pass's decaying start as what it is, the signal's own slow past), and no onset
+        // is sought before the residuals have a value.
+        let settle = ((settling_start_s(fs) * fs).ceil() as usize).saturating_sub(tr.start);
+        let from = [settle, settle, settle, 0, 0];
+        let residual_start = innovation::first_residual(fs) + half;
         // Stretches are split, and onsets sought, on the matched statistic and the residuals:
         // a ring-down fills the envelopes between two impacts, not the residuals. Each split
         // profile is read over half a P2 period (the statistic follows the ring's cycles; the
         // residuals' read over the envelope's window alone placed the +0.15 mm weld of the 9 m
         // three-weld record 0.76 m early, and split no more staggered welds).
         let profile = [(2, ring_half), (3, ring_half), (4, ring_half)];
-        for c in candidates(&tr.distance_m, &sides, &channels, &profile, &blocks, MERGE_M, half) {
-            if !(lo..hi).contains(&c.onset) || tr.start + c.onset < settle {
+        for c in candidates(&tr.distance_m, &sides, &channels, &from, &profile, &blocks, MERGE_M, half) {
+            if !(lo..hi).contains(&c.onset) || tr.start + c.onset < residual_start {
                 continue;
             }
             let d = tr.distance_m[c.onset];

@@ -5,12 +5,12 @@ use super::{Boxes, Filter, FilterBank, GRID_STEP_M, LAMBDA_EDGES_M, Matched, Mat
 #[cfg(target_arch = "x86_64")]
 use super::dots4_avx2;
 
-/// How far before its impact a weld's centre may lie, m: the tolerance a located event must
-/// lie within of its weld ([`crate::verdict::CUT_FROM_ONSET_M`]), twice half the longest
-/// trained wavelength (the impact comes at the weld's far half, 0.15 m after the centre of a
-/// λ 0.3 m weld at most). A filter peak farther before the impact answers the ring of the weld
-/// before it (in a 9 m record of welds 2.5 m apart, 0.81 m before the second weld's impact).
-pub const WELD_BEFORE_IMPACT_M: f64 = crate::verdict::CUT_FROM_ONSET_M;
+/// How far before its impact a weld's centre may lie, m: a long convex weld's wheel lands past
+/// it, and landings have been read up to 0.63 m past the centre (a λ 0.3 m, 0.4–0.5 mm weld
+/// at 258 km/h, README *Long records*; 0.41–0.46 m for a λ 0.3 m, 0.5 mm one at 200–220 km/h).
+/// A filter peak farther before the impact answers the ring of the weld before it (in a 9 m
+/// record of welds 2.5 m apart, 0.81 m before the second weld's impact).
+pub const WELD_BEFORE_IMPACT_M: f64 = 0.65;
 
 impl FilterBank {
     /// The filters' responses over the track within [`SCAN_M`] of the impact (track
