@@ -218,17 +218,17 @@ fn a_bad_row_after_blank_and_comment_lines_is_named_by_its_own_line() {
     }
 }
 
-/// Open (issue 16): the shipped detector names 18 of the 19 events its scan finds in the twelve
-/// field recordings a defect with confidence ≥ 0.5 (one in the six corrugated ones), 5 of them
-/// judged and 14 not assessable (an uncertain sign, or a scanned event kept as the likelier
-/// weld, `weak-evidence`). Before the scan's prediction residuals it was all 21 of 21 (9 judged);
+/// Open (issue 16): the shipped detector names all 20 events its scan finds in the twelve
+/// field recordings a defect with confidence ≥ 0.5, 6 of them judged and 14 not assessable (an
+/// uncertain sign, or a scanned event kept as the likelier weld, `weak-evidence`). Before the
+/// scan's prediction residuals it was 21 of 21 (9 judged);
 /// the model before this one (72000 records rolled from rest) named 19 of 22; before the
 /// weak-evidence rule and each event's cut at its own impact it was 11 of 13. They carry no
 /// weld labels; `assess` calls every one of them not assessable (for their sample rate,
 /// 1987 Hz, below the calibration's lowest, 2048 Hz, among other reasons), exit 3, so no
 /// verdict says ok or exceeds.
 #[test]
-#[ignore = "open: 18 of 19 field events named a confident defect by the shipped detector (issue 16)"]
+#[ignore = "open: 20 of 20 field events named a confident defect by the shipped detector (issue 16)"]
 fn field_recordings_are_not_confident_defects() {
     let Some(dir) = field_dir() else {
         eprintln!("no ../shared/field beside this checkout: skipped");
