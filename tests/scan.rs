@@ -721,3 +721,23 @@ fn worst_first_puts_grind_it_before_watch() {
     let watch = rows.iter().position(|r| r.contains("watch it"));
     assert!(grind.is_some() && watch.is_some() && grind < watch, "{text}");
 }
+
+/// Staggered joints: +0.3 mm welds on opposite rails 1.2 and 1.5 m apart at 300 km/h, whose
+/// impacts the first wheel's landing and ring join into one stretch, are two events, each on
+/// its rail (`scan::split::split_by_rail`); before, the first was lost. On one rail, that close,
+/// they stay one event (README, *Long records*).
+#[test]
+fn welds_on_opposite_rails_a_metre_and_a_half_apart_are_two_events() {
+    let dir = scratch();
+    for gap in ["1.2", "1.5"] {
+        let welds = dir.path().join(format!("welds_{gap}.csv"));
+        let second: f64 = 10.0 + gap.parse::<f64>().unwrap();
+        std::fs::write(&welds, format!("position_m,rail,height_mm,wavelength_m\n10.0,left,0.3,0.1\n{second},right,0.3,0.1\n")).unwrap();
+        let run = simulated(dir.path(), &format!("staggered_{gap}.csv"), &["--welds", path_str(&welds), "--run-length", "20"]);
+        let ev = events(&weldcheck(&["detect", path_str(&run), "--json"]).expect_answered().stdout);
+        let got: Vec<(f64, &str)> = ev.iter().map(|e| (num(e, "position_m"), e["side"].as_str().unwrap())).collect();
+        assert_eq!(got.len(), 2, "{gap} m: {got:?}");
+        assert!((got[0].0 - 10.0).abs() < 0.3 && got[0].1 == "left", "{gap} m: {got:?}");
+        assert!((got[1].0 - second).abs() < 0.3 && got[1].1 == "right", "{gap} m: {got:?}");
+    }
+}

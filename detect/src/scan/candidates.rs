@@ -44,7 +44,7 @@ pub struct Candidate {
 /// the envelope's half window, samples. `from[k]`: the first sample at which channel `k` is
 /// read (before it, as if it had no value: the record's start, where a channel has not
 /// settled).
-pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
+pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], rails: Option<[(usize, usize); 2]>, blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
     // Stretches where either side is above its block's threshold.
     let n = distance_m.len();
     let mut above = vec![false; n];
@@ -96,7 +96,15 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
                 }
             }
         }
-        let parts = split::split(&distance_m[s..e], &ring, merge_m);
+        let mut parts = split::split(&distance_m[s..e], &ring, merge_m);
+        // A part whose two rails peak apart is two welds on opposite rails (`rails`: each
+        // rail's channel and split window, left then right).
+        if let Some(rails) = rails {
+            let [left, right] = rails.map(|(k, h)| channels[k].map(|c| split::window_max(&ratio(k, c), h.max(half))));
+            if let (Some(left), Some(right)) = (left, right) {
+                parts = parts.into_iter().flat_map(|p| split::split_by_rail(&distance_m[s..e], &left, &right, &p, merge_m).map_or_else(|| vec![p], |two| two.to_vec())).collect();
+            }
+        }
         let last = parts.len() - 1;
         for (k, part) in parts.iter().enumerate() {
             let (lo, hi) = (s + part.lo, s + part.hi);
@@ -159,7 +167,7 @@ mod tests {
         let blocks = Blocks::new(d, &channels, &[6.0, 6.0, 6.0]);
         // The envelope stands in for the prediction residual: the onset is where it reaches half.
         let sides = [Some(SideSignal { env: env.to_vec(), residual: env.to_vec(), residual_env: env.to_vec() }), None];
-        (candidates(d, &sides, &channels, &[0, 0, 0], &[(0, 10)], &blocks, MERGE_M, 2), blocks)
+        (candidates(d, &sides, &channels, &[0, 0, 0], &[(0, 10)], None, &blocks, MERGE_M, 2), blocks)
     }
 
     #[test]

@@ -177,6 +177,28 @@ pub fn half_max_core(profile: &[f64], lo: usize, hi: usize) -> (usize, usize) {
     (c_lo, c_hi)
 }
 
+/// Splits `part` in two where the two rails' profiles (`left`, `right`: each rail's own
+/// channel over its threshold, as [`split`]'s profile is read) peak at least `merge_m` apart,
+/// each standing at under half its own peak where the other rail peaks: welds on opposite rails
+/// (staggered joints) whose impacts the first wheel's landing and ring join into one stretch
+/// with no dip of the rails' larger profile between them. A weld on both rails, or on one (whose
+/// blow the other rail's box feels at the same moment), peaks on both rails at one place and
+/// is not split. The split is at the lowest sum of the two rails' profiles between the peaks,
+/// each half's peak its rail's.
+pub fn split_by_rail(distance_m: &[f64], left: &[f64], right: &[f64], part: &Part, merge_m: f64) -> Option<[Part; 2]> {
+    let argmax = |x: &[f64]| (part.lo..part.hi).filter(|&i| x[i].is_finite()).max_by(|&a, &b| x[a].total_cmp(&x[b]));
+    let (l, r) = (argmax(left)?, argmax(right)?);
+    let apart = (distance_m[l] - distance_m[r]).abs() >= merge_m;
+    let own = |x: &[f64], at: usize, other: usize| !(x[other] >= 0.5 * x[at]);
+    if !(apart && own(left, l, r) && own(right, r, l)) {
+        return None;
+    }
+    let (first, second) = (l.min(r), l.max(r));
+    let sum = |i: usize| left[i].max(0.0) + right[i].max(0.0);
+    let cut = (first + 1..second).filter(|&i| sum(i).is_finite()).min_by(|&a, &b| sum(a).total_cmp(&sum(b)))?;
+    Some([Part { lo: part.lo, hi: cut, peak: first }, Part { lo: cut, hi: part.hi, peak: second }])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,5 +273,26 @@ mod tests {
         assert_eq!(window_max(&x, 0), x.to_vec());
         let naive: Vec<f64> = (0..x.len()).map(|i| x[i.saturating_sub(2)..(i + 3).min(x.len())].iter().copied().fold(f64::MIN, f64::max)).collect();
         assert_eq!(window_max(&x, 2), naive);
+    }
+
+    #[test]
+    fn two_rails_peaking_apart_are_split_and_one_weld_on_both_is_not() {
+        // 3 m at 1 cm; each rail's profile a peak of 10 over a floor of 1, 0.4 m wide.
+        let d: Vec<f64> = (0..300).map(|i| i as f64 * 0.01).collect();
+        let bump = |at: f64, h: f64| -> Vec<f64> { d.iter().map(|&x| 1.0 + h * (-((x - at) / 0.2).powi(2)).exp()).collect() };
+        let whole = Part { lo: 0, hi: 300, peak: 100 };
+        // Left peaks at 1.0 m, right at 2.5 m, each feeling the other's weld at a fifth.
+        let add = |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + y - 1.0).collect() };
+        let (left, right) = (add(&bump(1.0, 10.0), &bump(2.5, 2.0)), add(&bump(2.5, 10.0), &bump(1.0, 2.0)));
+        let [a, b] = split_by_rail(&d, &left, &right, &whole, 1.0).expect("two welds");
+        assert_eq!((a.lo, a.peak, b.peak, b.hi), (0, 100, 250, 300));
+        assert!(a.hi == b.lo && (150..=200).contains(&a.hi), "{a:?} {b:?}");
+        // Peaks closer than the merge distance, or a weld on both rails: not split.
+        assert!(split_by_rail(&d, &bump(1.0, 10.0), &bump(1.8, 10.0), &whole, 1.0).is_none());
+        assert!(split_by_rail(&d, &bump(1.0, 10.0), &bump(1.0, 8.0), &whole, 1.0).is_none());
+        // A rail that stands at half its peak or more where the other peaks: one stretch of two
+        // impacts on it, not two rails' welds.
+        let (l2, r2) = (add(&bump(1.0, 10.0), &bump(2.5, 6.0)), bump(2.5, 10.0));
+        assert!(split_by_rail(&d, &l2, &r2, &whole, 1.0).is_none());
     }
 }
