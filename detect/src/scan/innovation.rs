@@ -20,7 +20,9 @@ use crate::signal::{dot, moving_rms};
 
 /// How far ahead the predictor reads, s: half the time a λ 0.1 m weld takes to pass at
 /// 300 km/h (1.2 ms). Within it the weld's forced response is smooth and a shorter horizon
-/// predicts part of the blow from its own start; a free ring is predictable over any horizon.
+/// predicts part of the blow from its own start (on the 9 m three-weld record a one-sample
+/// horizon left each weld 2.5 times the residual's background, 8–24 samples 3–4 times); a free
+/// ring is predictable over any horizon.
 pub const HORIZON_S: f64 = 0.625e-3;
 
 /// The past the predictor reads, s: two and a half periods of the axle's bending mode
@@ -51,7 +53,8 @@ fn geometry(fs: f64) -> (usize, usize, usize) {
 /// one side at sample rate `fs`), fitted over `x` itself: each sample less what the samples
 /// [`HORIZON_S`] before it and over the [`HISTORY_S`] before that predict. NaN where the
 /// predictor has no full past (the first samples), and where `x` has no power (a dead
-/// channel) zero.
+/// channel) zero; all NaN should the normal equations not be positive definite (their
+/// diagonal loading keeps them so for any finite record).
 pub fn prediction_residual(x: &[f64], fs: f64) -> Vec<f64> {
     let (horizon, spacing, taps) = geometry(fs);
     let reach = horizon + (taps - 1) * spacing;
