@@ -1043,13 +1043,7 @@ fn assess_side_by_class(
     }
     // The study's law at this rail's own height: a one-sided pair's smooth rail has none (the
     // law's speed at a vanishing height, capped as the law's speeds are).
-    let reference = if limit != study::FORCE_LIMIT_KN {
-        f64::NAN
-    } else if sign == 0.0 {
-        BRACKET_KMH.1
-    } else {
-        cal.reference_law.speed_kmh(delta.max(1e-9)).min(BRACKET_KMH.1)
-    };
+    let reference = study_speed_kmh(cal, limit, if sign == 0.0 { 0.0 } else { delta }, BRACKET_KMH.1);
     let recommendation = if let Some(ranges) = &slower_range {
         format!("within limits at {speed:.0} km/h, but a slower train can exceed ({ranges}): grind it")
     } else {
@@ -1060,14 +1054,15 @@ fn assess_side_by_class(
         ("the allowable speed", allowable),
         ("the allowable speed interval's lower end", a_int.0),
         ("the allowable speed interval's upper end", a_int.1),
-        // Not given under another limit (NaN on purpose): nothing to check then.
-        ("the reference law's allowable speed", if limit != study::FORCE_LIMIT_KN { 0.0 } else { reference }),
         ("the master line's force", master_line_force_kn),
         ("the weld height interval's lower end", d_lo),
         ("the weld height interval's upper end", d_hi),
         ("the force interval's upper end", interval.1),
     ] {
         non_negative(quantity, value, "a finite value ≥ 0", &out)?;
+    }
+    if let Some(r) = reference {
+        non_negative("the reference law's allowable speed", r, "a finite value ≥ 0", &out)?;
     }
     // The rail's own signed height: the class's sign on this rail (0 on a one-sided pair's
     // smooth rail, whose ABA was read against the weld's height on the other).
@@ -1086,12 +1081,18 @@ fn assess_side_by_class(
         over_limit_kmh,
         over_limit_ranges_kmh,
         may_exceed_kmh,
-        reference_allowable_speed_kmh: reference,
+        reference_allowable_speed_kmh: reference.unwrap_or(f64::NAN),
         status,
         recommendation,
         notes,
         taller_mm: None,
     })
+}
+
+/// The study's law at height `delta_mm` (a vanishing height's at 0), capped at `top_kmh`, for
+/// comparison: none under a force limit other than the study's own, which its law is not for.
+fn study_speed_kmh(cal: &Calibration, limit: f64, delta_mm: f64, top_kmh: f64) -> Option<f64> {
+    (limit == study::FORCE_LIMIT_KN).then(|| cal.reference_law.speed_kmh(delta_mm.max(1e-9)).min(top_kmh))
 }
 
 fn assess_side(
@@ -1174,18 +1175,19 @@ fn assess_side(
         allowable = top;
     }
     a_int = (a_int.0.min(top), a_int.1.min(top));
-    let reference = if limit != study::FORCE_LIMIT_KN { f64::NAN } else { cal.reference_law.speed_kmh(delta.max(1e-9)).min(top) };
+    let reference = study_speed_kmh(cal, limit, delta, top);
     let recommendation = recommend(status, notes.iter().any(|n| n.code == NoteCode::ForceIntervalReachesLimit), a_int.0, BRACKET_KMH.0);
     let master_line_force_kn = cal.master_line.line().predict(aba);
     for (quantity, value) in [
         ("the allowable speed", allowable),
         ("the allowable speed interval's lower end", a_int.0),
         ("the allowable speed interval's upper end", a_int.1),
-        // Not given under another limit (NaN on purpose): nothing to check then.
-        ("the reference law's allowable speed", if limit != study::FORCE_LIMIT_KN { 0.0 } else { reference }),
     ] {
         // 0 is an answer (the limit is reached at any speed: grind); below or NaN is not.
         non_negative(quantity, value, "a speed ≥ 0 km/h", &out)?;
+    }
+    if let Some(r) = reference {
+        non_negative("the reference law's allowable speed", r, "a speed ≥ 0 km/h", &out)?;
     }
     if !(master_line_force_kn.is_finite() && master_line_force_kn >= 0.0) {
         return Err(out("the master line's force", master_line_force_kn, "a finite force ≥ 0 kN"));
@@ -1212,7 +1214,7 @@ fn assess_side(
         over_limit_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)),
         over_limit_ranges_kmh: (allowable < BRACKET_KMH.1).then_some((allowable, BRACKET_KMH.1)).into_iter().collect(),
         may_exceed_kmh: (a_int.0 < BRACKET_KMH.1).then_some((a_int.0, BRACKET_KMH.1)),
-        reference_allowable_speed_kmh: reference,
+        reference_allowable_speed_kmh: reference.unwrap_or(f64::NAN),
         status,
         recommendation,
         notes,

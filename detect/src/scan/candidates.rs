@@ -43,8 +43,9 @@ pub struct Candidate {
 /// a channel that follows a ring-down's cycles, the envelope's for one that does not. `half`:
 /// the envelope's half window, samples. `from[k]`: the first sample at which channel `k` is
 /// read (before it, as if it had no value: the record's start, where a channel has not
-/// settled).
-pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], rails: Option<[(usize, usize); 2]>, blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
+/// settled). `rails`: the left and right rail's profile channels, whose own split profiles
+/// part two welds on opposite rails ([`split::split_by_rail`]).
+pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], rails: Option<[usize; 2]>, blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
     // Stretches where either side is above its block's threshold.
     let n = distance_m.len();
     let mut above = vec![false; n];
@@ -85,25 +86,26 @@ pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels:
         // split window (for the split: an envelope follows the ring-down's half cycles).
         let ratio = |k: usize, c: &[f64]| -> Vec<f64> { (s..e).map(|i| if i < from[k] { f64::NAN } else { c[i] / blocks.threshold[k][block_of(i)] }).map(|r| if r.is_finite() { r } else { f64::NAN }).collect() };
         let (mut fine, mut ring) = (vec![f64::NAN; e - s], vec![f64::NAN; e - s]);
+        // Each profile channel's split profile, kept for the split by rail.
+        let mut rings: Vec<Option<Vec<f64>>> = vec![None; channels.len()];
         for &(k, split_half) in profile {
             let Some(c) = channels[k] else { continue };
             let r = ratio(k, c);
-            for (acc, h) in [(&mut fine, half), (&mut ring, split_half.max(half))] {
-                for (a, v) in acc.iter_mut().zip(split::window_max(&r, h)) {
+            let own = split::window_max(&r, split_half.max(half));
+            for (acc, p) in [(&mut fine, split::window_max(&r, half)), (&mut ring, own.clone())] {
+                for (a, v) in acc.iter_mut().zip(p) {
                     if v > *a || a.is_nan() {
                         *a = v;
                     }
                 }
             }
+            rings[k] = Some(own);
         }
         let mut parts = split::split(&distance_m[s..e], &ring, merge_m);
         // A part whose two rails peak apart is two welds on opposite rails (`rails`: each
-        // rail's channel and split window, left then right).
-        if let Some(rails) = rails {
-            let [left, right] = rails.map(|(k, h)| channels[k].map(|c| split::window_max(&ratio(k, c), h.max(half))));
-            if let (Some(left), Some(right)) = (left, right) {
-                parts = parts.into_iter().flat_map(|p| split::split_by_rail(&distance_m[s..e], &left, &right, &p, merge_m).map_or_else(|| vec![p], |two| two.to_vec())).collect();
-            }
+        // rail's profile channel, left then right).
+        if let Some([Some(left), Some(right)]) = rails.map(|[l, r]| [&rings[l], &rings[r]]) {
+            parts = parts.into_iter().flat_map(|p| split::split_by_rail(&distance_m[s..e], left, right, &p, merge_m).map_or_else(|| vec![p], |two| two.to_vec())).collect();
         }
         let last = parts.len() - 1;
         for (k, part) in parts.iter().enumerate() {

@@ -430,7 +430,7 @@ impl<'a> Scanner<'a> {
         // residuals' read over the envelope's window alone placed the +0.15 mm weld of the 9 m
         // three-weld record 0.76 m early, and split no more staggered welds).
         let profile = [(2, ring_half), (3, ring_half), (4, ring_half)];
-        for c in candidates(&tr.distance_m, &sides, &channels, &from, &profile, Some([(3, ring_half), (4, ring_half)]), &blocks, MERGE_M, half) {
+        for c in candidates(&tr.distance_m, &sides, &channels, &from, &profile, Some([3, 4]), &blocks, MERGE_M, half) {
             if !(lo..hi).contains(&c.onset) || tr.start + c.onset < residual_start {
                 continue;
             }
