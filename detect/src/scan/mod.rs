@@ -423,7 +423,7 @@ impl<'a> Scanner<'a> {
         // is sought before the residuals have a value.
         let settle = ((settling_start_s(fs) * fs).ceil() as usize).saturating_sub(tr.start);
         let from = [settle, settle, settle, 0, 0];
-        let residual_start = innovation::first_residual(fs) + half;
+        let residual_start = unsearched_start_samples(fs);
         // Stretches are split, and onsets sought, on the matched statistic and the residuals:
         // a ring-down fills the envelopes between two impacts, not the residuals. Each split
         // profile is read over half a P2 period (the statistic follows the ring's cycles; the
