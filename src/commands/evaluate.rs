@@ -37,6 +37,10 @@ pub struct Args {
     /// With --runs: the same for the prediction residuals' envelopes.
     #[arg(long, value_name = "SIGMAS", requires = "runs")]
     residual_sigmas: Option<f64>,
+    /// With --runs: the same for the solver's templates matched against the record's own
+    /// background.
+    #[arg(long, value_name = "SIGMAS", requires = "runs")]
+    whitened_sigmas: Option<f64>,
     /// With --runs: under each run's row, a line for each weld site no event matched (its
     /// position, class, heights and lengths) and each false event (its position, class and status).
     #[arg(long, requires = "runs")]
@@ -78,6 +82,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         if let Some(t) = args.residual_sigmas {
             scan.residual_sigmas = t;
+        }
+        if let Some(t) = args.whitened_sigmas {
+            scan.whitened_sigmas = t;
         }
         scan.validate().map_err(|e| CliError::Usage(e.to_string()))?;
         crate::commands::evaluate_runs::report(dir, &model, (lo, hi), &scan, args.list)?;

@@ -46,18 +46,10 @@ pub struct Candidate {
 /// settled). `rails`: the left and right rail's profile channels, whose own split profiles
 /// part two welds on opposite rails ([`split::split_by_rail`]).
 pub fn candidates(distance_m: &[f64], sides: &[Option<SideSignal>; 2], channels: &[Option<&[f64]>], from: &[usize], profile: &[(usize, usize)], rails: Option<[usize; 2]>, blocks: &Blocks, merge_m: f64, half: usize) -> Vec<Candidate> {
-    // Stretches where either side is above its block's threshold.
+    // Stretches where any channel is above its block's threshold.
     let n = distance_m.len();
-    let mut above = vec![false; n];
-    for (k, c) in channels.iter().enumerate() {
-        let Some(c) = c else { continue };
-        for (j, &(lo, hi)) in blocks.range.iter().enumerate() {
-            let thr = blocks.threshold[k][j];
-            for i in lo.max(from[k])..hi {
-                above[i] |= c[i] > thr;
-            }
-        }
-    }
+    let mut above = blocks.above(channels, from);
+    above.resize(n, false);
     let mut runs: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < n {

@@ -73,6 +73,51 @@ impl Blocks {
     }
 }
 
+impl Blocks {
+    /// Leaves channel `k` unread (its threshold NaN) at each block whose span holds fewer than
+    /// `min` blocks where it has a value: a channel left out around loud stretches
+    /// ([`super::whitened`]) may keep only a few blocks of a span, and quantiles of a few
+    /// peaks do not give a quiet level and spread.
+    pub fn require_values(&mut self, k: usize, min: usize) {
+        let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
+        let finite: Vec<bool> = self.peak[k].iter().map(|p| p.is_finite()).collect();
+        if finite.len() != self.range.len() {
+            return;
+        }
+        let (mut first, mut last, mut count) = (0usize, 0usize, usize::from(finite.first() == Some(&true)));
+        for j in 0..self.range.len() {
+            while self.id[first] < self.id[j] - half {
+                count -= usize::from(finite[first]);
+                first += 1;
+            }
+            while last + 1 < self.range.len() && self.id[last + 1] <= self.id[j] + half {
+                last += 1;
+                count += usize::from(finite[last]);
+            }
+            if count < min {
+                self.threshold[k][j] = f64::NAN;
+            }
+        }
+    }
+
+    /// Per sample, whether any of `channels` (those measured, as in [`Blocks::new`]) passes its
+    /// block's threshold there, from sample `from[k]` of channel k on.
+    pub fn above(&self, channels: &[Option<&[f64]>], from: &[usize]) -> Vec<bool> {
+        let n = self.range.last().map_or(0, |r| r.1);
+        let mut above = vec![false; n];
+        for (k, c) in channels.iter().enumerate() {
+            let Some(c) = c else { continue };
+            for (j, &(lo, hi)) in self.range.iter().enumerate() {
+                let thr = self.threshold[k][j];
+                for i in lo.max(from[k])..hi {
+                    above[i] |= c[i] > thr;
+                }
+            }
+        }
+        above
+    }
+}
+
 /// The largest finite value of `x` (NaN when it has none): four running maxima side by side,
 /// then theirs (the largest of a set does not depend on the order it is read in).
 fn finite_max(x: &[f64]) -> f64 {

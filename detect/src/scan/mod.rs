@@ -34,11 +34,12 @@ pub mod floor;
 pub mod innovation;
 pub mod split;
 pub mod track;
+pub mod whitened;
 
 use weldcheck_record::{Block, Record, Side};
 
 use crate::error::DetectError;
-use crate::features::matched::FilterBank;
+use crate::features::matched::{FilterBank, Trace};
 use crate::features::wheel_path::FALLBACK_SPEED_KMH;
 use crate::impact::ImpactOptions;
 use crate::note::{Note, NoteCode};
@@ -120,18 +121,21 @@ pub struct ScanOptions {
     pub matched_sigmas: f64,
     /// The same for the prediction residuals' envelopes ([`innovation`]).
     pub residual_sigmas: f64,
+    /// The same for the solver's templates matched against the record's own background
+    /// ([`whitened`]).
+    pub whitened_sigmas: f64,
 }
 
 impl Default for ScanOptions {
     fn default() -> Self {
-        ScanOptions { threshold_sigmas: 6.0, matched_sigmas: 6.0, residual_sigmas: 7.0 }
+        ScanOptions { threshold_sigmas: 6.0, matched_sigmas: 6.0, residual_sigmas: 7.0, whitened_sigmas: 6.0 }
     }
 }
 
 impl ScanOptions {
     /// Checks the options; the error names the option and its range.
     pub fn validate(&self) -> Result<(), DetectError> {
-        for (name, t) in [("threshold_sigmas", self.threshold_sigmas), ("matched_sigmas", self.matched_sigmas), ("residual_sigmas", self.residual_sigmas)] {
+        for (name, t) in [("threshold_sigmas", self.threshold_sigmas), ("matched_sigmas", self.matched_sigmas), ("residual_sigmas", self.residual_sigmas), ("whitened_sigmas", self.whitened_sigmas)] {
             if !(t.is_finite() && (0.0..=1e6).contains(&t)) {
                 return Err(DetectError::Option { name, value: t, expected: "0–1e6" });
             }
@@ -275,10 +279,9 @@ pub fn is_one_window(record: &Record) -> bool {
     span_s * v / 3.6 <= (BEFORE_M + AFTER_M) * (1.0 + LENGTH_TOLERANCE)
 }
 
-/// The matched filters' detection statistic ([`FilterBank::strongest_response`]) at each
-/// held sample: the held stretch put on the track grid at its mean speed. None without ABA, a
-/// speed, or filters for the record's channels.
-fn matched_statistic(bank: &FilterBank, tr: &mut Track) -> Option<Vec<f64>> {
+/// The held stretch on the track grid at its mean speed, and that speed, km/h. None without
+/// ABA or a speed.
+fn held_trace(tr: &mut Track) -> Option<(Trace, f64)> {
     let v = tr.mean_speed_kmh(0, tr.len()).unwrap_or(f64::NAN);
     if !(v.is_finite() && v > 0.0 && (tr.aba[0].is_some() || tr.aba[1].is_some())) {
         return None;
@@ -289,10 +292,13 @@ fn matched_statistic(bank: &FilterBank, tr: &mut Track) -> Option<Vec<f64>> {
     rec.aba_right = tr.aba[1].take();
     let trace = crate::features::matched::trace(&rec, Some(v), None);
     (tr.time_s, tr.aba[0], tr.aba[1]) = (rec.time_s, rec.aba_left, rec.aba_right);
-    let trace = trace?;
-    let z = bank.strongest_response(&trace, v)?;
+    Some((trace?, v))
+}
+
+/// A statistic on the held stretch's grid (`held_trace`) read at each held sample.
+fn on_held_samples(tr: &Track, trace: &Trace, v: f64, z: &[f64]) -> Vec<f64> {
     let t0 = tr.time_s[0];
-    Some(tr.time_s.iter().map(|t| trace.index_of((t - t0) * v / 3.6).map_or(f64::NAN, |k| z[k])).collect())
+    tr.time_s.iter().map(|t| trace.index_of((t - t0) * v / 3.6).map_or(f64::NAN, |k| z[k])).collect()
 }
 
 /// The scan of one record, fed block by block.
@@ -393,8 +399,11 @@ impl<'a> Scanner<'a> {
         if !(fs.is_finite() && fs > 0.0) {
             return Err(DetectError::record(self.template.name(), "sample rate unknown, expected increasing times"));
         }
-        let z = self.bank.and_then(|bank| matched_statistic(bank, &mut self.track));
+        let grid = held_trace(&mut self.track);
         let tr = &self.track;
+        // The matched filters' detection statistic ([`FilterBank::strongest_response`]) at each
+        // held sample.
+        let z = grid.as_ref().and_then(|(trace, v)| Some(on_held_samples(tr, trace, *v, &self.bank?.strongest_response(trace, *v)?)));
         let half = *self.half.get_or_insert(envelope_half(fs));
         let cutoff_hz = scan_highpass_hz(fs);
         let sides: [Option<SideSignal>; 2] = tr.aba.each_ref().map(|a| {
@@ -409,20 +418,37 @@ impl<'a> Scanner<'a> {
         fn channel(s: &Option<SideSignal>, residual: bool) -> Option<&[f64]> {
             s.as_ref().map(|s| if residual { s.residual_env.as_slice() } else { s.env.as_slice() })
         }
-        let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true)];
         let t = self.opts.threshold_sigmas;
         let r = self.opts.residual_sigmas;
-        let blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, r, r]);
+        // The record's first samples, where the high-pass has not settled: the envelopes and
+        // the matched statistics are not read there, the residuals are (a predictor reads the
+        // high-pass's decaying start as what it is, the signal's own slow past), and no onset
+        // is sought before the residuals have a value.
+        let settle = ((settling_start_s(fs) * fs).ceil() as usize).saturating_sub(tr.start);
+        let from = [settle, settle, settle, 0, 0, settle];
+        // The solver's templates against the record's own background ([`whitened`]), read
+        // where no loud weld's answer spreads (its sidelobes, and the track within
+        // [`whitened::GATE_M`] of a stretch the envelopes or the residuals find: a loud impact
+        // is those channels' to find, and its ring-down answers the templates as a weld).
+        let zw = {
+            let loud_channels = [channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)];
+            let loud = Blocks::new(&tr.distance_m, &loud_channels, &[t, t, 0.0, r, r]).above(&loud_channels, &from);
+            grid.as_ref().and_then(|(trace, v)| {
+                let zs = whitened::statistic(trace, *v, &*whitened::templates(*v, fs)?)?;
+                let gated = whitened::gated(trace, tr.time_s.iter().zip(&loud).filter(|(_, l)| **l).map(|(t, _)| (t - tr.time_s[0]) * *v / 3.6));
+                let zs: Vec<f64> = whitened::without_sidelobes(&zs).into_iter().zip(gated).map(|(z, g)| if g { f64::NAN } else { z }).collect();
+                Some(on_held_samples(tr, trace, *v, &zs))
+            })
+        };
+        let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), zw.as_deref()];
+        let mut blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, r, r, self.opts.whitened_sigmas]);
+        // The whitened channel is left out around loud stretches: where too little of a span is
+        // left, its quiet level is not read.
+        blocks.require_values(5, whitened::MIN_BLOCKS);
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
         let ring_half = (0.5 * split::P2_HALF_PERIOD_S * fs).round() as usize;
-        // The record's first samples, where the high-pass has not settled: the envelopes and
-        // the matched statistic are not read there, the residuals are (a predictor reads the
-        // high-pass's decaying start as what it is, the signal's own slow past), and no onset
-        // is sought before the residuals have a value.
-        let settle = ((settling_start_s(fs) * fs).ceil() as usize).saturating_sub(tr.start);
-        let from = [settle, settle, settle, 0, 0];
         let residual_start = unsearched_start_samples(fs);
         // Stretches are split, and onsets sought, on the matched statistic and the residuals:
         // a ring-down fills the envelopes between two impacts, not the residuals. Each split
@@ -544,7 +570,15 @@ mod tests {
         at.sort_unstable();
         at.retain(|&a| a + 30_000 < n);
         let rec = impacts(n, &at);
-        let (events, trace, scanned) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
+        // The solver's templates read this record's background (a hash of a sine and a 140 Hz
+        // tone, not a rolling wheelset's) at z of a tenth, and the candidates it names between
+        // the impacts are the classifier's to drop, which a scan without a model does not run:
+        // with it, every impact is an event among them; without it, the impacts alone.
+        let (with, _, _) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
+        let opts = ScanOptions { whitened_sigmas: 1e6, ..ScanOptions::default() };
+        let (events, trace, scanned) = scan_record(&rec, &opts, None).unwrap();
+        let near = |e: &ScanEvent, a: usize| (e.position_m.unwrap() - a as f64 / 25_600.0 * 300.0 / 3.6).abs() < 0.05;
+        assert!(at.iter().all(|&a| with.iter().filter(|e| near(e, a)).count() == 1), "{:?}", with.iter().map(|e| e.time_s).collect::<Vec<_>>());
         assert_eq!(scanned.distance, Distance::Speed(300.0));
         // What it covered: the record's speed, sample rate and channels.
         assert_eq!((scanned.speed_range_kmh, scanned.channels), (Some((300.0, 300.0)), [rec.aba_left.is_some(), rec.aba_right.is_some()]));
@@ -562,7 +596,7 @@ mod tests {
         assert!(trace.windows(2).all(|w| w[1].position_m > w[0].position_m));
         assert!((trace.len() as f64 - rec.len() as f64 / 25_600.0 * 300.0 / 3.6 / floor::BLOCK_M).abs() <= 2.0);
         // Fed in other blocks, the same events.
-        let mut s = Scanner::new(&rec, ScanOptions::default(), None).unwrap();
+        let mut s = Scanner::new(&rec, opts.clone(), None).unwrap();
         let mut again = Vec::new();
         for b in record_blocks(&rec, 7_777) {
             again.extend(s.push(b).unwrap());

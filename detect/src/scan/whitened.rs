@@ -1,0 +1,576 @@
+//! The solver's own weld responses matched against the record's own background: a scan
+//! channel for the welds that ring no harder than the rough rail around them.
+//!
+//! Why: a weld of 0.05–0.1 mm rings the wheelset no harder than the ISO 3095 roughness, so it
+//! hides under the envelopes, and the model's matched filters ([`crate::features::matched`])
+//! are whitened by a background averaged over every system and sensor of a training set,
+//! while a record's own roughness response and noise floor differ by its system and sensor.
+//! Detection theory's answer for a known shape s in Gaussian background of spectral matrix
+//! P(f) is z = Σ_f sᴴP⁻¹x / √(Σ_f sᴴP⁻¹s) (in background standard deviations): here s is the
+//! solver's response of its nominal wheelset, at the record's speed and sample rate, to
+//! cosine welds of four lengths ([`LAMBDAS_M`]) on the left, the right, both rails alike or
+//! opposite, and P is read off the record itself (Welch's average over the held track, the
+//! impacts left out). A long record holds hundreds of metres of its own background, so the
+//! whitening is the record's, not a training set's.
+//!
+//! The statistic is read on the track grid ([`Trace`]) in the band below [`BAND_HZ`], where a
+//! weld's response carries its energy, the 2 kHz recordings hold it and the solver is
+//! validated; a convex and a concave weld of one length give nearly opposite responses (the
+//! wheel stays in contact over welds this small), so |z| stands for both signs.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use rustfft::FftPlanner;
+use rustfft::num_complex::Complex;
+use weldcheck_record::Record;
+use weldcheck_solver::params::RunParams;
+
+use crate::features::matched::{GRID_STEP_M, Trace, trace};
+
+/// Weld lengths of the templates, m: 0.06–0.25 m in steps of ×1.6, across the 0.05–0.3 m the
+/// detector is trained over (a template's response to a weld 1.6 times longer or shorter
+/// keeps most of its match: the forced part's duration changes by that ratio, the ring the
+/// wheelset's modes set does not).
+pub const LAMBDAS_M: [f64; 4] = [0.06, 0.096, 0.154, 0.246];
+/// Height of the templates' welds, mm: small enough that the wheel stays in contact (the
+/// response is linear in the height, and the scale drops out of z).
+const TEMPLATE_HEIGHT_MM: f64 = 0.1;
+/// Track of a template before the weld centre, m (the approach, where the wheel feels a long
+/// weld's rise), and after it (the ring, damped within about 0.6 m at 450 km/h).
+const TEMPLATE_BEFORE_M: f64 = 0.4;
+const TEMPLATE_AFTER_M: f64 = 0.9;
+/// The band read, Hz: a weld's response below it holds nearly all its detectability in the
+/// training draws (data/synthetic/README.md, the detectability bound read below 500 Hz and
+/// whole), and the slowest recordings (2 kHz) hold it.
+pub const BAND_HZ: f64 = 1_000.0;
+/// Background segment of Welch's average, m (a power of two of grid points, 10.24 m): the
+/// sleepers' passing (0.65 m, 1.54 cycles/m) and its harmonics stand as lines at 0.1 cycles/m.
+const SEGMENT_POINTS: usize = 1024;
+/// A segment whose power is above this many times the segments' median holds an impact, not
+/// background, and is left out of the average.
+const IMPACT_POWER_RATIO: f64 = 3.0;
+/// White floor added to the background spectrum, a fraction of its mean level: the template
+/// is the nominal wheelset's, the record's is drawn around it, and where the record's own
+/// background is near zero (a band the noise-free solver or a sensor's anti-alias filter
+/// leaves empty) the whitening would weigh the template's mismatch there above everything
+/// else. 0.1 was chosen on the validation run sets (seeds 33 and 77; 0.01 and 0.03 let weld-free
+/// track reach the welds' z, data/synthetic/README.md).
+pub const FLOOR_FRACTION: f64 = 0.1;
+
+/// One template: the two boxes' response on the grid (the weld side's box, then the other's)
+/// from [`TEMPLATE_BEFORE_M`] before the weld centre.
+#[derive(Debug)]
+pub struct Templates {
+    /// Per weld length, the weld side's box and the other box.
+    pub boxes: Vec<[Vec<f64>; 2]>,
+    /// Grid points from a template's start to its weld centre.
+    pub weld_index: usize,
+    /// The boxes' spectra at the kept bins, per (transform length, kept bins): the held
+    /// stretches of a record are all of a length but the last.
+    spectra: Mutex<HashMap<(usize, usize), Arc<BoxSpectra>>>,
+}
+
+/// Per weld length, the spectra of the weld side's box and of the other box.
+type BoxSpectra = Vec<[Vec<Complex<f64>>; 2]>;
+
+impl Templates {
+    /// Templates of the given boxes (per weld length, the weld side's box then the other's, of
+    /// one length), whose weld centres lie `weld_index` grid points in.
+    pub fn new(boxes: Vec<[Vec<f64>; 2]>, weld_index: usize) -> Templates {
+        Templates { boxes, weld_index, spectra: Mutex::new(HashMap::new()) }
+    }
+}
+
+type Key = (u32, u32);
+
+fn cache() -> &'static Mutex<HashMap<Key, Arc<Templates>>> {
+    static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Templates>>>> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// The templates at a speed (km/h, read to 1 km/h) and sample rate (Hz, to 1 Hz), made once
+/// per process (about 0.1–0.4 s: five solver passes). None where the solver refuses them.
+pub fn templates(speed_kmh: f64, fs: f64) -> Option<Arc<Templates>> {
+    if !(speed_kmh.is_finite() && fs.is_finite() && speed_kmh > 0.0 && fs > 0.0) {
+        return None;
+    }
+    let key = (speed_kmh.round() as u32, fs.round() as u32);
+    if let Some(t) = cache().lock().ok()?.get(&key) {
+        return Some(t.clone());
+    }
+    let t = Arc::new(make_templates(key.0 as f64, key.1 as f64)?);
+    let mut c = cache().lock().ok()?;
+    // A process scanning records of many speeds keeps only its latest few hundred.
+    if c.len() >= 256 {
+        c.clear();
+    }
+    c.insert(key, t.clone());
+    Some(t)
+}
+
+/// One solver pass of the nominal system at `speed_kmh` and `fs` with a left weld of `mm` and
+/// length `lambda_m` (none on the right): its ABA, [left, right], and the weld's time, s.
+fn pass(speed_kmh: f64, fs: f64, mm: f64, lambda_m: f64) -> Option<(Vec<f64>, [Vec<f64>; 2], f64)> {
+    let mut p = RunParams { speed_kmh, ..RunParams::default() };
+    p.numerics.sample_rate_hz = fs;
+    p.left.weld_mm = mm;
+    p.left.wavelength_m = lambda_m;
+    let sim = weldcheck_solver::run::simulate(&p.validate().ok()?).ok()?;
+    Some((sim.time_s, sim.aba, sim.weld_time_s))
+}
+
+fn make_templates(speed_kmh: f64, fs: f64) -> Option<Templates> {
+    let (_, flat, _) = pass(speed_kmh, fs, 0.0, 0.1)?;
+    let (before, after) = ((TEMPLATE_BEFORE_M / GRID_STEP_M).round() as usize, (TEMPLATE_AFTER_M / GRID_STEP_M).round() as usize);
+    let mut boxes = Vec::new();
+    for lambda in LAMBDAS_M {
+        let (time_s, aba, weld_s) = pass(speed_kmh, fs, TEMPLATE_HEIGHT_MM, lambda)?;
+        // The weld's own response: the pass less the weld-free one (the sleepers' passing and
+        // the start are the same in both).
+        let mut r = Record::new(time_s);
+        r.aba_left = Some(aba[0].iter().zip(&flat[0]).map(|(a, b)| a - b).collect());
+        r.aba_right = Some(aba[1].iter().zip(&flat[1]).map(|(a, b)| a - b).collect());
+        let tr = trace(&r, Some(speed_kmh), None)?;
+        let centre = ((weld_s * speed_kmh / 3.6 - tr.start_m) / GRID_STEP_M).round() as usize;
+        let (lo, hi) = (centre.checked_sub(before)?, (centre + after).min(tr.len()));
+        boxes.push([tr.sides[0][lo..hi].to_vec(), tr.sides[1][lo..hi].to_vec()]);
+    }
+    Some(Templates::new(boxes, before))
+}
+
+/// Blocks of the floor's span where the statistic has a value that its threshold needs (10 m
+/// of track): around loud stretches it is left out, and the quiet level and spread are
+/// quantiles of the rest ([`super::floor`]), which a few peaks do not give.
+pub const MIN_BLOCKS: usize = 20;
+
+/// How far a loud weld's answer spreads, as a fraction of its peak: the record's whitening,
+/// read at the background's resolution (a [`SEGMENT_POINTS`]-point segment), spreads it over
+/// half a segment ([`SIDELOBE_REACH_M`]) either side at a few per cent of the peak (impacts
+/// of z in the hundreds gave events 3.5 m before them).
+pub const SIDELOBE_FRACTION: f64 = 0.1;
+pub const SIDELOBE_REACH_M: f64 = 0.5 * SEGMENT_POINTS as f64 * GRID_STEP_M;
+
+/// `z` with every point set to NaN where a peak within [`SIDELOBE_REACH_M`] spreads more than
+/// the background's own typical |z| (the median over `z`) to it ([`SIDELOBE_FRACTION`] of that
+/// peak): whole stretches around a loud weld are left out, not the points under a cut-off,
+/// which would keep the upper tail of the background there.
+pub fn without_sidelobes(z: &[f64]) -> Vec<f64> {
+    let mut finite: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
+        return z.to_vec();
+    }
+    let mid = finite.len() / 2;
+    let typical = *finite.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let reach = ((SIDELOBE_REACH_M / GRID_STEP_M).round() as usize).max(1);
+    // The largest within reach: maxima of blocks of `reach` points, then of the three blocks
+    // around each point's (a window at least ±reach wide, at most ±2·reach).
+    let blocks: Vec<f64> = z.chunks(reach).map(|c| c.iter().copied().fold(f64::NAN, f64::max)).collect();
+    z.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let b = i / reach;
+            let near = blocks[b.saturating_sub(1)..(b + 2).min(blocks.len())].iter().copied().fold(f64::NAN, f64::max);
+            if SIDELOBE_FRACTION * near > typical { f64::NAN } else { v }
+        })
+        .collect()
+}
+
+/// Track either side of a loud stretch (one the envelopes or the residuals find) where the
+/// statistic is not read, m: the templates overlapping it reach [`TEMPLATE_AFTER_M`] before
+/// it, and after it its ring-down, under those channels' thresholds but ringing as a weld
+/// rings, answers them as a weld (at 1.0–2.0 m after five big welds of seed 33's runs with
+/// 0.9 m). A weld there is the loud one's neighbour, which those channels split off or not.
+pub const GATE_M: f64 = 3.0;
+
+/// The grid points of `trace` within [`GATE_M`] of a loud point (`loud_m`: track positions
+/// from the trace's record's first sample, m), true where the statistic is not read.
+pub fn gated(trace: &Trace, loud_m: impl Iterator<Item = f64>) -> Vec<bool> {
+    let m = trace.len();
+    let reach = (GATE_M / GRID_STEP_M).round() as i64;
+    // Each loud point's reach marked by a running count.
+    let mut marks = vec![0i32; m + 1];
+    for x in loud_m {
+        let k = ((x - trace.start_m) / GRID_STEP_M).round();
+        if !(k >= -(reach as f64) && k < (m as i64 + reach) as f64) {
+            continue;
+        }
+        let k = k as i64;
+        let (lo, hi) = ((k - reach).max(0) as usize, ((k + reach + 1) as usize).min(m));
+        if lo < hi {
+            marks[lo] += 1;
+            marks[hi] -= 1;
+        }
+    }
+    let mut count = 0;
+    marks[..m]
+        .iter()
+        .map(|d| {
+            count += d;
+            count > 0
+        })
+        .collect()
+}
+
+/// The strongest |z| of the templates at each grid point of `trace` taken as a weld centre
+/// (NaN where a template does not fit): both boxes on a two-channel trace, the one box on a
+/// one-channel trace. None for a trace too short for a template or without finite values.
+pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64>> {
+    let channels: Vec<&[f64]> = trace.sides.iter().filter(|s| !s.is_empty()).map(|s| s.as_slice()).collect();
+    let m = trace.len();
+    let tlen = t.boxes.first()?[0].len();
+    if channels.is_empty() || m < tlen + 2 || channels.iter().any(|c| c.len() != m || c.iter().any(|v| !v.is_finite())) {
+        return None;
+    }
+    let c = channels.len();
+    let n = (m + tlen).next_power_of_two();
+    // The kept band: |f| below BAND_HZ, in bins of the n-point transform, read back on a grid
+    // `q` points apart (an n/q-point inverse).
+    let cycles_per_point = BAND_HZ / (speed_kmh / 3.6) * GRID_STEP_M;
+    let mut q = 1;
+    while 4.0 * q as f64 * cycles_per_point <= 1.0 && 2 * q <= n / 2 {
+        q *= 2;
+    }
+    let mm = n / q;
+    let mut planner = FftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let inv = planner.plan_fft_inverse(mm);
+    // Two real signals' spectra from one complex transform (a + i·b), at the kept bins.
+    let kept = |j: usize| if j < mm / 2 { j } else { n - (mm - j) };
+    let two_spectra = |a: &[f64], b: Option<&[f64]>| -> [Vec<Complex<f64>>; 2] {
+        let mut s: Vec<Complex<f64>> = (0..n).map(|i| Complex::new(a.get(i).copied().unwrap_or(0.0), b.and_then(|b| b.get(i)).copied().unwrap_or(0.0))).collect();
+        fwd.process(&mut s);
+        let mut out = [Vec::with_capacity(mm), Vec::with_capacity(mm)];
+        for j in 0..mm {
+            let k = kept(j);
+            let (z, zc) = (s[k], s[(n - k) % n].conj());
+            out[0].push((z + zc) * 0.5);
+            out[1].push((z - zc) * Complex::new(0.0, -0.5));
+        }
+        out
+    };
+    let p = background(&channels)?;
+    let seg = p.len();
+    // The spectral matrix at each kept bin, interpolated from the segments' bins, with its
+    // white floor; then its whitening (the inverse of its Cholesky factor).
+    // The floor's scale: the background's median level over its bins (a line, the sleepers'
+    // passing, does not raise a median as it raises a mean).
+    let level = {
+        let mut d: Vec<f64> = p.iter().map(|b| (0..c).map(|i| b[i][i].re).sum::<f64>() / c as f64).collect();
+        let mid = d.len() / 2;
+        *d.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    if !(level > 0.0 && level.is_finite()) {
+        return None;
+    }
+    let whiten: Vec<[[Complex<f64>; 2]; 2]> = (0..mm)
+        .map(|j| {
+            let f = kept(j) as f64 * seg as f64 / n as f64;
+            let (k0, w) = (f.floor() as usize % seg, f - f.floor());
+            let k1 = (k0 + 1) % seg;
+            let mut a = [[Complex::default(); 2]; 2];
+            for r in 0..c {
+                for s in 0..c {
+                    a[r][s] = p[k0][r][s] * (1.0 - w) + p[k1][r][s] * w;
+                }
+                a[r][r] += FLOOR_FRACTION * level;
+            }
+            inverse_cholesky(a, c)
+        })
+        .collect();
+    // P⁻¹ = L⁻ᴴL⁻¹ at each kept bin, and P⁻¹x: the whitened record read back through the
+    // whitening, so a shape s's correlation is sᴴP⁻¹x and its energy sᴴP⁻¹s.
+    let p_inv: Vec<[[Complex<f64>; 2]; 2]> = whiten
+        .iter()
+        .map(|w| {
+            let mut a = [[Complex::default(); 2]; 2];
+            for r in 0..c {
+                for s in 0..c {
+                    a[r][s] = (0..c).map(|k| w[k][r].conj() * w[k][s]).sum();
+                }
+            }
+            a
+        })
+        .collect();
+    let x = two_spectra(channels[0], channels.get(1).copied());
+    let g: Vec<[Complex<f64>; 2]> = (0..mm).map(|j| {
+        let a = &p_inv[j];
+        [a[0][0] * x[0][j] + a[0][1] * x[1][j], a[1][0] * x[0][j] + a[1][1] * x[1][j]]
+    }).collect();
+    let spectra = {
+        let key = (n, mm);
+        let cached = t.spectra.lock().ok().and_then(|c| c.get(&key).cloned());
+        match cached {
+            Some(s) => s,
+            None => {
+                let s: Arc<BoxSpectra> = Arc::new(t.boxes.iter().map(|[own, other]| two_spectra(own, Some(other))).collect());
+                if let Ok(mut c) = t.spectra.lock() {
+                    c.insert(key, s.clone());
+                }
+                s
+            }
+        }
+    };
+    // The templates as the record's channels hold them: a weld on the left (the weld side's box
+    // o on the left channel, the other box u on the right), on the right (swapped), on both
+    // rails alike (o + u on each) and opposite (o − u, u − o). Their correlations are c_L,
+    // c_R, c_L + c_R and c_L − c_R, so one transform (c_L + i·c_R) gives all four. One
+    // channel: the box on the weld's rail (o), the other (u), their sum and difference.
+    let valid = m - tlen + 1;
+    let mut zq = vec![f64::NAN; valid.div_ceil(q)];
+    let mut y = vec![Complex::default(); mm];
+    let i = Complex::new(0.0, 1.0);
+    for [o, u] in spectra.iter() {
+        // Energies sᴴP⁻¹s of the four shapes, summed over the band.
+        let mut e = [0.0f64; 4];
+        for j in 0..mm {
+            let (o, u, a, g) = (o[j], u[j], &p_inv[j], &g[j]);
+            let (a00, a11, a01) = (a[0][0].re, a[1][1].re, a[0][1]);
+            let (oo, uu) = (o.norm_sqr(), u.norm_sqr());
+            let (c_l, c_r) = if c == 2 {
+                let cross = 2.0 * (o.conj() * a01 * u).re;
+                let cross_r = 2.0 * (u.conj() * a01 * o).re;
+                e[0] += a00 * oo + a11 * uu + cross;
+                e[1] += a00 * uu + a11 * oo + cross_r;
+                e[2] += (o + u).norm_sqr() * (a00 + a11 + 2.0 * a01.re);
+                e[3] += (o - u).norm_sqr() * (a00 + a11 - 2.0 * a01.re);
+                (o.conj() * g[0] + u.conj() * g[1], u.conj() * g[0] + o.conj() * g[1])
+            } else {
+                e[0] += a00 * oo;
+                e[1] += a00 * uu;
+                e[2] += a00 * (o + u).norm_sqr();
+                e[3] += a00 * (o - u).norm_sqr();
+                (o.conj() * g[0], u.conj() * g[0])
+            };
+            y[j] = c_l + i * c_r;
+        }
+        inv.process(&mut y);
+        let scale = e.map(|e| 1.0 / ((e / n as f64).sqrt() * n as f64));
+        for (z, v) in zq.iter_mut().zip(&y) {
+            let best = (v.re.abs() * scale[0]).max(v.im.abs() * scale[1]).max((v.re + v.im).abs() * scale[2]).max((v.re - v.im).abs() * scale[3]);
+            if !(*z >= best) {
+                *z = best;
+            }
+        }
+    }
+    let mut best = vec![f64::NAN; m];
+    for (tau_q, z) in zq.iter().enumerate() {
+        let at = tau_q * q + t.weld_index;
+        for b in best.iter_mut().take((at + q).min(m)).skip(at) {
+            *b = *z;
+        }
+    }
+    Some(best)
+}
+
+/// The background's spectral matrix per bin of a [`SEGMENT_POINTS`]-point segment (fewer on a
+/// short trace: half its length, at least 64), per-point units: Welch's average of
+/// Hann-windowed half-overlapping segments, those holding an impact ([`IMPACT_POWER_RATIO`])
+/// left out. None for a trace shorter than 128 points.
+fn background(channels: &[&[f64]]) -> Option<Vec<[[Complex<f64>; 2]; 2]>> {
+    let m = channels[0].len();
+    if m < 128 {
+        return None;
+    }
+    let seg = SEGMENT_POINTS.min(1 << (usize::BITS - 1 - (m / 2).leading_zeros())).max(64);
+    let hann: Vec<f64> = (0..seg).map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / seg as f64).cos()).collect();
+    let wsum: f64 = hann.iter().map(|w| w * w).sum();
+    let fft = FftPlanner::<f64>::new().plan_fft_forward(seg);
+    let c = channels.len();
+    let mut segments: Vec<(f64, Vec<[[Complex<f64>; 2]; 2]>)> = Vec::new();
+    let mut s0 = 0;
+    while s0 + seg <= m {
+        let spectra: Vec<Vec<Complex<f64>>> = channels
+            .iter()
+            .map(|ch| {
+                let mut s: Vec<Complex<f64>> = (0..seg).map(|i| Complex::new(ch[s0 + i] * hann[i], 0.0)).collect();
+                fft.process(&mut s);
+                s
+            })
+            .collect();
+        let mut per = vec![[[Complex::default(); 2]; 2]; seg];
+        let mut power = 0.0;
+        for k in 0..seg {
+            for r in 0..c {
+                for s in 0..c {
+                    per[k][r][s] = spectra[r][k] * spectra[s][k].conj() / wsum;
+                }
+                power += per[k][r][r].re;
+            }
+        }
+        segments.push((power, per));
+        s0 += seg / 2;
+    }
+    let mut powers: Vec<f64> = segments.iter().map(|s| s.0).collect();
+    powers.sort_by(f64::total_cmp);
+    let median = powers[powers.len() / 2];
+    let mut acc = vec![[[Complex::default(); 2]; 2]; seg];
+    let mut used = 0;
+    for (power, per) in &segments {
+        if *power <= IMPACT_POWER_RATIO * median {
+            for (a, p) in acc.iter_mut().zip(per) {
+                for r in 0..c {
+                    for s in 0..c {
+                        a[r][s] += p[r][s];
+                    }
+                }
+            }
+            used += 1;
+        }
+    }
+    acc.iter_mut().flatten().flatten().for_each(|v| *v /= used as f64);
+    Some(acc)
+}
+
+/// The inverse of the lower Cholesky factor of a Hermitian positive definite `c`×`c` matrix
+/// (c = 1 or 2): L⁻¹ with L·Lᴴ = a, so that L⁻¹x has unit covariance.
+fn inverse_cholesky(a: [[Complex<f64>; 2]; 2], c: usize) -> [[Complex<f64>; 2]; 2] {
+    let mut out = [[Complex::default(); 2]; 2];
+    let l00 = a[0][0].re.max(f64::MIN_POSITIVE).sqrt();
+    out[0][0] = Complex::new(1.0 / l00, 0.0);
+    if c == 2 {
+        let l10 = a[1][0] / l00;
+        let l11 = (a[1][1].re - l10.norm_sqr()).max(f64::MIN_POSITIVE).sqrt();
+        out[1][1] = Complex::new(1.0 / l11, 0.0);
+        out[1][0] = -l10 / (l00 * l11);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::add_noise;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// `n` samples of white Gaussian noise of `rms`.
+    fn noise(rng: &mut ChaCha8Rng, n: usize, rms: f64) -> Vec<f64> {
+        let mut x = vec![0.0; n];
+        add_noise(&mut x, rms, rng);
+        x
+    }
+
+    /// A weld-like response on the grid: a 300 Hz ring at 300 km/h (3.6 cycles/m) under a
+    /// Gaussian envelope 0.15 m wide; on the other box, a third of it, opposite.
+    fn boxes() -> [Vec<f64>; 2] {
+        let own: Vec<f64> = (0..130).map(|i| {
+            let x = (i as f64 - 40.0) * GRID_STEP_M;
+            (-(x / 0.15).powi(2)).exp() * (std::f64::consts::TAU * 3.6 * x).sin()
+        }).collect();
+        let other = own.iter().map(|v| -v / 3.0).collect();
+        [own, other]
+    }
+
+    fn trace_of(sides: [Vec<f64>; 2]) -> Trace {
+        Trace { start_m: 0.0, sides, level_mps2: [1.0, 1.0] }
+    }
+
+    /// White noise through a resonance at `f` cycles a point (two poles of radius `r`), so
+    /// that most of the background's power lies in one narrow band.
+    fn coloured(rng: &mut ChaCha8Rng, n: usize, f: f64, r: f64) -> Vec<f64> {
+        let white = noise(rng, n, 1.0);
+        let (a1, a2) = (2.0 * r * (std::f64::consts::TAU * f).cos(), -r * r);
+        let mut y = vec![0.0; n + 2];
+        for i in 2..n + 2 {
+            y[i] = a1 * y[i - 1] + a2 * y[i - 2] + white[i - 2];
+        }
+        y.split_off(2)
+    }
+
+    #[test]
+    fn a_template_in_white_noise_reads_its_own_snr_and_the_background_reads_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let n = 40_000;
+        let mut sides = [(); 2].map(|_| noise(&mut rng, n, 1.0));
+        let t = Templates::new(vec![boxes()], 40);
+        // A weld on the right rail at grid point 20 000, scaled to an SNR of 10 (white noise
+        // of unit variance: z = a·‖s‖).
+        let [own, other] = boxes();
+        let norm = (own.iter().chain(&other).map(|v| v * v).sum::<f64>()).sqrt();
+        let a = 10.0 / norm;
+        for i in 0..130 {
+            sides[1][20_000 - 40 + i] += a * own[i];
+            sides[0][20_000 - 40 + i] += a * other[i];
+        }
+        let z = statistic(&trace_of(sides), 300.0, &t).unwrap();
+        let at = z[19_995..20_005].iter().copied().fold(f64::NAN, f64::max);
+        assert!((at - 10.0).abs() < 1.0, "z at the weld {at}, expected 10 ± 1 (the background's own ±1)");
+        // Away from it, the four shapes' |z| is the largest of four unit Gaussians' sizes:
+        // its median about 1.3, rarely above 4.
+        let mut away: Vec<f64> = z.iter().enumerate().filter(|(i, v)| v.is_finite() && (*i as i64 - 20_000).abs() > 200).map(|(_, v)| *v).collect();
+        away.sort_by(f64::total_cmp);
+        let median = away[away.len() / 2];
+        assert!((1.0..1.6).contains(&median), "background median |z| {median}");
+        assert!(away[away.len() * 999 / 1000] < 4.5, "background 99.9 % {}", away[away.len() * 999 / 1000]);
+        // The ends, where a template does not fit, are NaN.
+        assert!(z[..40].iter().all(|v| v.is_nan()) && z[n - 50..].iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn the_records_own_background_is_whitened_away_so_a_weld_under_a_loud_resonance_stands_out() {
+        // A loud narrow resonance at 0.02 cycles a point (the P2 band at 300 km/h, about
+        // 170 Hz) that the weld's 300 Hz ring does not share, plus a weak white floor.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let n = 60_000;
+        let mut sides = [(); 2].map(|_| {
+            let floor = noise(&mut rng, n, 0.3);
+            coloured(&mut rng, n, 0.02, 0.995).into_iter().zip(floor).map(|(v, w)| v + w).collect::<Vec<f64>>()
+        });
+        let rms = (sides[0].iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+        let [own, other] = boxes();
+        // A weld on the left whose largest sample is half the background's rms.
+        let peak = own.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let a = rms / 2.0 / peak;
+        for i in 0..130 {
+            sides[0][30_000 - 40 + i] += a * own[i];
+            sides[1][30_000 - 40 + i] += a * other[i];
+        }
+        let t = Templates::new(vec![boxes()], 40);
+        let z = statistic(&trace_of(sides.clone()), 300.0, &t).unwrap();
+        let at = z[29_995..30_005].iter().copied().fold(f64::NAN, f64::max);
+        let away = z.iter().enumerate().filter(|(i, v)| v.is_finite() && (*i as i64 - 30_000).abs() > 200).map(|(_, v)| *v).fold(0.0, f64::max);
+        assert!(at > away, "whitened: the weld {at} against the weld-free track's largest {away}");
+        // The same template unwhitened (a plain correlation, in its own background's spread)
+        // cannot tell it from the resonance.
+        let plain: Vec<f64> = (0..n - 130).map(|s| (0..130).map(|i| sides[0][s + i] * own[i] + sides[1][s + i] * other[i]).sum::<f64>()).collect();
+        let sd = crate::signal::robust_sigma(&plain);
+        let plain_at = plain[30_000 - 45..30_000 - 35].iter().fold(0.0f64, |m, v| m.max(v.abs())) / sd;
+        let plain_away = plain.iter().enumerate().filter(|(i, _)| (*i as i64 - 29_960).abs() > 200).fold(0.0f64, |m, (_, v)| m.max(v.abs())) / sd;
+        assert!(plain_at < plain_away, "unwhitened: {plain_at} against {plain_away}");
+    }
+
+    #[test]
+    fn one_channel_reads_the_box_it_has_and_too_short_or_broken_traces_give_none() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut x = noise(&mut rng, 30_000, 1.0);
+        let [own, other] = boxes();
+        // The weld is on the other rail: this box feels the other box's response.
+        let a = 8.0 / (other.iter().map(|v| v * v).sum::<f64>()).sqrt();
+        for i in 0..130 {
+            x[15_000 - 40 + i] += a * other[i];
+        }
+        let t = Templates::new(vec![[own, other]], 40);
+        let z = statistic(&trace_of([Vec::new(), x.clone()]), 300.0, &t).unwrap();
+        let at = z[14_995..15_005].iter().copied().fold(f64::NAN, f64::max);
+        assert!((at - 8.0).abs() < 1.0, "{at}");
+        assert!(statistic(&trace_of([Vec::new(), x[..100].to_vec()]), 300.0, &t).is_none());
+        x[7] = f64::NAN;
+        assert!(statistic(&trace_of([Vec::new(), x]), 300.0, &t).is_none());
+    }
+
+    #[test]
+    fn the_solvers_templates_feel_the_weld_on_its_own_rail_most() {
+        let t = templates(300.0, 25_600.0).expect("the nominal system rolls at 300 km/h");
+        assert_eq!(t.boxes.len(), LAMBDAS_M.len());
+        for [own, other] in &t.boxes {
+            let energy = |b: &[f64]| b.iter().map(|v| v * v).sum::<f64>();
+            assert!(energy(own) > 2.0 * energy(other), "{} against {}", energy(own), energy(other));
+            // The response is largest past the weld's rise, not on the approach.
+            let peak = own.iter().enumerate().max_by(|a, b| a.1.abs().total_cmp(&b.1.abs())).unwrap().0;
+            assert!(peak + 10 > t.weld_index, "largest {} m from the weld centre", (peak as f64 - t.weld_index as f64) * GRID_STEP_M);
+        }
+        // Made once: the same templates again.
+        assert!(Arc::ptr_eq(&t, &templates(300.2, 25_600.2).unwrap()));
+    }
+}
