@@ -10,7 +10,10 @@
 //! ([`floor`]). With the model's matched filters,
 //! their detection statistic along the record (the strongest filter's response, in background
 //! standard deviations) is a third channel with its own threshold: it finds the welds that
-//! ring no harder than the roughness. A stretch where any channel passes its threshold is a
+//! ring no harder than the roughness. So, beside them, is the solver's own weld responses at the
+//! record's speed matched against the record's own background ([`whitened`]: a long record
+//! holds hundreds of metres of it, while the model's filters are whitened by a training set's),
+//! read away from the stretches the envelopes and residuals find. A stretch where any channel passes its threshold is a
 //! candidate, candidates closer than [`MERGE_M`] are one stretch ([`candidates`]), and a
 //! stretch holding more than one impact is split into one event per impact ([`split`]: two
 //! welds 2.5 m apart whose ring-downs touch are two events).
@@ -433,10 +436,21 @@ impl<'a> Scanner<'a> {
         let zw = {
             let loud_channels = [channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)];
             let loud = Blocks::new(&tr.distance_m, &loud_channels, &[t, t, 0.0, r, r]).above(&loud_channels, &from);
-            grid.as_ref().and_then(|(trace, v)| {
-                let zs = whitened::statistic(trace, *v, &*whitened::templates(*v, fs)?)?;
+            // Read over the core and the context after it, not over whatever more the stream
+            // has brought in (the statistic's background is its pieces', and the same events
+            // come of a record fed in any blocks).
+            let core_end_s = tr.time_s[(core_hi - tr.start).min(tr.len()) - 1] - tr.time_s[0];
+            // The templates are the wheelset's response at one speed, on a grid laid at the
+            // held stretch's mean: not read where its speeds (a speed column's) spread more
+            // than the reader's speed tolerance about it.
+            let (slow, fast) = tr.speed_kmh.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let steady = |v: f64| !(slow.is_finite() && fast.is_finite()) || (fast - slow) <= LENGTH_TOLERANCE * v;
+            grid.as_ref().filter(|(_, v)| steady(*v)).and_then(|(trace, v)| {
+                let keep = trace.index_of(core_end_s * v / 3.6 + CONTEXT_M).map_or(trace.len(), |k| k + 1);
+                let mut zs = whitened::statistic_to(trace, keep, *v, fs, &*whitened::templates(*v, fs)?)?;
                 let gated = whitened::gated(trace, tr.time_s.iter().zip(&loud).filter(|(_, l)| **l).map(|(t, _)| (t - tr.time_s[0]) * *v / 3.6));
-                let zs: Vec<f64> = whitened::without_sidelobes(&zs).into_iter().zip(gated).map(|(z, g)| if g { f64::NAN } else { z }).collect();
+                whitened::without_sidelobes(&mut zs, &gated);
+                zs.iter_mut().zip(&gated).filter(|(_, g)| **g).for_each(|(z, _)| *z = f64::NAN);
                 Some(on_held_samples(tr, trace, *v, &zs))
             })
         };
@@ -595,13 +609,15 @@ mod tests {
         // One trace point per 0.5 m block, in order.
         assert!(trace.windows(2).all(|w| w[1].position_m > w[0].position_m));
         assert!((trace.len() as f64 - rec.len() as f64 / 25_600.0 * 300.0 / 3.6 / floor::BLOCK_M).abs() <= 2.0);
-        // Fed in other blocks, the same events.
-        let mut s = Scanner::new(&rec, opts.clone(), None).unwrap();
-        let mut again = Vec::new();
-        for b in record_blocks(&rec, 7_777) {
-            again.extend(s.push(b).unwrap());
+        // Fed in other blocks, the same events, with every channel and without the templates'.
+        for (o, want) in [(ScanOptions::default(), &with), (opts.clone(), &events)] {
+            let mut s = Scanner::new(&rec, o, None).unwrap();
+            let mut again = Vec::new();
+            for b in record_blocks(&rec, 7_777) {
+                again.extend(s.push(b).unwrap());
+            }
+            again.extend(s.finish().unwrap());
+            assert_eq!(again.iter().map(|e| e.time_s).collect::<Vec<_>>(), want.iter().map(|e| e.time_s).collect::<Vec<_>>());
         }
-        again.extend(s.finish().unwrap());
-        assert_eq!(again.iter().map(|e| e.time_s).collect::<Vec<_>>(), events.iter().map(|e| e.time_s).collect::<Vec<_>>());
     }
 }

@@ -6,14 +6,16 @@
 //! are whitened by a background averaged over every system and sensor of a training set,
 //! while a record's own roughness response and noise floor differ by its system and sensor.
 //! Detection theory's answer for a known shape s in Gaussian background of spectral matrix
-//! P(f) is z = Σ_f sᴴP⁻¹x / √(Σ_f sᴴP⁻¹s) (in background standard deviations): here s is the
+//! P(f) is z = Σ_f sᴴP⁻¹x / √(Σ_f sᴴP⁻¹s) (in background standard deviations, a little under
+//! them with the white floor and a background read off the record itself): here s is the
 //! solver's response of its nominal wheelset, at the record's speed and sample rate, to
 //! cosine welds of four lengths ([`LAMBDAS_M`]) on the left, the right, both rails alike or
 //! opposite, and P is read off the record itself (Welch's average over the held track, the
 //! impacts left out). A long record holds hundreds of metres of its own background, so the
 //! whitening is the record's, not a training set's.
 //!
-//! The statistic is read on the track grid ([`Trace`]) in the band below [`BAND_HZ`], where a
+//! The statistic is read on the track grid ([`Trace`]) in the band below [`BAND_HZ`] (and the
+//! trace's and the record's anti-alias cut-offs), where a
 //! weld's response carries its energy, the 2 kHz recordings hold it and the solver is
 //! validated; a convex and a concave weld of one length give nearly opposite responses (the
 //! wheel stays in contact over welds this small), so |z| stands for both signs.
@@ -26,7 +28,7 @@ use rustfft::num_complex::Complex;
 use weldcheck_record::Record;
 use weldcheck_solver::params::RunParams;
 
-use crate::features::matched::{GRID_STEP_M, Trace, trace};
+use crate::features::matched::{GRID_STEP_M, LOW_PASS_FRACTION, Trace, trace};
 
 /// Weld lengths of the templates, m: 0.06–0.25 m in steps of ×1.6, across the 0.05–0.3 m the
 /// detector is trained over (a template's response to a weld 1.6 times longer or shorter
@@ -50,13 +52,14 @@ const SEGMENT_POINTS: usize = 1024;
 /// A segment whose power is above this many times the segments' median holds an impact, not
 /// background, and is left out of the average.
 const IMPACT_POWER_RATIO: f64 = 3.0;
-/// White floor added to the background spectrum, a fraction of its mean level: the template
-/// is the nominal wheelset's, the record's is drawn around it, and where the record's own
-/// background is near zero (a band the noise-free solver or a sensor's anti-alias filter
-/// leaves empty) the whitening would weigh the template's mismatch there above everything
-/// else. 0.1 was chosen on the validation run sets (seeds 33 and 77; 0.01 and 0.03 let weld-free
-/// track reach the welds' z, data/synthetic/README.md).
-pub const FLOOR_FRACTION: f64 = 0.1;
+/// White floor added to the background spectrum, a fraction of its median level over the band
+/// read: the template is the nominal wheelset's, the record's is drawn around it, and where the
+/// record's own background is near zero (a band the noise-free solver leaves empty) the
+/// whitening would weigh the template's mismatch there above everything else. Chosen among
+/// 0.01, 0.03, 0.05, 0.1 and 0.3 on the validation run sets (seeds 33 and 77: the welds of
+/// 0.05–0.1 mm found and the false events differ by one or two between them,
+/// data/synthetic/README.md).
+pub const FLOOR_FRACTION: f64 = 0.03;
 
 /// One template: the two boxes' response on the grid (the weld side's box, then the other's)
 /// from [`TEMPLATE_BEFORE_M`] before the weld centre.
@@ -66,8 +69,9 @@ pub struct Templates {
     pub boxes: Vec<[Vec<f64>; 2]>,
     /// Grid points from a template's start to its weld centre.
     pub weld_index: usize,
-    /// The boxes' spectra at the kept bins, per (transform length, kept bins): the held
-    /// stretches of a record are all of a length but the last.
+    /// The boxes' spectra at the kept bins, per (transform length, kept bins): a record's
+    /// pieces ([`PIECE_POINTS`]) are all of a length but the last (at most
+    /// [`SPECTRA_KEPT`] lengths kept).
     spectra: Mutex<HashMap<(usize, usize), Arc<BoxSpectra>>>,
 }
 
@@ -81,6 +85,12 @@ impl Templates {
         Templates { boxes, weld_index, spectra: Mutex::new(HashMap::new()) }
     }
 }
+
+/// Transform lengths whose template spectra a [`Templates`] keeps (a full piece's, a last
+/// piece's: about 16 MB each at most).
+const SPECTRA_KEPT: usize = 4;
+/// Speeds and sample rates whose templates a process keeps.
+const TEMPLATES_KEPT: usize = 16;
 
 type Key = (u32, u32);
 
@@ -101,8 +111,8 @@ pub fn templates(speed_kmh: f64, fs: f64) -> Option<Arc<Templates>> {
     }
     let t = Arc::new(make_templates(key.0 as f64, key.1 as f64)?);
     let mut c = cache().lock().ok()?;
-    // A process scanning records of many speeds keeps only its latest few hundred.
-    if c.len() >= 256 {
+    // A process scanning records of many speeds keeps only its latest few.
+    if c.len() >= TEMPLATES_KEPT {
         c.clear();
     }
     c.insert(key, t.clone());
@@ -134,6 +144,9 @@ fn make_templates(speed_kmh: f64, fs: f64) -> Option<Templates> {
         let tr = trace(&r, Some(speed_kmh), None)?;
         let centre = ((weld_s * speed_kmh / 3.6 - tr.start_m) / GRID_STEP_M).round() as usize;
         let (lo, hi) = (centre.checked_sub(before)?, (centre + after).min(tr.len()));
+        if lo + before + 1 >= hi {
+            return None;
+        }
         boxes.push([tr.sides[0][lo..hi].to_vec(), tr.sides[1][lo..hi].to_vec()]);
     }
     Some(Templates::new(boxes, before))
@@ -149,31 +162,35 @@ pub const MIN_BLOCKS: usize = 20;
 /// half a segment ([`SIDELOBE_REACH_M`]) either side at a few per cent of the peak (impacts
 /// of z in the hundreds gave events 3.5 m before them).
 pub const SIDELOBE_FRACTION: f64 = 0.1;
+/// At least half a segment either side (a point's reach is read by blocks of this length, so
+/// up to a whole segment).
 pub const SIDELOBE_REACH_M: f64 = 0.5 * SEGMENT_POINTS as f64 * GRID_STEP_M;
 
-/// `z` with every point set to NaN where a peak within [`SIDELOBE_REACH_M`] spreads more than
-/// the background's own typical |z| (the median over `z`) to it ([`SIDELOBE_FRACTION`] of that
-/// peak): whole stretches around a loud weld are left out, not the points under a cut-off,
-/// which would keep the upper tail of the background there.
-pub fn without_sidelobes(z: &[f64]) -> Vec<f64> {
-    let mut finite: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
-    if finite.is_empty() {
-        return z.to_vec();
+/// `z` with every point set to NaN where a loud stretch's peak (`loud`: the points [`gated`]
+/// marks) within [`SIDELOBE_REACH_M`] spreads more than the background's own typical |z| (the
+/// median over `z`) to it ([`SIDELOBE_FRACTION`] of that peak): whole stretches around a loud
+/// weld are left out, not the points under a cut-off, which would keep the upper tail of the
+/// background there. A weld the other channels do not find is not loud, and its own answer
+/// stays, however strong.
+pub fn without_sidelobes(z: &mut [f64], loud: &[bool]) {
+    // The typical |z|: the median of every fourth finite value (a level, not a threshold).
+    let mut finite: Vec<f64> = z.iter().step_by(4).copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() || loud.len() != z.len() {
+        return;
     }
     let mid = finite.len() / 2;
     let typical = *finite.select_nth_unstable_by(mid, f64::total_cmp).1;
     let reach = ((SIDELOBE_REACH_M / GRID_STEP_M).round() as usize).max(1);
-    // The largest within reach: maxima of blocks of `reach` points, then of the three blocks
+    // The loud peaks within reach: maxima of blocks of `reach` points, then of the three blocks
     // around each point's (a window at least ±reach wide, at most ±2·reach).
-    let blocks: Vec<f64> = z.chunks(reach).map(|c| c.iter().copied().fold(f64::NAN, f64::max)).collect();
-    z.iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            let b = i / reach;
-            let near = blocks[b.saturating_sub(1)..(b + 2).min(blocks.len())].iter().copied().fold(f64::NAN, f64::max);
-            if SIDELOBE_FRACTION * near > typical { f64::NAN } else { v }
-        })
-        .collect()
+    let blocks: Vec<f64> = z.chunks(reach).zip(loud.chunks(reach)).map(|(c, l)| c.iter().zip(l).filter(|(_, l)| **l).map(|(v, _)| *v).fold(f64::NAN, f64::max)).collect();
+    for (i, v) in z.iter_mut().enumerate() {
+        let b = i / reach;
+        let near = blocks[b.saturating_sub(1)..(b + 2).min(blocks.len())].iter().copied().fold(f64::NAN, f64::max);
+        if SIDELOBE_FRACTION * near > typical {
+            *v = f64::NAN;
+        }
+    }
 }
 
 /// Track either side of a loud stretch (one the envelopes or the residuals find) where the
@@ -212,21 +229,61 @@ pub fn gated(trace: &Trace, loud_m: impl Iterator<Item = f64>) -> Vec<bool> {
         .collect()
 }
 
+/// Grid points read at a time (1.3 km): each piece's background is its own, and its transforms
+/// bounded whatever the record's rate (a held stretch of 2¹⁹ samples at 2 kHz is 21 km).
+pub const PIECE_POINTS: usize = 1 << 17;
+
 /// The strongest |z| of the templates at each grid point of `trace` taken as a weld centre
 /// (NaN where a template does not fit): both boxes on a two-channel trace, the one box on a
-/// one-channel trace. None for a trace too short for a template or without finite values.
-pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64>> {
-    let channels: Vec<&[f64]> = trace.sides.iter().filter(|s| !s.is_empty()).map(|s| s.as_slice()).collect();
-    let m = trace.len();
+/// one-channel trace, read in pieces of [`PIECE_POINTS`] from the trace's start, each with a
+/// template and a background segment of the trace either side (`fs`: the record's sample rate,
+/// Hz, whose Nyquist bounds the band read). None for a trace too short for a template or with
+/// a value that is not finite.
+pub fn statistic(trace: &Trace, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
+    statistic_to(trace, trace.len(), speed_kmh, fs, t)
+}
+
+/// [`statistic`] over the trace's first `end` points alone (the rest NaN).
+pub fn statistic_to(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
+    let end = end.min(trace.len());
+    let channels: Vec<&[f64]> = trace.sides.iter().filter(|s| !s.is_empty()).map(|s| &s[..end]).collect();
+    let m = end;
     let tlen = t.boxes.first()?[0].len();
     if channels.is_empty() || m < tlen + 2 || channels.iter().any(|c| c.len() != m || c.iter().any(|v| !v.is_finite())) {
         return None;
     }
+    let margin = tlen + SEGMENT_POINTS;
+    let mut out = vec![f64::NAN; trace.len()];
+    let mut lo = 0;
+    while lo < m {
+        let hi = (lo + PIECE_POINTS).min(m);
+        let (a, b) = (lo.saturating_sub(margin), (hi + margin).min(m));
+        let piece: Vec<&[f64]> = channels.iter().map(|c| &c[a..b]).collect();
+        if let Some(z) = piece_statistic(&piece, speed_kmh, fs, t) {
+            out[lo..hi].copy_from_slice(&z[lo - a..hi - a]);
+        }
+        lo = hi;
+    }
+    Some(out)
+}
+
+/// [`statistic`] over one piece of a trace (its channels, of one length, finite).
+fn piece_statistic(channels: &[&[f64]], speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
+    let m = channels[0].len();
+    let tlen = t.boxes.first()?[0].len();
+    if m < tlen + 2 {
+        return None;
+    }
     let c = channels.len();
-    let n = (m + tlen).next_power_of_two();
-    // The kept band: |f| below BAND_HZ, in bins of the n-point transform, read back on a grid
-    // `q` points apart (an n/q-point inverse).
-    let cycles_per_point = BAND_HZ / (speed_kmh / 3.6) * GRID_STEP_M;
+    // Long enough that the whitening, which reaches about half a background segment, does not
+    // wrap one end of the piece onto the other.
+    let n = (m + tlen + SEGMENT_POINTS).next_power_of_two();
+    // The band read: below BAND_HZ, the trace's anti-alias cut-off and the record's Nyquist,
+    // in bins of the n-point transform, read back on a grid `q` points apart (an n/q-point
+    // inverse).
+    let v = speed_kmh / 3.6;
+    let band_hz = BAND_HZ.min(LOW_PASS_FRACTION * 0.5 / GRID_STEP_M * v).min(0.45 * fs);
+    let cycles_per_point = band_hz / v * GRID_STEP_M;
     let mut q = 1;
     while 4.0 * q as f64 * cycles_per_point <= 1.0 && 2 * q <= n / 2 {
         q *= 2;
@@ -253,10 +310,15 @@ pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64
     let seg = p.len();
     // The spectral matrix at each kept bin, interpolated from the segments' bins, with its
     // white floor; then its whitening (the inverse of its Cholesky factor).
-    // The floor's scale: the background's median level over its bins (a line, the sleepers'
-    // passing, does not raise a median as it raises a mean).
+    // The floor's scale: the background's median level over the band read (a line, the
+    // sleepers' passing, does not raise a median as it raises a mean; the bins above, which
+    // the trace's and the record's anti-alias filters empty, do not lower it).
+    let in_band = |k: usize| (k.min(seg - k) as f64) <= cycles_per_point * seg as f64;
     let level = {
-        let mut d: Vec<f64> = p.iter().map(|b| (0..c).map(|i| b[i][i].re).sum::<f64>() / c as f64).collect();
+        let mut d: Vec<f64> = p.iter().enumerate().filter(|(k, _)| in_band(*k)).map(|(_, b)| (0..c).map(|i| b[i][i].re).sum::<f64>() / c as f64).collect();
+        if d.is_empty() {
+            return None;
+        }
         let mid = d.len() / 2;
         *d.select_nth_unstable_by(mid, f64::total_cmp).1
     };
@@ -305,6 +367,9 @@ pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64
             None => {
                 let s: Arc<BoxSpectra> = Arc::new(t.boxes.iter().map(|[own, other]| two_spectra(own, Some(other))).collect());
                 if let Ok(mut c) = t.spectra.lock() {
+                    if c.len() >= SPECTRA_KEPT {
+                        c.clear();
+                    }
                     c.insert(key, s.clone());
                 }
                 s
@@ -316,6 +381,9 @@ pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64
     // rails alike (o + u on each) and opposite (o − u, u − o). Their correlations are c_L,
     // c_R, c_L + c_R and c_L − c_R, so one transform (c_L + i·c_R) gives all four. One
     // channel: the box on the weld's rail (o), the other (u), their sum and difference.
+    // The kept bins within the band read (the rest, up to the decimated grid's Nyquist, are
+    // left out).
+    let read: Vec<bool> = (0..mm).map(|j| (kept(j).min(n - kept(j)) as f64) <= cycles_per_point * n as f64).collect();
     let valid = m - tlen + 1;
     let mut zq = vec![f64::NAN; valid.div_ceil(q)];
     let mut y = vec![Complex::default(); mm];
@@ -324,6 +392,10 @@ pub fn statistic(trace: &Trace, speed_kmh: f64, t: &Templates) -> Option<Vec<f64
         // Energies sᴴP⁻¹s of the four shapes, summed over the band.
         let mut e = [0.0f64; 4];
         for j in 0..mm {
+            if !read[j] {
+                y[j] = Complex::default();
+                continue;
+            }
             let (o, u, a, g) = (o[j], u[j], &p_inv[j], &g[j]);
             let (a00, a11, a01) = (a[0][0].re, a[1][1].re, a[0][1]);
             let (oo, uu) = (o.norm_sqr(), u.norm_sqr());
@@ -454,10 +526,12 @@ mod tests {
     /// A weld-like response on the grid: a 300 Hz ring at 300 km/h (3.6 cycles/m) under a
     /// Gaussian envelope 0.15 m wide; on the other box, a third of it, opposite.
     fn boxes() -> [Vec<f64>; 2] {
-        let own: Vec<f64> = (0..130).map(|i| {
-            let x = (i as f64 - 40.0) * GRID_STEP_M;
-            (-(x / 0.15).powi(2)).exp() * (std::f64::consts::TAU * 3.6 * x).sin()
-        }).collect();
+        let own: Vec<f64> = (0..130)
+            .map(|i| {
+                let x = (i as f64 - 40.0) * GRID_STEP_M;
+                (-(x / 0.15).powi(2)).exp() * (std::f64::consts::TAU * 3.6 * x).sin()
+            })
+            .collect();
         let other = own.iter().map(|v| -v / 3.0).collect();
         [own, other]
     }
@@ -478,33 +552,98 @@ mod tests {
         y.split_off(2)
     }
 
+    /// Adds `a` times the weld's boxes for a weld on `side` (0 left, 1 right) centred at grid
+    /// point `at`.
+    fn add_weld(sides: &mut [Vec<f64>; 2], side: usize, at: usize, a: f64) {
+        let [own, other] = boxes();
+        for i in 0..own.len() {
+            sides[side][at - 40 + i] += a * own[i];
+            sides[1 - side][at - 40 + i] += a * other[i];
+        }
+    }
+
+    /// The largest value within 5 points of `at`.
+    fn at(z: &[f64], at: usize) -> f64 {
+        z[at - 5..at + 5].iter().copied().fold(f64::NAN, f64::max)
+    }
+
+    /// The z a weld of whitened SNR `snr` should read, with the white floor added to a white
+    /// background of unit level (the floor raises the background's level by its fraction).
+    fn expected(snr: f64) -> f64 {
+        snr / (1.0 + FLOOR_FRACTION).sqrt()
+    }
+
     #[test]
     fn a_template_in_white_noise_reads_its_own_snr_and_the_background_reads_one() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let n = 40_000;
+        let n = 60_000;
         let mut sides = [(); 2].map(|_| noise(&mut rng, n, 1.0));
         let t = Templates::new(vec![boxes()], 40);
-        // A weld on the right rail at grid point 20 000, scaled to an SNR of 10 (white noise
-        // of unit variance: z = a·‖s‖).
+        // Eight welds on the right rail, each scaled to an SNR of 10 on unit white noise
+        // (z = a·‖s‖): their mean read within three of its standard errors (1/√8).
         let [own, other] = boxes();
         let norm = (own.iter().chain(&other).map(|v| v * v).sum::<f64>()).sqrt();
-        let a = 10.0 / norm;
-        for i in 0..130 {
-            sides[1][20_000 - 40 + i] += a * own[i];
-            sides[0][20_000 - 40 + i] += a * other[i];
+        let welds: Vec<usize> = (1..=8).map(|k| k * 7_000).collect();
+        for &w in &welds {
+            add_weld(&mut sides, 1, w, 10.0 / norm);
         }
-        let z = statistic(&trace_of(sides), 300.0, &t).unwrap();
-        let at = z[19_995..20_005].iter().copied().fold(f64::NAN, f64::max);
-        assert!((at - 10.0).abs() < 1.0, "z at the weld {at}, expected 10 ± 1 (the background's own ±1)");
-        // Away from it, the four shapes' |z| is the largest of four unit Gaussians' sizes:
-        // its median about 1.3, rarely above 4.
-        let mut away: Vec<f64> = z.iter().enumerate().filter(|(i, v)| v.is_finite() && (*i as i64 - 20_000).abs() > 200).map(|(_, v)| *v).collect();
+        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / welds.len() as f64;
+        assert!((mean - expected(10.0)).abs() < 3.0 / (welds.len() as f64).sqrt(), "mean z at the welds {mean}, expected {}", expected(10.0));
+        // Away from them, |z| is the largest size of the four shapes' responses: Gaussians of
+        // variance 1/(1 + the floor) correlated as the shapes are (−0.6 between the left and
+        // right weld's, with the other box a third of the weld's, opposite), whose median is
+        // 1.11 (two million draws), rarely above 4.5; the background read off the record with
+        // its welds in it reads a little lower.
+        let mut away: Vec<f64> = z.iter().enumerate().filter(|(i, v)| v.is_finite() && welds.iter().all(|&w| (*i as i64 - w as i64).abs() > 200)).map(|(_, v)| *v).collect();
         away.sort_by(f64::total_cmp);
         let median = away[away.len() / 2];
-        assert!((1.0..1.6).contains(&median), "background median |z| {median}");
+        assert!((median - 1.11).abs() < 0.1, "background median |z| {median}");
         assert!(away[away.len() * 999 / 1000] < 4.5, "background 99.9 % {}", away[away.len() * 999 / 1000]);
         // The ends, where a template does not fit, are NaN.
         assert!(z[..40].iter().all(|v| v.is_nan()) && z[n - 50..].iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn correlated_channels_are_whitened_jointly() {
+        // The right box reads the left's background nine tenths over (the wheelset's axle
+        // couples them), plus a noise of its own: the channels' joint whitening, not each
+        // alone, leaves a unit background, and a weld on each rail reads its own SNR.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let n = 70_000;
+        let left = noise(&mut rng, n, 1.0);
+        let right: Vec<f64> = left.iter().zip(noise(&mut rng, n, 0.3)).map(|(l, e)| 0.9 * l + e).collect();
+        let mut sides = [left, right];
+        // The whitened SNR of a weld on `side` with this background (covariance
+        // [[1, 0.9], [0.9, 0.9² + 0.3²]]): a·√(sᴴΣ⁻¹s) over the two boxes.
+        let [own, other] = boxes();
+        let (c00, c01, c11) = (1.0, 0.9, 0.81 + 0.09);
+        let quad = |l: &[f64], r: &[f64], floor: f64| {
+            let (a, b) = (c00 + floor, c11 + floor);
+            let det = a * b - c01 * c01;
+            l.iter().zip(r).map(|(x, y)| (b * x * x - 2.0 * c01 * x * y + a * y * y) / det).sum::<f64>()
+        };
+        let (q_left, q_right) = (quad(&own, &other, 0.0), quad(&other, &own, 0.0));
+        // With the white floor (a fraction of the channels' mean level, white: their median
+        // over the band) in the whitening, the weld's mean z is a·√(sᴴ(Σ + floor)⁻¹s): the
+        // weld lies mostly along the background's weak direction (the boxes opposite, the
+        // background alike), which the floor fills most.
+        let floor = FLOOR_FRACTION * 0.5 * (c00 + c11);
+        let want = [10.0 * (quad(&own, &other, floor) / q_left).sqrt(), 10.0 * (quad(&other, &own, floor) / q_right).sqrt()];
+        let (left_at, right_at): (Vec<usize>, Vec<usize>) = ((1..=4).map(|k| k * 15_000).collect(), (1..=4).map(|k| k * 15_000 + 7_000).collect());
+        for &w in &left_at {
+            add_weld(&mut sides, 0, w, 10.0 / q_left.sqrt());
+        }
+        for &w in &right_at {
+            add_weld(&mut sides, 1, w, 10.0 / q_right.sqrt());
+        }
+        let t = Templates::new(vec![boxes()], 40);
+        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        for ((name, welds), want) in [("left", &left_at), ("right", &right_at)].into_iter().zip(want) {
+            let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / 4.0;
+            // Four welds: the mean within three standard errors (a z's sd is at most 1).
+            assert!((mean - want).abs() < 1.5, "{name}: mean z {mean}, expected {want}");
+        }
     }
 
     #[test]
@@ -521,16 +660,12 @@ mod tests {
         let [own, other] = boxes();
         // A weld on the left whose largest sample is half the background's rms.
         let peak = own.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let a = rms / 2.0 / peak;
-        for i in 0..130 {
-            sides[0][30_000 - 40 + i] += a * own[i];
-            sides[1][30_000 - 40 + i] += a * other[i];
-        }
+        add_weld(&mut sides, 0, 30_000, rms / 2.0 / peak);
         let t = Templates::new(vec![boxes()], 40);
-        let z = statistic(&trace_of(sides.clone()), 300.0, &t).unwrap();
-        let at = z[29_995..30_005].iter().copied().fold(f64::NAN, f64::max);
+        let z = statistic(&trace_of(sides.clone()), 300.0, 25_600.0, &t).unwrap();
+        let weld = at(&z, 30_000);
         let away = z.iter().enumerate().filter(|(i, v)| v.is_finite() && (*i as i64 - 30_000).abs() > 200).map(|(_, v)| *v).fold(0.0, f64::max);
-        assert!(at > away, "whitened: the weld {at} against the weld-free track's largest {away}");
+        assert!(weld > away, "whitened: the weld {weld} against the weld-free track's largest {away}");
         // The same template unwhitened (a plain correlation, in its own background's spread)
         // cannot tell it from the resonance.
         let plain: Vec<f64> = (0..n - 130).map(|s| (0..130).map(|i| sides[0][s + i] * own[i] + sides[1][s + i] * other[i]).sum::<f64>()).collect();
@@ -543,20 +678,73 @@ mod tests {
     #[test]
     fn one_channel_reads_the_box_it_has_and_too_short_or_broken_traces_give_none() {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let mut x = noise(&mut rng, 30_000, 1.0);
+        let n = 50_000;
+        let mut x = noise(&mut rng, n, 1.0);
         let [own, other] = boxes();
-        // The weld is on the other rail: this box feels the other box's response.
+        // Welds on the other rail: this box feels the other box's response.
         let a = 8.0 / (other.iter().map(|v| v * v).sum::<f64>()).sqrt();
-        for i in 0..130 {
-            x[15_000 - 40 + i] += a * other[i];
+        let welds: Vec<usize> = (1..=6).map(|k| k * 7_000).collect();
+        for &w in &welds {
+            for i in 0..130 {
+                x[w - 40 + i] += a * other[i];
+            }
         }
         let t = Templates::new(vec![[own, other]], 40);
-        let z = statistic(&trace_of([Vec::new(), x.clone()]), 300.0, &t).unwrap();
-        let at = z[14_995..15_005].iter().copied().fold(f64::NAN, f64::max);
-        assert!((at - 8.0).abs() < 1.0, "{at}");
-        assert!(statistic(&trace_of([Vec::new(), x[..100].to_vec()]), 300.0, &t).is_none());
+        let z = statistic(&trace_of([Vec::new(), x.clone()]), 300.0, 25_600.0, &t).unwrap();
+        let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / welds.len() as f64;
+        assert!((mean - expected(8.0)).abs() < 3.0 / (welds.len() as f64).sqrt(), "{mean}");
+        assert!(statistic(&trace_of([Vec::new(), x[..100].to_vec()]), 300.0, 25_600.0, &t).is_none());
         x[7] = f64::NAN;
-        assert!(statistic(&trace_of([Vec::new(), x]), 300.0, &t).is_none());
+        assert!(statistic(&trace_of([Vec::new(), x]), 300.0, 25_600.0, &t).is_none());
+    }
+
+    #[test]
+    fn a_long_trace_is_read_in_pieces_as_it_is_read_whole() {
+        // Three pieces and a ragged end: each point's z from its own piece, whose background is
+        // the same noise's, within the background estimate's own scatter.
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let n = 2 * PIECE_POINTS + 40_000;
+        let mut sides = [(); 2].map(|_| noise(&mut rng, n, 1.0));
+        let [own, other] = boxes();
+        let norm = (own.iter().chain(&other).map(|v| v * v).sum::<f64>()).sqrt();
+        // Welds either side of the pieces' joins and in the middle of one.
+        let welds = [PIECE_POINTS - 60, PIECE_POINTS + 60, PIECE_POINTS + PIECE_POINTS / 2, 2 * PIECE_POINTS - 30];
+        for &w in &welds {
+            add_weld(&mut sides, 0, w, 12.0 / norm);
+        }
+        let t = Templates::new(vec![boxes()], 40);
+        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        assert_eq!(z.len(), n);
+        for &w in &welds {
+            assert!((at(&z, w) - expected(12.0)).abs() < 3.5, "the weld at {w}: {}", at(&z, w));
+        }
+        // No NaN at the joins: every piece reads its ends from its neighbours' margins.
+        assert!(z[40..n - 90].iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn a_loud_welds_sidelobes_are_left_out_and_a_strong_quiet_weld_stays() {
+        // A quiet stretch of |z| about 1 with a loud weld's peak of 200 (in a gated stretch)
+        // and a weld of 30 that no other channel found, 40 m away.
+        let m = 8_000;
+        let mut z: Vec<f64> = (0..m).map(|i| 1.0 + 0.3 * ((i as f64) * 0.37).sin()).collect();
+        z[2_000] = 200.0;
+        z[6_000] = 30.0;
+        let loud: Vec<bool> = (0..m).map(|i| (i as i64 - 2_000).abs() < 300).collect();
+        let mut out = z.clone();
+        without_sidelobes(&mut out, &loud);
+        // Within half a segment of the loud peak nothing is read; a segment and more away,
+        // everything; the strong quiet weld and its surroundings stay.
+        let reach = (SIDELOBE_REACH_M / GRID_STEP_M) as usize;
+        assert!(out[2_000 - reach..2_000 + reach].iter().all(|v| v.is_nan()));
+        assert!(out[2_000 + 2 * reach + 1..].iter().all(|v| v.is_finite()));
+        assert_eq!(out[6_000], 30.0);
+        // The gate: a loud point marks GATE_M either side of it.
+        let tr = trace_of([vec![0.0; m], vec![0.0; m]]);
+        let g = gated(&tr, [20.0].into_iter());
+        let k = (GATE_M / GRID_STEP_M) as usize;
+        assert!(g[2_000 - k..=2_000 + k].iter().all(|&b| b) && !g[2_000 - k - 1] && !g[2_000 + k + 1]);
+        assert!(gated(&tr, [f64::NAN, -1e9, 1e9].into_iter()).iter().all(|&b| !b));
     }
 
     #[test]
