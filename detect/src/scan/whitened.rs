@@ -15,9 +15,8 @@
 //! whitening is the record's, not a training set's.
 //!
 //! The statistic is read on the track grid ([`Trace`]) in the band below [`BAND_HZ`] (and the
-//! trace's and the record's anti-alias cut-offs), where a
-//! weld's response carries its energy, the 2 kHz recordings hold it and the solver is
-//! validated; a convex and a concave weld of one length give nearly opposite responses (the
+//! trace's and the record's anti-alias cut-offs), where a weld's response carries nearly all
+//! its detectability ([`BAND_HZ`]) and the 2 kHz recordings hold it; a convex and a concave weld of one length give nearly opposite responses (the
 //! wheel stays in contact over welds this small), so |z| stands for both signs.
 
 use std::collections::HashMap;
