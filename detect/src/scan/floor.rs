@@ -48,25 +48,9 @@ impl Blocks {
             b.id.push(id);
             lo = hi;
         }
-        let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
         for (k, e) in channels.iter().enumerate() {
-            let Some(e) = e.filter(|_| !b.range.is_empty()) else { continue };
-            b.peak[k] = b.range.iter().map(|&(lo, hi)| finite_max(&e[lo..hi])).collect();
-            // The span around each block, by block number (two pointers: ids increase), its
-            // finite peaks kept sorted as it slides.
-            let (mut first, mut last) = (0usize, 0usize);
-            let mut peaks = Sorted::default();
-            peaks.insert(b.peak[k][0]);
-            for j in 0..b.range.len() {
-                while b.id[first] < b.id[j] - half {
-                    peaks.remove(b.peak[k][first]);
-                    first += 1;
-                }
-                while last + 1 < b.range.len() && b.id[last + 1] <= b.id[j] + half {
-                    last += 1;
-                    peaks.insert(b.peak[k][last]);
-                }
-                b.threshold[k].push(quiet_threshold_sorted(&peaks.0, sigmas[k]));
+            if let Some(e) = e {
+                b.measure(k, e, sigmas[k]);
             }
         }
         b
@@ -74,6 +58,33 @@ impl Blocks {
 }
 
 impl Blocks {
+    /// Measures channel `k` (a value per held sample; NaN where it has none): its peak per
+    /// block, and its threshold `sigmas` quiet spreads up over each block's span.
+    pub fn measure(&mut self, k: usize, e: &[f64], sigmas: f64) {
+        if self.range.is_empty() {
+            return;
+        }
+        let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
+        self.peak[k] = self.range.iter().map(|&(lo, hi)| finite_max(&e[lo..hi])).collect();
+        self.threshold[k].clear();
+        // The span around each block, by block number (two pointers: ids increase), its
+        // finite peaks kept sorted as it slides.
+        let (mut first, mut last) = (0usize, 0usize);
+        let mut peaks = Sorted::default();
+        peaks.insert(self.peak[k][0]);
+        for j in 0..self.range.len() {
+            while self.id[first] < self.id[j] - half {
+                peaks.remove(self.peak[k][first]);
+                first += 1;
+            }
+            while last + 1 < self.range.len() && self.id[last + 1] <= self.id[j] + half {
+                last += 1;
+                peaks.insert(self.peak[k][last]);
+            }
+            self.threshold[k].push(quiet_threshold_sorted(&peaks.0, sigmas));
+        }
+    }
+
     /// Leaves channel `k` unread (its threshold NaN) at each block whose span holds fewer than
     /// `min` blocks where it has a value: a channel left out around loud stretches
     /// ([`super::whitened`]) may keep only a few blocks of a span, and quantiles of a few

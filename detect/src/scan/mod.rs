@@ -433,9 +433,10 @@ impl<'a> Scanner<'a> {
         // where no loud weld's answer spreads (its sidelobes, and the track within
         // [`whitened::GATE_M`] of a stretch the envelopes or the residuals find: a loud impact
         // is those channels' to find, and its ring-down answers the templates as a weld).
+        let sigmas = [t, t, self.opts.matched_sigmas, r, r, self.opts.whitened_sigmas];
+        let mut blocks = Blocks::new(&tr.distance_m, &[channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), None], &sigmas);
         let zw = {
-            let loud_channels = [channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)];
-            let loud = Blocks::new(&tr.distance_m, &loud_channels, &[t, t, 0.0, r, r]).above(&loud_channels, &from);
+            let loud = blocks.above(&[channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)], &from);
             // Read over the core and the context after it, not over whatever more the stream
             // has brought in (the statistic's background is its pieces', and the same events
             // come of a record fed in any blocks).
@@ -455,10 +456,12 @@ impl<'a> Scanner<'a> {
             })
         };
         let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), zw.as_deref()];
-        let mut blocks = Blocks::new(&tr.distance_m, &channels, &[t, t, self.opts.matched_sigmas, r, r, self.opts.whitened_sigmas]);
-        // The whitened channel is left out around loud stretches: where too little of a span is
-        // left, its quiet level is not read.
-        blocks.require_values(5, whitened::MIN_BLOCKS);
+        if let Some(zw) = &zw {
+            blocks.measure(5, zw, sigmas[5]);
+            // The whitened channel is left out around loud stretches: where too little of a
+            // span is left, its quiet level is not read.
+            blocks.require_values(5, whitened::MIN_BLOCKS);
+        }
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);
         let mut events = Vec::new();
