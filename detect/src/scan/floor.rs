@@ -50,7 +50,7 @@ impl Blocks {
         }
         for (k, e) in channels.iter().enumerate() {
             if let Some(e) = e {
-                b.measure(k, e, sigmas[k]);
+                b.measure(k, e, sigmas[k], 1);
             }
         }
         b
@@ -59,8 +59,11 @@ impl Blocks {
 
 impl Blocks {
     /// Measures channel `k` (a value per held sample; NaN where it has none): its peak per
-    /// block, and its threshold `sigmas` quiet spreads up over each block's span.
-    pub fn measure(&mut self, k: usize, e: &[f64], sigmas: f64) {
+    /// block, and its threshold `sigmas` quiet spreads up over each block's span, NaN (the
+    /// channel not read there) where fewer than `min_values` blocks of the span have a value:
+    /// a channel left out around loud stretches ([`super::whitened`]) may keep only a few
+    /// blocks of a span, and quantiles of a few peaks do not give a quiet level and spread.
+    pub fn measure(&mut self, k: usize, e: &[f64], sigmas: f64, min_values: usize) {
         if self.range.is_empty() {
             return;
         }
@@ -81,33 +84,8 @@ impl Blocks {
                 last += 1;
                 peaks.insert(self.peak[k][last]);
             }
-            self.threshold[k].push(quiet_threshold_sorted(&peaks.0, sigmas));
-        }
-    }
-
-    /// Leaves channel `k` unread (its threshold NaN) at each block whose span holds fewer than
-    /// `min` blocks where it has a value: a channel left out around loud stretches
-    /// ([`super::whitened`]) may keep only a few blocks of a span, and quantiles of a few
-    /// peaks do not give a quiet level and spread.
-    pub fn require_values(&mut self, k: usize, min: usize) {
-        let half = (0.5 * FLOOR_SPAN_M / BLOCK_M).round() as i64;
-        let finite: Vec<bool> = self.peak[k].iter().map(|p| p.is_finite()).collect();
-        if finite.len() != self.range.len() {
-            return;
-        }
-        let (mut first, mut last, mut count) = (0usize, 0usize, usize::from(finite.first() == Some(&true)));
-        for j in 0..self.range.len() {
-            while self.id[first] < self.id[j] - half {
-                count -= usize::from(finite[first]);
-                first += 1;
-            }
-            while last + 1 < self.range.len() && self.id[last + 1] <= self.id[j] + half {
-                last += 1;
-                count += usize::from(finite[last]);
-            }
-            if count < min {
-                self.threshold[k][j] = f64::NAN;
-            }
+            // The span's finite peaks are the sorted ones.
+            self.threshold[k].push(if peaks.0.len() < min_values { f64::NAN } else { quiet_threshold_sorted(&peaks.0, sigmas) });
         }
     }
 

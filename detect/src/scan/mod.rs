@@ -448,7 +448,7 @@ impl<'a> Scanner<'a> {
             let steady = |v: f64| !(slow.is_finite() && fast.is_finite()) || (fast - slow) <= LENGTH_TOLERANCE * v;
             grid.as_ref().filter(|(_, v)| steady(*v)).and_then(|(trace, v)| {
                 let keep = trace.index_of(core_end_s * v / 3.6 + CONTEXT_M).map_or(trace.len(), |k| k + 1);
-                let mut zs = whitened::statistic_to(trace, keep, *v, fs, &*whitened::templates(*v, fs)?)?;
+                let mut zs = whitened::statistic(trace, keep, *v, fs, &*whitened::templates(*v, fs)?)?;
                 let gated = whitened::gated(trace, tr.time_s.iter().zip(&loud).filter(|(_, l)| **l).map(|(t, _)| (t - tr.time_s[0]) * *v / 3.6));
                 whitened::without_sidelobes(&mut zs, &gated);
                 zs.iter_mut().zip(&gated).filter(|(_, g)| **g).for_each(|(z, _)| *z = f64::NAN);
@@ -457,10 +457,9 @@ impl<'a> Scanner<'a> {
         };
         let channels = [channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), zw.as_deref()];
         if let Some(zw) = &zw {
-            blocks.measure(5, zw, sigmas[5]);
             // The whitened channel is left out around loud stretches: where too little of a
             // span is left, its quiet level is not read.
-            blocks.require_values(5, whitened::MIN_BLOCKS);
+            blocks.measure(5, zw, sigmas[5], whitened::MIN_BLOCKS);
         }
         let (lo, hi) = (self.core_lo - tr.start, core_hi - tr.start);
         let known = tr.source.is_some_and(Distance::known);

@@ -235,15 +235,10 @@ pub const PIECE_POINTS: usize = 1 << 17;
 /// The strongest |z| of the templates at each grid point of `trace` taken as a weld centre
 /// (NaN where a template does not fit): both boxes on a two-channel trace, the one box on a
 /// one-channel trace, read in pieces of [`PIECE_POINTS`] from the trace's start, each with a
-/// template and a background segment of the trace either side (`fs`: the record's sample rate,
-/// Hz, whose Nyquist bounds the band read). None for a trace too short for a template or with
-/// a value that is not finite.
-pub fn statistic(trace: &Trace, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
-    statistic_to(trace, trace.len(), speed_kmh, fs, t)
-}
-
-/// [`statistic`] over the trace's first `end` points alone (the rest NaN).
-pub fn statistic_to(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
+/// template and a background segment of the trace either side, over its first `end` points
+/// alone (the rest NaN; `fs`: the record's sample rate, Hz, whose Nyquist bounds the band
+/// read). None for a trace too short for a template or with a value that is not finite.
+pub fn statistic(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
     let end = end.min(trace.len());
     let channels: Vec<&[f64]> = trace.sides.iter().filter(|s| !s.is_empty()).map(|s| &s[..end]).collect();
     let m = end;
@@ -448,7 +443,9 @@ fn background(channels: &[&[f64]]) -> Option<Vec<[[Complex<f64>; 2]; 2]>> {
     let wsum: f64 = hann.iter().map(|w| w * w).sum();
     let fft = FftPlanner::<f64>::new().plan_fft_forward(seg);
     let c = channels.len();
-    let mut segments: Vec<(f64, Vec<[[Complex<f64>; 2]; 2]>)> = Vec::new();
+    // Each segment's channel spectra and power; the cross-spectra only of those kept.
+    let cross = |spectra: &[Vec<Complex<f64>>], k: usize, r: usize, s: usize| spectra[r][k] * spectra[s][k].conj() / wsum;
+    let mut segments: Vec<(f64, Vec<Vec<Complex<f64>>>)> = Vec::new();
     let mut s0 = 0;
     while s0 + seg <= m {
         let spectra: Vec<Vec<Complex<f64>>> = channels
@@ -459,17 +456,8 @@ fn background(channels: &[&[f64]]) -> Option<Vec<[[Complex<f64>; 2]; 2]>> {
                 s
             })
             .collect();
-        let mut per = vec![[[Complex::default(); 2]; 2]; seg];
-        let mut power = 0.0;
-        for k in 0..seg {
-            for r in 0..c {
-                for s in 0..c {
-                    per[k][r][s] = spectra[r][k] * spectra[s][k].conj() / wsum;
-                }
-                power += per[k][r][r].re;
-            }
-        }
-        segments.push((power, per));
+        let power = (0..seg).flat_map(|k| (0..c).map(move |r| (k, r))).fold(0.0, |p, (k, r)| p + cross(&spectra, k, r, r).re);
+        segments.push((power, spectra));
         s0 += seg / 2;
     }
     let mut powers: Vec<f64> = segments.iter().map(|s| s.0).collect();
@@ -477,12 +465,12 @@ fn background(channels: &[&[f64]]) -> Option<Vec<[[Complex<f64>; 2]; 2]>> {
     let median = powers[powers.len() / 2];
     let mut acc = vec![[[Complex::default(); 2]; 2]; seg];
     let mut used = 0;
-    for (power, per) in &segments {
+    for (power, spectra) in &segments {
         if *power <= IMPACT_POWER_RATIO * median {
-            for (a, p) in acc.iter_mut().zip(per) {
+            for (k, a) in acc.iter_mut().enumerate() {
                 for r in 0..c {
                     for s in 0..c {
-                        a[r][s] += p[r][s];
+                        a[r][s] += cross(spectra, k, r, s);
                     }
                 }
             }
@@ -586,7 +574,7 @@ mod tests {
         for &w in &welds {
             add_weld(&mut sides, 1, w, 10.0 / norm);
         }
-        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        let z = statistic(&trace_of(sides), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / welds.len() as f64;
         assert!((mean - expected(10.0)).abs() < 3.0 / (welds.len() as f64).sqrt(), "mean z at the welds {mean}, expected {}", expected(10.0));
         // Away from them, |z| is the largest size of the four shapes' responses: Gaussians of
@@ -637,7 +625,7 @@ mod tests {
             add_weld(&mut sides, 1, w, 10.0 / q_right.sqrt());
         }
         let t = Templates::new(vec![boxes()], 40);
-        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        let z = statistic(&trace_of(sides), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         for ((name, welds), want) in [("left", &left_at), ("right", &right_at)].into_iter().zip(want) {
             let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / 4.0;
             // Four welds: the mean within three standard errors (a z's sd is at most 1).
@@ -661,7 +649,7 @@ mod tests {
         let peak = own.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         add_weld(&mut sides, 0, 30_000, rms / 2.0 / peak);
         let t = Templates::new(vec![boxes()], 40);
-        let z = statistic(&trace_of(sides.clone()), 300.0, 25_600.0, &t).unwrap();
+        let z = statistic(&trace_of(sides.clone()), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         let weld = at(&z, 30_000);
         let away = z.iter().enumerate().filter(|(i, v)| v.is_finite() && (*i as i64 - 30_000).abs() > 200).map(|(_, v)| *v).fold(0.0, f64::max);
         assert!(weld > away, "whitened: the weld {weld} against the weld-free track's largest {away}");
@@ -689,12 +677,12 @@ mod tests {
             }
         }
         let t = Templates::new(vec![[own, other]], 40);
-        let z = statistic(&trace_of([Vec::new(), x.clone()]), 300.0, 25_600.0, &t).unwrap();
+        let z = statistic(&trace_of([Vec::new(), x.clone()]), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         let mean = welds.iter().map(|&w| at(&z, w)).sum::<f64>() / welds.len() as f64;
         assert!((mean - expected(8.0)).abs() < 3.0 / (welds.len() as f64).sqrt(), "{mean}");
-        assert!(statistic(&trace_of([Vec::new(), x[..100].to_vec()]), 300.0, 25_600.0, &t).is_none());
+        assert!(statistic(&trace_of([Vec::new(), x[..100].to_vec()]), usize::MAX, 300.0, 25_600.0, &t).is_none());
         x[7] = f64::NAN;
-        assert!(statistic(&trace_of([Vec::new(), x]), 300.0, 25_600.0, &t).is_none());
+        assert!(statistic(&trace_of([Vec::new(), x]), usize::MAX, 300.0, 25_600.0, &t).is_none());
     }
 
     #[test]
@@ -712,7 +700,7 @@ mod tests {
             add_weld(&mut sides, 0, w, 12.0 / norm);
         }
         let t = Templates::new(vec![boxes()], 40);
-        let z = statistic(&trace_of(sides), 300.0, 25_600.0, &t).unwrap();
+        let z = statistic(&trace_of(sides), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         assert_eq!(z.len(), n);
         for &w in &welds {
             assert!((at(&z, w) - expected(12.0)).abs() < 3.5, "the weld at {w}: {}", at(&z, w));
