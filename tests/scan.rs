@@ -748,8 +748,9 @@ fn welds_on_opposite_rails_a_metre_and_a_half_apart_are_two_events() {
 /// seed 33's small welds was found before), on opposite rails of a rough 110 m run at 200 km/h,
 /// recorded at 5 kHz with 3 m/s² of sensor noise. Before, the envelopes, the residuals and the
 /// model's matched filters found neither with roughness seed 1 and one with seed 2 (2 with seed
-/// 3). Found, the concave one is placed 0.33 m early (the matched filters' centre of a long
-/// sunk weld; issue 15 asks ±0.3 m): the bound here is 0.4 m.
+/// 3). Each is placed within the ±0.3 m issue 15 asks: the concave one was placed 0.33 m early
+/// by the matched filters' earliest candidate (a lobe of the ring); both are now within 0.1 m,
+/// where the templates say which candidate is the weld's.
 #[test]
 fn welds_that_ring_no_louder_than_the_rough_rail_are_found() {
     use rand::SeedableRng;
@@ -772,7 +773,7 @@ fn welds_that_ring_no_louder_than_the_rough_rail_are_found() {
         let ev = events(&weldcheck(&["detect", path_str(&run), "--speed", "200", "--json"]).expect_answered().stdout);
         let at: Vec<f64> = ev.iter().map(|e| num(e, "position_m")).collect();
         for weld in [30.0, 60.0] {
-            assert!(at.iter().any(|x| (x - weld).abs() < 0.4), "seed {seed}, the weld at {weld} m: events at {at:?}");
+            assert!(at.iter().any(|x| (x - weld).abs() < 0.3), "seed {seed}, the weld at {weld} m: events at {at:?}");
         }
     }
 }

@@ -178,6 +178,12 @@ pub struct Verdict {
     /// smooth class or without the filters (no speed, too little track).
     #[serde(skip)]
     pub weld_from_impact_m: Option<f64>,
+    /// Every place the matched filters' peaks could put the weld centre, m from the impact,
+    /// in order along the track ([`weld_candidates_m`]; the first is `weld_from_impact_m`):
+    /// where the solver's templates read the record's background ([`crate::scan::whitened`]),
+    /// they say which ([`weld_by_templates`]). Empty where `weld_from_impact_m` is None.
+    #[serde(skip)]
+    pub weld_candidates_m: Vec<f64>,
     /// Every note: what could not be measured or was assumed, and the reasons.
     pub notes: Vec<Note>,
     /// The class and side, typed.
@@ -333,6 +339,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         right_lambda_m: lambda(1),
         impact_time_s: f.impact.time_s,
         weld_from_impact_m: (p.label.class != Class::Smooth).then(|| weld_from_impact_m(&f.matched_peaks)).flatten(),
+        weld_candidates_m: if p.label.class == Class::Smooth { Vec::new() } else { weld_candidates_m(&f.matched_peaks) },
         notes,
         label: p.label,
         impact_found: f.impact_found,
@@ -364,9 +371,38 @@ pub const LOBE_RATIO: f64 = 0.8;
 /// of the wheelset's ringing. None without the filters or where none answers (no positive
 /// response).
 pub fn weld_from_impact_m(peaks: &[[ScanPeak; 2]; 2]) -> Option<f64> {
+    weld_candidates_m(peaks).first().copied()
+}
+
+/// The filter groups' peaks that may be the weld's, m from the impact, in order along the
+/// track, each place once: those reaching [`LOBE_RATIO`] of the strongest (see
+/// [`weld_from_impact_m`]). Empty without the filters or where none answers.
+pub fn weld_candidates_m(peaks: &[[ScanPeak; 2]; 2]) -> Vec<f64> {
     let found = || peaks.iter().flatten().filter(|p| p.z.is_finite() && p.from_impact_m.is_finite());
-    let strongest = found().map(|p| p.z).reduce(f64::max).filter(|z| *z > 0.0)?;
-    found().filter(|p| p.z >= LOBE_RATIO * strongest).map(|p| p.from_impact_m).reduce(f64::min)
+    let Some(strongest) = found().map(|p| p.z).reduce(f64::max).filter(|z| *z > 0.0) else { return Vec::new() };
+    let mut at: Vec<f64> = found().filter(|p| p.z >= LOBE_RATIO * strongest).map(|p| p.from_impact_m).collect();
+    at.sort_by(f64::total_cmp);
+    at.dedup();
+    at
+}
+
+/// Which of the matched filters' candidate places (`candidates_m`, [`weld_candidates_m`]) is
+/// the weld's, where the solver's templates matched against the record's own background
+/// answer (`template_z`: their statistic, [`crate::scan::whitened`], with the place's
+/// distance from the impact, m; NaN where not read): the candidate they answer most strongly.
+///
+/// Why: the wheelset rings at its P2 resonance after a weld, and a filter of the other sign
+/// answers that ring half a period off the weld (0.3–0.4 m) about as strongly as the weld's
+/// own filters answer the weld ([`LOBE_RATIO`]), so the earliest candidate is sometimes a
+/// lobe. A template is the whole response, approach, blow and ring, of a weld of one sign, so
+/// a half-period shift of it does not match as the weld's own place does. The templates are
+/// not searched beyond the candidates: their nominal wheelset's ring differs from a drawn
+/// system's, and a template shifted by a whole ring period can match a loud weld better than
+/// in place (0.3–0.5 m early at 433 km/h on the validation runs, data/synthetic/README.md).
+/// Without a template's answer, the earliest candidate ([`weld_from_impact_m`]).
+pub fn weld_by_templates(candidates_m: &[f64], template_z: impl Fn(f64) -> f64) -> Option<f64> {
+    let scored = candidates_m.iter().map(|&x| (x, template_z(x))).filter(|(_, z)| z.is_finite());
+    scored.reduce(|a, b| if b.1 > a.1 { b } else { a }).map(|(x, _)| x).or_else(|| candidates_m.first().copied())
 }
 
 /// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
@@ -449,6 +485,23 @@ mod tests {
         assert_eq!(weld_from_impact_m(&one_rail), Some(-0.2));
         assert_eq!(weld_from_impact_m(&[[pk(0.1, -3.0), pk(0.2, -1.0)], [ScanPeak::NAN; 2]]), None);
         assert_eq!(weld_from_impact_m(&[[ScanPeak::NAN; 2]; 2]), None);
+    }
+
+    /// The candidates are the peaks within [`LOBE_RATIO`] of the strongest, in order, each
+    /// place once; the templates pick the one they answer most strongly, and where they answer
+    /// none (NaN), the earliest stands.
+    #[test]
+    fn the_templates_pick_among_the_peaks_near_the_strongest() {
+        let pk = |from_impact_m: f64, z: f64| ScanPeak { z, from_impact_m };
+        let lobe = [[pk(0.21, 41.8), pk(-0.17, 41.8)], [pk(0.21, 42.4), pk(-0.5, 20.0)]];
+        assert_eq!(weld_candidates_m(&lobe), vec![-0.17, 0.21]);
+        let answer = |at: f64| move |x: f64| if (x - at).abs() < 1e-9 { 9.0 } else { 4.0 };
+        assert_eq!(weld_by_templates(&[-0.17, 0.21], answer(0.21)), Some(0.21));
+        assert_eq!(weld_by_templates(&[-0.17, 0.21], answer(-0.17)), Some(-0.17));
+        assert_eq!(weld_by_templates(&[-0.17, 0.21], |_| f64::NAN), Some(-0.17));
+        assert_eq!(weld_by_templates(&[-0.17, 0.21], |x| if x > 0.0 { 1.0 } else { f64::NAN }), Some(0.21));
+        assert_eq!(weld_by_templates(&[], |_| 1.0), None);
+        assert!(weld_candidates_m(&[[ScanPeak::NAN; 2]; 2]).is_empty());
     }
 
     #[test]

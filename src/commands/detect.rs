@@ -129,7 +129,7 @@ pub fn judge_event(e: &EventInput, model: &Model, cal: &Calibration) -> Result<D
     let mut verdict = verdict.map_err(|err| CliError::file(e.record.name(), err))?;
     verdict.add_reasons(weldcheck_assess::assessment::level_notes(&e.record, &verdict, cal));
     let mut d = detected(&e.record, verdict);
-    (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
+    (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, &d.verdict.weld_candidates_m);
     Ok(d)
 }
 

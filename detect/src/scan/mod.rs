@@ -163,6 +163,12 @@ pub struct ScanEvent {
     pub window: Record,
     /// Distance of each window sample from the record's first sample, m.
     pub window_distance_m: Vec<f64>,
+    /// The solver's templates matched against the record's own background ([`whitened`]) at
+    /// each window sample, taken as a weld centre, in background standard deviations: read
+    /// there whatever the gates (a loud weld's own answer is what places it,
+    /// [`crate::verdict::weld_by_templates`]); NaN where a template does not fit, None where
+    /// the record's templates are not read (a varying speed, too short a record).
+    pub template_z: Option<Vec<f64>>,
 }
 
 impl ScanEvent {
@@ -435,6 +441,8 @@ impl<'a> Scanner<'a> {
         // is those channels' to find, and its ring-down answers the templates as a weld).
         let sigmas = [t, t, self.opts.matched_sigmas, r, r, self.opts.whitened_sigmas];
         let mut blocks = Blocks::new(&tr.distance_m, &[channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), None], &sigmas);
+        // The templates' statistic before its gates, for placing events (`ScanEvent::template_z`).
+        let mut placing: Option<Vec<f64>> = None;
         let zw = {
             let loud = blocks.above(&[channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)], &from);
             // Read over the core and the context after it, not over whatever more the stream
@@ -449,6 +457,7 @@ impl<'a> Scanner<'a> {
             grid.as_ref().filter(|(_, v)| steady(*v)).and_then(|(trace, v)| {
                 let keep = trace.index_of(core_end_s * v / 3.6 + CONTEXT_M).map_or(trace.len(), |k| k + 1);
                 let mut zs = whitened::statistic(trace, keep, *v, fs, &*whitened::templates(*v, fs)?)?;
+                placing = Some(on_held_samples(tr, trace, *v, &zs));
                 let gated = whitened::gated(trace, tr.time_s.iter().zip(&loud).filter(|(_, l)| **l).map(|(t, _)| (t - tr.time_s[0]) * *v / 3.6));
                 whitened::without_sidelobes(&mut zs, &gated);
                 zs.iter_mut().zip(&gated).filter(|(_, g)| **g).for_each(|(z, _)| *z = f64::NAN);
@@ -486,6 +495,7 @@ impl<'a> Scanner<'a> {
                 over_threshold: c.over_threshold,
                 window: tr.cut(w_lo, w_hi, &self.template),
                 window_distance_m: tr.distance_m[w_lo..w_hi].to_vec(),
+                template_z: placing.as_ref().map(|z| z[w_lo..w_hi].to_vec()),
             });
         }
         for (j, &(b_lo, _)) in blocks.range.iter().enumerate() {

@@ -228,6 +228,22 @@ pub fn gated(trace: &Trace, loud_m: impl Iterator<Item = f64>) -> Vec<bool> {
         .collect()
 }
 
+/// How near a place the statistic is read for it, s of travel either side: a quarter of the
+/// closest spacing of a ring's lobes (half a period of the fastest P2 resonance, 100 Hz:
+/// 5 ms), so the reads of two candidates a lobe apart do not reach each other's place, and
+/// more than twice the half period of the statistic's carrier (its band ends at 1 kHz at most:
+/// 0.5 ms), at which |z|, the size of a correlation, falls to zero between its crests.
+pub const READ_NEAR_S: f64 = 0.25 * 0.5 / 100.0;
+
+/// The statistic `z` (at samples `distance_m`, m, ascending) at a place `at_m` on a record at
+/// `speed_mps`: its largest within [`READ_NEAR_S`] of travel (NaN where it has no value there).
+pub fn near(z: &[f64], distance_m: &[f64], at_m: f64, speed_mps: f64) -> f64 {
+    let half_m = READ_NEAR_S * speed_mps;
+    let lo = distance_m.partition_point(|&d| d < at_m - half_m);
+    let hi = distance_m.partition_point(|&d| d <= at_m + half_m).min(z.len());
+    z.get(lo..hi).unwrap_or(&[]).iter().copied().fold(f64::NAN, f64::max)
+}
+
 /// Grid points read at a time (1.3 km): each piece's background is its own, and its transforms
 /// bounded whatever the record's rate (a held stretch of 2¹⁹ samples at 2 kHz is 21 km).
 pub const PIECE_POINTS: usize = 1 << 17;
