@@ -253,7 +253,9 @@ pub const PIECE_POINTS: usize = 1 << 17;
 /// one-channel trace, read in pieces of [`PIECE_POINTS`] from the trace's start, each with a
 /// template and a background segment of the trace either side, over its first `end` points
 /// alone (the rest NaN; `fs`: the record's sample rate, Hz, whose Nyquist bounds the band
-/// read). None for a trace too short for a template or with a value that is not finite.
+/// read), and not within half a background segment of the trace's start or of `end` (NaN
+/// there: the whitening's reach). None for a trace too short for a template or with a value
+/// that is not finite.
 pub fn statistic(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templates) -> Option<Vec<f64>> {
     let end = end.min(trace.len());
     let channels: Vec<&[f64]> = trace.sides.iter().filter(|s| !s.is_empty()).map(|s| &s[..end]).collect();
@@ -273,6 +275,19 @@ pub fn statistic(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templat
             out[lo..hi].copy_from_slice(&z[lo - a..hi - a]);
         }
         lo = hi;
+    }
+    // Near the data's ends the whitening, a filter reaching about half a background segment
+    // either side (its spectrum is read at a segment's resolution), reads the zeros beyond
+    // them: the step from the record to nothing rings through it as a weld's answer (22 of the
+    // 23 candidates within 3 m of the ends of seed 33's runs were this channel's, one kept as
+    // a false event 1.7 m before a run's end). Read only where a template and that reach lie
+    // inside the data.
+    let reach = segment_points(m) / 2;
+    let (first, last) = (t.weld_index + reach, m.saturating_sub(tlen - t.weld_index + reach));
+    for (i, z) in out.iter_mut().enumerate().take(m) {
+        if i < first || i >= last {
+            *z = f64::NAN;
+        }
     }
     Some(out)
 }
@@ -445,6 +460,12 @@ fn piece_statistic(channels: &[&[f64]], speed_kmh: f64, fs: f64, t: &Templates) 
     Some(best)
 }
 
+/// The background segment of a trace of `m` points: [`SEGMENT_POINTS`], or on a short trace
+/// the largest power of two up to half its length, at least 64.
+fn segment_points(m: usize) -> usize {
+    SEGMENT_POINTS.min(1 << (usize::BITS - 1 - (m / 2).max(1).leading_zeros())).max(64)
+}
+
 /// The background's spectral matrix per bin of a [`SEGMENT_POINTS`]-point segment (fewer on a
 /// short trace: half its length, at least 64), per-point units: Welch's average of
 /// Hann-windowed half-overlapping segments, those holding an impact ([`IMPACT_POWER_RATIO`])
@@ -454,7 +475,7 @@ fn background(channels: &[&[f64]]) -> Option<Vec<[[Complex<f64>; 2]; 2]>> {
     if m < 128 {
         return None;
     }
-    let seg = SEGMENT_POINTS.min(1 << (usize::BITS - 1 - (m / 2).leading_zeros())).max(64);
+    let seg = segment_points(m);
     let hann: Vec<f64> = (0..seg).map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / seg as f64).cos()).collect();
     let wsum: f64 = hann.iter().map(|w| w * w).sum();
     let fft = FftPlanner::<f64>::new().plan_fft_forward(seg);
@@ -603,8 +624,34 @@ mod tests {
         let median = away[away.len() / 2];
         assert!((median - 1.11).abs() < 0.1, "background median |z| {median}");
         assert!(away[away.len() * 999 / 1000] < 4.5, "background 99.9 % {}", away[away.len() * 999 / 1000]);
-        // The ends, where a template does not fit, are NaN.
-        assert!(z[..40].iter().all(|v| v.is_nan()) && z[n - 50..].iter().all(|v| v.is_nan()));
+        // The ends, where a template and the whitening's reach (half a segment) do not fit, are
+        // NaN, and inside them every point is read.
+        let reach = SEGMENT_POINTS / 2;
+        assert!(z[..40 + reach].iter().all(|v| v.is_nan()) && z[n - 90 - reach..].iter().all(|v| v.is_nan()));
+        assert!(z[40 + reach + 1..n - 90 - reach - 1].iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn the_records_ends_do_not_ring_as_welds() {
+        // A loud line (the sleepers' passing, 0.65 m apart, 30 times the white floor) stopping
+        // at the record's ends: its whitening, a notch as long as a background segment,
+        // cancels the line only where it reads the line on both sides, and read within its
+        // reach of the ends the leftover answered the templates at up to 6.4 times the
+        // background's median |z| (7.0 against 1.1). Read only where that reach lies inside
+        // the record, no point stands out.
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let n = 20_000;
+        let sides = [0.0, 1.0].map(|phase| {
+            let floor = noise(&mut rng, n, 1.0);
+            floor.iter().enumerate().map(|(i, w)| w + 30.0 * (std::f64::consts::TAU * 0.0154 * i as f64 + phase).sin()).collect::<Vec<f64>>()
+        });
+        let t = Templates::new(vec![boxes()], 40);
+        let z = statistic(&trace_of(sides), usize::MAX, 300.0, 25_600.0, &t).unwrap();
+        let read: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
+        let (mut sorted, largest) = (read.clone(), read.iter().copied().fold(0.0, f64::max));
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        assert!(read.len() > n / 2 && largest < 5.0 * median, "largest {largest} against a median {median} over {} points", read.len());
     }
 
     #[test]
@@ -722,7 +769,7 @@ mod tests {
             assert!((at(&z, w) - expected(12.0)).abs() < 3.5, "the weld at {w}: {}", at(&z, w));
         }
         // No NaN at the joins: every piece reads its ends from its neighbours' margins.
-        assert!(z[40..n - 90].iter().all(|v| v.is_finite()));
+        assert!(z[40 + SEGMENT_POINTS / 2..n - 90 - SEGMENT_POINTS / 2].iter().all(|v| v.is_finite()));
     }
 
     #[test]
