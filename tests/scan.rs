@@ -288,14 +288,14 @@ fn a_scanned_weld_cut_at_its_onset_gets_no_no_impact_note() {
     assert_eq!(scanned.len(), 1);
     let whole = weldcheck_detect::judge(&scanned[0].window, &model).unwrap();
     assert!(!whole.impact_found && whole.notes.iter().any(|n| n.code == weldcheck_detect::NoteCode::NoImpact));
-    let window = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s).unwrap();
+    let window = weldcheck_detect::judge_window(&scanned[0].window, &model, scanned[0].time_s, scanned[0].template_z.as_deref()).unwrap();
     assert!(window.notes.iter().all(|n| n.code != weldcheck_detect::NoteCode::NoImpact), "{:?}", window.notes);
     assert_eq!((window.label, window.impact_time_s), (whole.label, whole.impact_time_s));
     // Had the scan put the onset 0.6 m earlier, the features would be cut within 0.3 m of that
     // onset (and half the 1 ms envelope), not at the weld 0.6 m on: an event is judged by what
     // lies at it, not by a louder impact elsewhere in its window.
     let early_s = scanned[0].time_s - 0.6 / (344.0 / 3.6);
-    let early = weldcheck_detect::judge_window(&scanned[0].window, &model, early_s).unwrap();
+    let early = weldcheck_detect::judge_window(&scanned[0].window, &model, early_s, None).unwrap();
     let cut_m = (early.impact_time_s - early_s) * 344.0 / 3.6;
     assert!(cut_m.abs() <= 0.3 + 0.5e-3 * 344.0 / 3.6, "cut {cut_m} m from the onset");
     assert!(early.notes.iter().all(|n| n.code != weldcheck_detect::NoteCode::NoImpact), "{:?}", early.notes);

@@ -257,8 +257,8 @@ pub fn assess_record(record: &Record, model: &Model, cal: &Calibration, opts: &A
 
 /// [`assess_record`] on a scanned event's window, which the scan located at `onset_s` (the
 /// detector's verdict from [`weldcheck_detect::judge_window`]).
-pub fn assess_window(window: &Record, model: &Model, cal: &Calibration, opts: &AssessOptions, onset_s: f64) -> Result<RecordAssessment, AssessError> {
-    assess_judged(window, cal, opts, |r| weldcheck_detect::judge_window(r, model, onset_s))
+pub fn assess_window(window: &Record, model: &Model, cal: &Calibration, opts: &AssessOptions, onset_s: f64, template_z: Option<&[f64]>) -> Result<RecordAssessment, AssessError> {
+    assess_judged(window, cal, opts, |r| weldcheck_detect::judge_window(r, model, onset_s, template_z))
 }
 
 /// The chain with the detector's verdict from `judge`, once the record's speed is checked.

@@ -173,17 +173,13 @@ pub struct Verdict {
     pub left_lambda_m: Option<f64>,
     pub right_lambda_m: Option<f64>,
     pub impact_time_s: f64,
-    /// Where the matched filters place the weld centre, m from the impact (+ after it;
-    /// [`weld_from_impact_m`]): where a scanned event or a clip is said to lie. None for a
+    /// Where the matched filters place the weld centre, m from the impact (+ after it): where
+    /// a scanned event or a clip is said to lie. Of their candidates ([`weld_candidates_m`]),
+    /// the one the solver's templates answer most strongly where the scan read them over the
+    /// window ([`weld_by_templates`]), else the earliest ([`weld_from_impact_m`]). None for a
     /// smooth class or without the filters (no speed, too little track).
     #[serde(skip)]
     pub weld_from_impact_m: Option<f64>,
-    /// Every place the matched filters' peaks could put the weld centre, m from the impact,
-    /// in order along the track ([`weld_candidates_m`]; the first is `weld_from_impact_m`):
-    /// where the solver's templates read the record's background ([`crate::scan::whitened`]),
-    /// they say which ([`weld_by_templates`]). Empty where `weld_from_impact_m` is None.
-    #[serde(skip)]
-    pub weld_candidates_m: Vec<f64>,
     /// Every note: what could not be measured or was assumed, and the reasons.
     pub notes: Vec<Note>,
     /// The class and side, typed.
@@ -275,12 +271,15 @@ pub const CUT_FROM_ONSET_M: f64 = 0.3;
 /// impact must stand 6 times above it often fails on a real weld, and the features are then cut
 /// at the loudest moment near the onset without a `no-impact` note. An event the smooth
 /// threshold calls smooth at a probability below [`WELD_ODDS`] is its likeliest weld,
-/// `weak-evidence` and not assessable.
+/// `weak-evidence` and not assessable. The event is placed at the filters' candidate the
+/// solver's templates answer most strongly where the scan read them over the window
+/// (`template_z`: `scan::ScanEvent::template_z`, a value per window sample;
+/// [`weld_by_templates`]), else at the earliest ([`weld_from_impact_m`]).
 ///
 /// # Errors
 /// As [`judge`].
-pub fn judge_window(window: &Record, model: &Model, onset_s: f64) -> Result<Verdict, DetectError> {
-    judge_cut(window, model, Some(onset_s))
+pub fn judge_window(window: &Record, model: &Model, onset_s: f64, template_z: Option<&[f64]>) -> Result<Verdict, DetectError> {
+    judge_cut(window, model, Some((onset_s, template_z)))
 }
 
 /// The smooth probability below which a scanned event is reported as a weld, though the
@@ -291,8 +290,9 @@ pub fn judge_window(window: &Record, model: &Model, onset_s: f64) -> Result<Verd
 /// `weak-evidence` and not assessable, than lose them.
 pub const WELD_ODDS: f64 = 0.5;
 
-/// The one chain, with the scan's onset for a window.
-fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Verdict, DetectError> {
+/// The one chain, with the scan's onset and the templates' statistic for a window.
+fn judge_cut(record: &Record, model: &Model, scanned: Option<(f64, Option<&[f64]>)>) -> Result<Verdict, DetectError> {
+    let onset_s = scanned.map(|s| s.0);
     let speed_kmh = record.known_speed_kmh().unwrap_or(FALLBACK_SPEED_KMH);
     let near = onset_s.map(|t| (t - CUT_FROM_ONSET_M * 3.6 / speed_kmh, t + CUT_FROM_ONSET_M * 3.6 / speed_kmh));
     let f = crate::features::extract_near(record, &ImpactOptions::default(), model.matched_filters.as_ref(), near)?;
@@ -338,8 +338,7 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
         left_lambda_m: lambda(0),
         right_lambda_m: lambda(1),
         impact_time_s: f.impact.time_s,
-        weld_from_impact_m: (p.label.class != Class::Smooth).then(|| weld_from_impact_m(&f.matched_peaks)).flatten(),
-        weld_candidates_m: if p.label.class == Class::Smooth { Vec::new() } else { weld_candidates_m(&f.matched_peaks) },
+        weld_from_impact_m: (p.label.class != Class::Smooth).then(|| place_weld(&record.time_s, record.known_speed_kmh().map(|v| v / 3.6), f.impact.time_s, &f.matched_peaks, scanned)).flatten(),
         notes,
         label: p.label,
         impact_found: f.impact_found,
@@ -357,7 +356,8 @@ fn judge_cut(record: &Record, model: &Model, onset_s: Option<f64>) -> Result<Ver
 /// filters answer the weld, half a ring period off it (0.3–0.4 m at 200–280 km/h on stiff
 /// fastenings): the strongest peak of all is then often a lobe of the ring, not the weld.
 /// Lobes before the weld answer less, their window reaching into the quiet track before it,
-/// so the weld is the earliest peak that stands within this fraction of the strongest. Chosen
+/// so without the solver's templates the weld is the earliest peak that stands within this
+/// fraction of the strongest ([`weld_from_impact_m`]; with them, [`weld_by_templates`]). Chosen
 /// among 0–0.95 on the runs of seeds 33, 44 and 66 (validation) and confirmed on a fresh seed
 /// 77 (data/synthetic/README.md).
 pub const LOBE_RATIO: f64 = 0.8;
@@ -399,10 +399,32 @@ pub fn weld_candidates_m(peaks: &[[ScanPeak; 2]; 2]) -> Vec<f64> {
 /// not searched beyond the candidates: their nominal wheelset's ring differs from a drawn
 /// system's, and a template shifted by a whole ring period can match a loud weld better than
 /// in place (0.3–0.5 m early at 433 km/h on the validation runs, data/synthetic/README.md).
-/// Without a template's answer, the earliest candidate ([`weld_from_impact_m`]).
+/// Where the templates do not answer every candidate (NaN: near a record's ends, where they
+/// are not read), the earliest candidate ([`weld_from_impact_m`]): a lobe they read against
+/// an unread weld would win by default.
 pub fn weld_by_templates(candidates_m: &[f64], template_z: impl Fn(f64) -> f64) -> Option<f64> {
-    let scored = candidates_m.iter().map(|&x| (x, template_z(x))).filter(|(_, z)| z.is_finite());
-    scored.reduce(|a, b| if b.1 > a.1 { b } else { a }).map(|(x, _)| x).or_else(|| candidates_m.first().copied())
+    let scored: Option<Vec<(f64, f64)>> = candidates_m.iter().map(|&x| Some((x, template_z(x))).filter(|(_, z)| z.is_finite())).collect();
+    match scored {
+        Some(s) => s.into_iter().reduce(|a, b| if b.1 > a.1 { b } else { a }).map(|(x, _)| x),
+        None => candidates_m.first().copied(),
+    }
+}
+
+/// Where a record's weld lies, m from its impact at `impact_s` ([`Verdict::weld_from_impact_m`]),
+/// given its filters' `peaks`: for a scanned window (`scanned`: the scan's onset, s, unused
+/// here, and the templates' statistic at each of the window's samples, whose times are
+/// `time_s`, at `speed_mps`), the candidate [`weld_by_templates`] picks, each read within
+/// [`crate::scan::whitened::READ_NEAR_S`] of travel on the window's own time base at its speed
+/// (on which the scan mapped the statistic); for a record judged whole, the earliest. (A pick
+/// more than [`crate::features::matched::WELD_BEFORE_IMPACT_M`] before the onset says the
+/// window's impact is not this event's, and the event is put at its onset by whoever places
+/// it: candidates that far are not left out first, which would place it by a wrong impact.)
+fn place_weld(time_s: &[f64], speed_mps: Option<f64>, impact_s: f64, peaks: &[[ScanPeak; 2]; 2], scanned: Option<(f64, Option<&[f64]>)>) -> Option<f64> {
+    let all = weld_candidates_m(peaks);
+    let (Some((_, Some(z))), Some(v)) = (scanned, speed_mps) else { return all.first().copied() };
+    let t0 = time_s.first().copied().unwrap_or(0.0);
+    let track_m: Vec<f64> = time_s.iter().map(|t| (t - t0) * v).collect();
+    weld_by_templates(&all, |dx| crate::scan::whitened::near(z, &track_m, (impact_s + dx / v - t0) * v, v))
 }
 
 /// Replaces `p`'s δ and λ by their mean over the record and its copies delayed by fractions of
@@ -488,8 +510,8 @@ mod tests {
     }
 
     /// The candidates are the peaks within [`LOBE_RATIO`] of the strongest, in order, each
-    /// place once; the templates pick the one they answer most strongly, and where they answer
-    /// none (NaN), the earliest stands.
+    /// place once; the templates pick the one they answer most strongly, and where they do not
+    /// answer every one (NaN), the earliest stands.
     #[test]
     fn the_templates_pick_among_the_peaks_near_the_strongest() {
         let pk = |from_impact_m: f64, z: f64| ScanPeak { z, from_impact_m };
@@ -499,9 +521,31 @@ mod tests {
         assert_eq!(weld_by_templates(&[-0.17, 0.21], answer(0.21)), Some(0.21));
         assert_eq!(weld_by_templates(&[-0.17, 0.21], answer(-0.17)), Some(-0.17));
         assert_eq!(weld_by_templates(&[-0.17, 0.21], |_| f64::NAN), Some(-0.17));
-        assert_eq!(weld_by_templates(&[-0.17, 0.21], |x| if x > 0.0 { 1.0 } else { f64::NAN }), Some(0.21));
+        assert_eq!(weld_by_templates(&[-0.17, 0.21], |x| if x > 0.0 { 9.0 } else { f64::NAN }), Some(-0.17));
         assert_eq!(weld_by_templates(&[], |_| 1.0), None);
         assert!(weld_candidates_m(&[[ScanPeak::NAN; 2]; 2]).is_empty());
+    }
+
+    /// A scanned window's weld is the candidate its templates answer, read on the window's own
+    /// time base (a window 3.7 s into its record, at 20 m/s, 2 cm a sample); a record judged
+    /// whole, or a window without the templates, takes the earliest.
+    #[test]
+    fn a_scanned_window_is_placed_where_its_templates_answer() {
+        let time_s: Vec<f64> = (0..200).map(|i| 3.7 + i as f64 * 1e-3).collect();
+        // The impact 1.5 m into the window (3.775 s); the templates peak 0.2 m after it.
+        let z: Vec<f64> = (0..200).map(|i| 10.0 - (i as f64 * 0.02 - 1.7).abs()).collect();
+        let pk = |from_impact_m: f64| ScanPeak { z: 10.0, from_impact_m };
+        let peaks = [[pk(-0.15), pk(0.2)], [ScanPeak::NAN; 2]];
+        let onset_s = 3.775;
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, Some(&z)))), Some(0.2));
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, None))), Some(-0.15));
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, None), Some(-0.15));
+        // (Read on the record's time base, not the window's, both would lie 74 m past the
+        // statistic and neither be answered: the first assertion fails.) Templates answering
+        // the earlier candidate pick it; without a speed, the earliest.
+        let z_early: Vec<f64> = (0..200).map(|i| 10.0 - (i as f64 * 0.02 - 1.35).abs()).collect();
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, Some(&z_early)))), Some(-0.15));
+        assert_eq!(place_weld(&time_s, None, 3.775, &peaks, Some((onset_s, Some(&z)))), Some(-0.15));
     }
 
     #[test]

@@ -289,14 +289,14 @@ fn a_scanned_event_likelier_a_weld_than_not_is_a_weak_weld() {
     p.left.weld_mm = 0.2;
     let weld = weldcheck_solver::simulate(&p.clone().validate().unwrap()).unwrap().to_record();
     let onset_s = judge(&weld, &model).unwrap().impact_time_s;
-    let plain = judge_window(&weld, &model, onset_s).unwrap();
+    let plain = judge_window(&weld, &model, onset_s, None).unwrap();
     assert_eq!((plain.class.as_str(), plain.side.as_str()), ("one-sided-convex", "left"));
     assert!(!plain.reasons.contains(&NoteCode::WeakEvidence));
     // A threshold of 0 calls every record smooth.
     let mut strict = model.clone();
     strict.smooth_threshold = Some(0.0);
     assert_eq!(judge(&weld, &strict).unwrap().class, "smooth");
-    let weak = judge_window(&weld, &strict, onset_s).unwrap();
+    let weak = judge_window(&weld, &strict, onset_s, None).unwrap();
     assert_eq!((weak.class.as_str(), weak.side.as_str()), ("one-sided-convex", "left"));
     assert_eq!(weak.status, Judgement::NotAssessable);
     assert!(weak.reasons.contains(&NoteCode::WeakEvidence), "{:?}", weak.reasons);
@@ -305,7 +305,7 @@ fn a_scanned_event_likelier_a_weld_than_not_is_a_weak_weld() {
     // A weld-free pass: the model holds it likelier smooth, so it stays smooth.
     p.left.weld_mm = 0.0;
     let smooth = weldcheck_solver::simulate(&p.validate().unwrap()).unwrap().to_record();
-    let v = judge_window(&smooth, &strict, onset_s).unwrap();
+    let v = judge_window(&smooth, &strict, onset_s, None).unwrap();
     assert_eq!(v.class, "smooth", "{:?}", v.notes);
 }
 

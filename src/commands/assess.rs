@@ -218,10 +218,10 @@ pub fn assess_events(input: Input, scan: &ScanOptions, model: &Model, cal: &Cali
         model,
         |e| {
             let a = match e.scan_onset_s() {
-                Some(onset_s) => assess_window(&e.record, model, cal, opts, onset_s)?,
+                Some(onset_s) => assess_window(&e.record, model, cal, opts, onset_s, e.template_z())?,
                 None => assess_record(&e.record, model, cal, opts)?,
             };
-            let (time_s, position_m) = e.place(a.impact_time_s, &a.detection.weld_candidates_m);
+            let (time_s, position_m) = e.place(a.impact_time_s, a.detection.weld_from_impact_m);
             Ok(Assessed { event: 0, time_s, position_m, sample_rate_hz: e.record.sample_rate_hz(), assessment: a })
         },
         |a| (a.assessment.impact_time_s, a.position_m),

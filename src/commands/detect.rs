@@ -123,13 +123,13 @@ pub struct Detected {
 /// the relation reads taller than the detector was trained on (`level_notes`).
 pub fn judge_event(e: &EventInput, model: &Model, cal: &Calibration) -> Result<Detected, CliError> {
     let verdict = match e.scan_onset_s() {
-        Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s),
+        Some(onset_s) => weldcheck_detect::judge_window(&e.record, model, onset_s, e.template_z()),
         None => weldcheck_detect::judge(&e.record, model),
     };
     let mut verdict = verdict.map_err(|err| CliError::file(e.record.name(), err))?;
     verdict.add_reasons(weldcheck_assess::assessment::level_notes(&e.record, &verdict, cal));
     let mut d = detected(&e.record, verdict);
-    (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, &d.verdict.weld_candidates_m);
+    (d.time_s, d.position_m) = e.place(d.verdict.impact_time_s, d.verdict.weld_from_impact_m);
     Ok(d)
 }
 

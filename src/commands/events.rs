@@ -70,6 +70,13 @@ impl EventInput {
         self.onset_s
     }
 
+    /// A scanned event's templates' statistic at each sample of its window, where the scan
+    /// read them (for [`weldcheck_detect::judge_window`] to place it); None for a record judged
+    /// whole.
+    pub fn template_z(&self) -> Option<&[f64]> {
+        self.template_z.as_deref()
+    }
+
     /// Where the event lies, s: a scanned event's onset (as the scan located it, where the
     /// record's prediction residuals rise), else the judged impact time `impact_s`.
     pub fn time_s(&self, impact_s: f64) -> f64 {
@@ -77,29 +84,21 @@ impl EventInput {
     }
 
     /// Where an event lies, as (`time_s`, `position_m`): the weld centre's time where the
-    /// matched filters place it (one of `candidates_m`, the verdict's places from the judged
-    /// impact at `impact_s`, m: the one the solver's templates answer most strongly where the
-    /// scan read them, else the earliest, [`weldcheck_detect::verdict::weld_by_templates`];
-    /// turned into time at the record's speed, on whose track grid both read it), else
+    /// matched filters place it (`weld_from_impact_m` from the judged impact at `impact_s`, the
+    /// candidate the solver's templates pick where the scan read them,
+    /// turned into time at the record's speed, on whose track grid the filters read it), else
     /// [`EventInput::time_s`]; and that time's distance. A scanned event's weld lies at most
     /// [`WELD_BEFORE_IMPACT_M`] before the scan's onset, where its blow starts: placed farther
     /// before it (the window's impact test fell back on the loudest moment, the ring of the
     /// weld before), the event is at its onset.
-    pub fn place(&self, impact_s: f64, candidates_m: &[f64]) -> (f64, Option<f64>) {
+    pub fn place(&self, impact_s: f64, weld_from_impact_m: Option<f64>) -> (f64, Option<f64>) {
         let speed_mps = self.record.known_speed_kmh().map(|v| v / 3.6);
-        let t = match speed_mps {
-            Some(v) if !candidates_m.is_empty() => {
-                // The window's own track, m, on which the templates' statistic is read.
-                let t0 = self.record.time_s.first().copied().unwrap_or(0.0);
-                let track_m: Vec<f64> = self.record.time_s.iter().map(|t| (t - t0) * v).collect();
-                let z_at = |dx: f64| self.template_z.as_deref().map_or(f64::NAN, |z| weldcheck_detect::scan::whitened::near(z, &track_m, (impact_s + dx / v - t0) * v, v));
-                let dx = weldcheck_detect::verdict::weld_by_templates(candidates_m, z_at).unwrap_or(candidates_m[0]);
-                match self.onset_s {
-                    Some(onset) if impact_s + dx / v < onset - WELD_BEFORE_IMPACT_M / v => onset,
-                    _ => impact_s + dx / v,
-                }
-            }
-            _ => self.time_s(impact_s),
+        let t = match weld_from_impact_m.zip(speed_mps) {
+            Some((dx, v)) => match self.onset_s {
+                Some(onset) if impact_s + dx / v < onset - WELD_BEFORE_IMPACT_M / v => onset,
+                _ => impact_s + dx / v,
+            },
+            None => self.time_s(impact_s),
         };
         (t, self.position_at(t))
     }
@@ -275,30 +274,15 @@ mod tests {
     #[test]
     fn an_event_lies_where_the_filters_place_its_weld_else_at_its_onset_or_impact() {
         let whole = EventInput::whole(record(Some(72.0)));
-        let (t, x) = whole.place(0.5, &[-0.2, 0.1]);
+        let (t, x) = whole.place(0.5, Some(-0.2));
         assert!((t - 0.49).abs() < 1e-12 && (x.unwrap() - 9.8).abs() < 1e-9, "{t} {x:?}");
-        let (t, x) = whole.place(0.5, &[]);
+        let (t, x) = whole.place(0.5, None);
         assert!(t == 0.5 && (x.unwrap() - 10.0).abs() < 1e-9, "{t} {x:?}");
         let onset = EventInput { onset_s: Some(0.3), ..EventInput::whole(record(Some(72.0))) };
-        assert_eq!(onset.place(0.5, &[]).0, 0.3);
-        assert!((onset.place(0.5, &[0.1]).0 - 0.505).abs() < 1e-12);
+        assert_eq!(onset.place(0.5, None).0, 0.3);
+        assert!((onset.place(0.5, Some(0.1)).0 - 0.505).abs() < 1e-12);
         let unknown = EventInput::whole(record(None));
-        assert_eq!(unknown.place(0.5, &[-0.2]), (0.5, None));
-    }
-
-    /// Where the scan read the solver's templates over the event's window, the event lies at
-    /// the filters' candidate they answer most strongly, not at the earliest; where they were
-    /// not read there (NaN), at the earliest.
-    #[test]
-    fn the_templates_pick_the_filters_candidate_they_answer() {
-        // The templates peak 0.2 m after the impact at 0.5 s (10.2 m at 20 m/s, 2 cm a sample).
-        let z: Vec<f64> = (0..1000).map(|i| 10.0 - (i as f64 * 0.02 - 10.2).abs()).collect();
-        let placed = EventInput { onset_s: Some(0.5), template_z: Some(z.clone()), ..EventInput::whole(record(Some(72.0))) };
-        let (t, x) = placed.place(0.5, &[-0.15, 0.2]);
-        assert!((t - 0.51).abs() < 1e-12 && (x.unwrap() - 10.2).abs() < 1e-9, "{t} {x:?}");
-        let unread = EventInput { template_z: Some(z.iter().map(|&v| if v > 9.5 { f64::NAN } else { v }).collect()), ..placed };
-        let (t, _) = unread.place(0.5, &[-0.15, 0.2]);
-        assert!((t - 0.4925).abs() < 1e-12, "{t}");
+        assert_eq!(unknown.place(0.5, Some(-0.2)), (0.5, None));
     }
 
     /// Two events are one weld when they settle on one impact, or are placed closer than the

@@ -166,8 +166,9 @@ pub struct ScanEvent {
     /// The solver's templates matched against the record's own background ([`whitened`]) at
     /// each window sample, taken as a weld centre, in background standard deviations: read
     /// there whatever the gates (a loud weld's own answer is what places it,
-    /// [`crate::verdict::weld_by_templates`]); NaN where a template does not fit, None where
-    /// the record's templates are not read (a varying speed, too short a record).
+    /// [`crate::verdict::weld_by_templates`]); NaN where a template and the whitening's reach
+    /// do not fit inside the held track (near a record's ends, [`whitened::statistic`]), None
+    /// where the record's templates are not read (a varying speed, too short a record).
     pub template_z: Option<Vec<f64>>,
 }
 

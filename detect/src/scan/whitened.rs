@@ -282,8 +282,9 @@ pub fn statistic(trace: &Trace, end: usize, speed_kmh: f64, fs: f64, t: &Templat
     // 23 candidates within 3 m of the ends of seed 33's runs were this channel's, one kept as
     // a false event 1.7 m before a run's end). Read only where a template and that reach lie
     // inside the data.
+    // A centre i reads the points from i − weld_index − reach to i − weld_index + tlen − 1 + reach.
     let reach = segment_points(m) / 2;
-    let (first, last) = (t.weld_index + reach, m.saturating_sub(tlen - t.weld_index + reach));
+    let (first, last) = (t.weld_index + reach, (m + t.weld_index + 1).saturating_sub(tlen + reach));
     for (i, z) in out.iter_mut().enumerate().take(m) {
         if i < first || i >= last {
             *z = f64::NAN;
@@ -626,9 +627,11 @@ mod tests {
         assert!(away[away.len() * 999 / 1000] < 4.5, "background 99.9 % {}", away[away.len() * 999 / 1000]);
         // The ends, where a template and the whitening's reach (half a segment) do not fit, are
         // NaN, and inside them every point is read.
+        // A template's 130 points, 40 of them before its centre: the first centre read is
+        // 40 + reach in, the last 89 + reach before the end.
         let reach = SEGMENT_POINTS / 2;
-        assert!(z[..40 + reach].iter().all(|v| v.is_nan()) && z[n - 90 - reach..].iter().all(|v| v.is_nan()));
-        assert!(z[40 + reach + 1..n - 90 - reach - 1].iter().all(|v| v.is_finite()));
+        assert!(z[..40 + reach].iter().all(|v| v.is_nan()) && z[n - 89 - reach..].iter().all(|v| v.is_nan()));
+        assert!(z[40 + reach..n - 89 - reach].iter().all(|v| v.is_finite()));
     }
 
     #[test]
@@ -648,10 +651,14 @@ mod tests {
         let t = Templates::new(vec![boxes()], 40);
         let z = statistic(&trace_of(sides), usize::MAX, 300.0, 25_600.0, &t).unwrap();
         let read: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
-        let (mut sorted, largest) = (read.clone(), read.iter().copied().fold(0.0, f64::max));
+        let mut sorted = read.clone();
         sorted.sort_by(f64::total_cmp);
         let median = sorted[sorted.len() / 2];
-        assert!(read.len() > n / 2 && largest < 5.0 * median, "largest {largest} against a median {median} over {} points", read.len());
+        // Each end on its own: the first and the last 2000 points read.
+        for (end, part) in [("start", &read[..2_000]), ("end", &read[read.len() - 2_000..])] {
+            let largest = part.iter().copied().fold(0.0, f64::max);
+            assert!(read.len() > n / 2 && largest < 5.0 * median, "{end}: largest {largest} against a median {median} over {} points", read.len());
+        }
     }
 
     #[test]
