@@ -21,6 +21,7 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     keep_freed_work_arrays();
+    on_interrupt_remove_unfinished_outputs();
     let cli = match commands::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {
@@ -49,6 +50,28 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The exit status of a run ended by an interrupt: 128 + SIGINT's number, as shells report it.
+const INTERRUPTED: i32 = 130;
+
+/// On Ctrl-C, `kill` or a closed terminal, the outputs being written are not left as hidden
+/// temporary files beside the finished ones (every output goes through a temporary file and a
+/// rename: `weldcheck_record::AtomicFile`): they are removed, the outputs finished before stay
+/// whole, and the process ends with [`INTERRUPTED`] and one line on stderr. A handler that
+/// cannot be set (another already is) leaves the default: the process ends at once.
+fn on_interrupt_remove_unfinished_outputs() {
+    let _ = ctrlc::set_handler(|| {
+        // Held to the end: no new temporary file is made after these are removed.
+        let (n, _held) = weldcheck_record::remove_unfinished();
+        let what = match n {
+            0 => String::new(),
+            1 => ": 1 unfinished output removed".to_string(),
+            n => format!(": {n} unfinished outputs removed"),
+        };
+        eprintln!("weldcheck: interrupted{what}");
+        std::process::exit(INTERRUPTED);
+    });
 }
 
 /// glibc's allocator hands a large block (above its mmap threshold, which it raises as blocks

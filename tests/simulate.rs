@@ -270,3 +270,38 @@ fn a_flag_without_its_partner_is_refused() {
         assert!(r.stderr.contains("required arguments were not provided"), "{args:?}: {}", r.stderr);
     }
 }
+
+/// Interrupted while it writes a long run (Ctrl-C's SIGINT, or `kill`'s SIGTERM), `simulate`
+/// leaves neither its output nor the hidden temporary file it was writing it through, says so
+/// in one line, and exits 130.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_simulate_leaves_neither_its_output_nor_a_temporary_file() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let temps = |dir: &std::path::Path| -> Vec<String> { std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.ends_with(".tmp")).collect() };
+    for signal in ["INT", "TERM"] {
+        let dir = scratch();
+        let out = dir.path().join("long.csv");
+        // 3 km at 300 km/h: tens of seconds of solving and writing.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_weldcheck"))
+            .args(["simulate", "--run-length", "3000", "--speed", "300", "--out", path_str(&out)])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the weldcheck binary runs");
+        // Interrupted once it is writing the run (its temporary file is there).
+        let started = Instant::now();
+        while temps(dir.path()).is_empty() {
+            assert!(child.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_secs(60), "simulate ended or wrote nothing");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let sent = Command::new("kill").args([format!("-{signal}"), child.id().to_string()]).status().expect("kill runs");
+        assert!(sent.success());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(130), "SIG{signal}: {stderr}");
+        assert_eq!(stderr.trim_end(), "weldcheck: interrupted: 1 unfinished output removed", "SIG{signal}");
+        assert!(temps(dir.path()).is_empty() && !out.exists(), "SIG{signal}: {:?}", std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect::<Vec<_>>());
+    }
+}

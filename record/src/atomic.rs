@@ -4,10 +4,37 @@ use std::fs::{self, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
 use crate::error::RecordError;
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// The temporary files of this process not yet renamed or removed: what an interrupted run
+/// leaves behind unless [`remove_unfinished`] clears it.
+static UNFINISHED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
+    UNFINISHED.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn forget(tmp: &Path) {
+    unfinished().retain(|p| p != tmp);
+}
+
+/// Removes every temporary file of this process's unfinished outputs ([`AtomicFile`]s not yet
+/// committed or dropped) and keeps them from being made again: for an interrupted run (Ctrl-C,
+/// `kill`), whose outputs then are not there at all rather than half there beside litter.
+/// Returns the guard that holds the list: while it is held no new temporary file is made, so
+/// the caller ends the process holding it. The number of files removed is its length before.
+pub fn remove_unfinished() -> (usize, MutexGuard<'static, Vec<PathBuf>>) {
+    let mut live = unfinished();
+    let n = live.len();
+    for tmp in live.drain(..) {
+        let _ = fs::remove_file(&tmp);
+    }
+    (n, live)
+}
 
 /// Writes `bytes` to `path` through a temporary file in the same folder (`.NAME.PID.N.tmp`),
 /// flushed to disk and then renamed over `path`. On failure the temporary file is removed
@@ -67,7 +94,9 @@ impl AtomicFile {
         let file = self.file.take().expect("an AtomicFile is committed once");
         let synced = file.sync_all();
         drop(file);
-        if let Err(e) = synced.and_then(|()| fs::rename(&self.tmp, &self.path)) {
+        let renamed = synced.and_then(|()| fs::rename(&self.tmp, &self.path));
+        forget(&self.tmp);
+        if let Err(e) = renamed {
             let _ = fs::remove_file(&self.tmp);
             return Err(io_error(&self.path, e));
         }
@@ -93,6 +122,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.file.take().is_some() {
             let _ = fs::remove_file(&self.tmp);
+            forget(&self.tmp);
         }
     }
 }
@@ -112,12 +142,18 @@ fn parent(path: &Path) -> &Path {
     }
 }
 
+/// A new temporary file for `file_name` in `dir`, listed as unfinished ([`remove_unfinished`];
+/// made and listed under the list's lock, so an interrupt cannot fall between the two).
 fn create_temp(dir: &Path, file_name: &str) -> io::Result<(PathBuf, fs::File)> {
+    let mut live = unfinished();
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = dir.join(format!(".{file_name}.{}.{n}.tmp", std::process::id()));
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
-            Ok(file) => return Ok((tmp, file)),
+            Ok(file) => {
+                live.push(tmp.clone());
+                return Ok((tmp, file));
+            }
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {}
             Err(e) => return Err(e),
         }

@@ -65,7 +65,7 @@ mod timebase;
 mod units;
 mod write;
 
-pub use atomic::{AtomicFile, temp_target, write_atomic};
+pub use atomic::{AtomicFile, remove_unfinished, temp_target, write_atomic};
 pub use columns::record_from_columns;
 pub use error::{excerpt, passed_message, Location, RecordError};
 pub use limits::{

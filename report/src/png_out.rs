@@ -5,10 +5,8 @@
 //! destination. A reader never sees a half-written PNG, and a failure leaves any earlier PNG of
 //! the same name untouched.
 
-use std::fs::{self, File};
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 
 use image::ImageEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -44,47 +42,32 @@ pub(crate) fn encode_png(
     Ok(png)
 }
 
-/// Writes `bytes` to `path` through a temporary file beside it and a rename.
+/// Writes `bytes` to `path` through a temporary file beside it and a rename
+/// ([`weldcheck_record::AtomicFile`], which an interrupted run's clean-up also removes).
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    let write_err = |source| ReportError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let Some(file_name) = path.file_name() else {
+    if path.file_name().is_none() {
         return Err(ReportError::Invalid {
             path: path.to_path_buf(),
             message: "the path names no file".to_string(),
         });
+    }
+    let write_err = |e: weldcheck_record::RecordError| ReportError::Write {
+        path: path.to_path_buf(),
+        source: match e {
+            weldcheck_record::RecordError::Io { source, .. } => source,
+            other => std::io::Error::other(other.to_string()),
+        },
     };
-    let temp = temp_path(path, &file_name.to_string_lossy());
-    let result = (|| {
-        let mut file = File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&temp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the temporary file may not even exist.
-        let _ = fs::remove_file(&temp);
-    }
-    result.map_err(write_err)
-}
-
-/// `.<name>.<pid>.<n>.tmp` in the destination's folder: unique within and across processes.
-fn temp_path(path: &Path, file_name: &str) -> PathBuf {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = format!(".{file_name}.{}.{n}.tmp", std::process::id());
-    match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent.join(name),
-        _ => PathBuf::from(name),
-    }
+    let mut file = weldcheck_record::AtomicFile::create(path).map_err(write_err)?;
+    file.write_all(bytes).map_err(|e| write_err(file.error(e)))?;
+    file.commit().map_err(write_err)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
+    use std::path::PathBuf;
 
     fn scratch_dir(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!(

@@ -37,7 +37,7 @@ pub struct Args {
     /// limit read as any weld (`exceeds-any-reading`). For a folder or several PATHs, a record
     /// that cannot be read (or a `*.csv` entry that is not a regular file) makes it 2 even
     /// when another exceeds: the run is incomplete. Every exceedance is still printed and
-    /// counted.
+    /// counted. 130 when interrupted (Ctrl-C, SIGTERM): a `--png` it was writing is removed.
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<PathBuf>,
     /// Train speed, km/h (overrides the record's header, speed column and odometer's speed).

@@ -45,7 +45,7 @@ pub struct Args {
     /// dead along part of its track (an `unjudged` line); 2 when any record (or a folder's entry
     /// that is not a regular file or not a readable shard, or a PATH that is none of these)
     /// cannot be read: each is one error line on stderr, and the other records are still
-    /// judged.
+    /// judged; 130 when interrupted (Ctrl-C, SIGTERM): a `--png` it was writing is removed.
     #[arg(required = true, value_name = "PATH")]
     paths: Vec<PathBuf>,
     /// Model file (default: the built-in data/synthetic/classifier.json).
