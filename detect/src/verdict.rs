@@ -338,7 +338,7 @@ fn judge_cut(record: &Record, model: &Model, scanned: Option<(f64, Option<&[f64]
         left_lambda_m: lambda(0),
         right_lambda_m: lambda(1),
         impact_time_s: f.impact.time_s,
-        weld_from_impact_m: (p.label.class != Class::Smooth).then(|| place_weld(&record.time_s, record.known_speed_kmh().map(|v| v / 3.6), f.impact.time_s, &f.matched_peaks, scanned)).flatten(),
+        weld_from_impact_m: (p.label.class != Class::Smooth).then(|| place_weld(&record.time_s, record.known_speed_kmh().map(|v| v / 3.6), f.impact.time_s, &f.matched_peaks, scanned.and_then(|s| s.1))).flatten(),
         notes,
         label: p.label,
         impact_found: f.impact_found,
@@ -411,17 +411,17 @@ pub fn weld_by_templates(candidates_m: &[f64], template_z: impl Fn(f64) -> f64) 
 }
 
 /// Where a record's weld lies, m from its impact at `impact_s` ([`Verdict::weld_from_impact_m`]),
-/// given its filters' `peaks`: for a scanned window (`scanned`: the scan's onset, s, unused
-/// here, and the templates' statistic at each of the window's samples, whose times are
-/// `time_s`, at `speed_mps`), the candidate [`weld_by_templates`] picks, each read within
+/// given its filters' `peaks`: for a scanned window with the templates' statistic at each of
+/// its samples (`template_z`; the samples' times are `time_s`, at `speed_mps`), the candidate
+/// [`weld_by_templates`] picks, each read within
 /// [`crate::scan::whitened::READ_NEAR_S`] of travel on the window's own time base at its speed
 /// (on which the scan mapped the statistic); for a record judged whole, the earliest. (A pick
 /// more than [`crate::features::matched::WELD_BEFORE_IMPACT_M`] before the onset says the
 /// window's impact is not this event's, and the event is put at its onset by whoever places
 /// it: candidates that far are not left out first, which would place it by a wrong impact.)
-fn place_weld(time_s: &[f64], speed_mps: Option<f64>, impact_s: f64, peaks: &[[ScanPeak; 2]; 2], scanned: Option<(f64, Option<&[f64]>)>) -> Option<f64> {
+fn place_weld(time_s: &[f64], speed_mps: Option<f64>, impact_s: f64, peaks: &[[ScanPeak; 2]; 2], template_z: Option<&[f64]>) -> Option<f64> {
     let all = weld_candidates_m(peaks);
-    let (Some((_, Some(z))), Some(v)) = (scanned, speed_mps) else { return all.first().copied() };
+    let (Some(z), Some(v)) = (template_z, speed_mps) else { return all.first().copied() };
     let t0 = time_s.first().copied().unwrap_or(0.0);
     let track_m: Vec<f64> = time_s.iter().map(|t| (t - t0) * v).collect();
     weld_by_templates(&all, |dx| crate::scan::whitened::near(z, &track_m, (impact_s + dx / v - t0) * v, v))
@@ -536,16 +536,14 @@ mod tests {
         let z: Vec<f64> = (0..200).map(|i| 10.0 - (i as f64 * 0.02 - 1.7).abs()).collect();
         let pk = |from_impact_m: f64| ScanPeak { z: 10.0, from_impact_m };
         let peaks = [[pk(-0.15), pk(0.2)], [ScanPeak::NAN; 2]];
-        let onset_s = 3.775;
-        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, Some(&z)))), Some(0.2));
-        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, None))), Some(-0.15));
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some(&z)), Some(0.2));
         assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, None), Some(-0.15));
         // (Read on the record's time base, not the window's, both would lie 74 m past the
         // statistic and neither be answered: the first assertion fails.) Templates answering
         // the earlier candidate pick it; without a speed, the earliest.
         let z_early: Vec<f64> = (0..200).map(|i| 10.0 - (i as f64 * 0.02 - 1.35).abs()).collect();
-        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some((onset_s, Some(&z_early)))), Some(-0.15));
-        assert_eq!(place_weld(&time_s, None, 3.775, &peaks, Some((onset_s, Some(&z)))), Some(-0.15));
+        assert_eq!(place_weld(&time_s, Some(20.0), 3.775, &peaks, Some(&z_early)), Some(-0.15));
+        assert_eq!(place_weld(&time_s, None, 3.775, &peaks, Some(&z)), Some(-0.15));
     }
 
     #[test]

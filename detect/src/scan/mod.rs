@@ -307,8 +307,13 @@ fn held_trace(tr: &mut Track) -> Option<(Trace, f64)> {
 
 /// A statistic on the held stretch's grid (`held_trace`) read at each held sample.
 fn on_held_samples(tr: &Track, trace: &Trace, v: f64, z: &[f64]) -> Vec<f64> {
+    on_held_range(tr, trace, v, z, 0..tr.len())
+}
+
+/// [`on_held_samples`] over the held samples `range` only (an event's window).
+fn on_held_range(tr: &Track, trace: &Trace, v: f64, z: &[f64], range: std::ops::Range<usize>) -> Vec<f64> {
     let t0 = tr.time_s[0];
-    tr.time_s.iter().map(|t| trace.index_of((t - t0) * v / 3.6).map_or(f64::NAN, |k| z[k])).collect()
+    tr.time_s[range].iter().map(|t| trace.index_of((t - t0) * v / 3.6).map_or(f64::NAN, |k| z[k])).collect()
 }
 
 /// The scan of one record, fed block by block.
@@ -442,7 +447,8 @@ impl<'a> Scanner<'a> {
         // is those channels' to find, and its ring-down answers the templates as a weld).
         let sigmas = [t, t, self.opts.matched_sigmas, r, r, self.opts.whitened_sigmas];
         let mut blocks = Blocks::new(&tr.distance_m, &[channel(&sides[0], false), channel(&sides[1], false), z.as_deref(), channel(&sides[0], true), channel(&sides[1], true), None], &sigmas);
-        // The templates' statistic before its gates, for placing events (`ScanEvent::template_z`).
+        // The templates' statistic on the grid before its gates, for placing events
+        // (`ScanEvent::template_z`, read at each event window's samples).
         let mut placing: Option<Vec<f64>> = None;
         let zw = {
             let loud = blocks.above(&[channel(&sides[0], false), channel(&sides[1], false), None, channel(&sides[0], true), channel(&sides[1], true)], &from);
@@ -458,7 +464,7 @@ impl<'a> Scanner<'a> {
             grid.as_ref().filter(|(_, v)| steady(*v)).and_then(|(trace, v)| {
                 let keep = trace.index_of(core_end_s * v / 3.6 + CONTEXT_M).map_or(trace.len(), |k| k + 1);
                 let mut zs = whitened::statistic(trace, keep, *v, fs, &*whitened::templates(*v, fs)?)?;
-                placing = Some(on_held_samples(tr, trace, *v, &zs));
+                placing = Some(zs.clone());
                 let gated = whitened::gated(trace, tr.time_s.iter().zip(&loud).filter(|(_, l)| **l).map(|(t, _)| (t - tr.time_s[0]) * *v / 3.6));
                 whitened::without_sidelobes(&mut zs, &gated);
                 zs.iter_mut().zip(&gated).filter(|(_, g)| **g).for_each(|(z, _)| *z = f64::NAN);
@@ -496,7 +502,7 @@ impl<'a> Scanner<'a> {
                 over_threshold: c.over_threshold,
                 window: tr.cut(w_lo, w_hi, &self.template),
                 window_distance_m: tr.distance_m[w_lo..w_hi].to_vec(),
-                template_z: placing.as_ref().map(|z| z[w_lo..w_hi].to_vec()),
+                template_z: placing.as_deref().zip(grid.as_ref()).map(|(z, (trace, v))| on_held_range(tr, trace, *v, z, w_lo..w_hi)),
             });
         }
         for (j, &(b_lo, _)) in blocks.range.iter().enumerate() {
