@@ -305,6 +305,30 @@ fn held_trace(tr: &mut Track) -> Option<(Trace, f64)> {
     Some((trace?, v))
 }
 
+/// The slowest and fastest speeds of the held stretch, km/h: its speed column's, else (an
+/// odometer without a speed stated) the speeds its odometer reads over consecutive spans of
+/// twice [`track::ODOMETER_SPAN_M`]; infinite (no reading) where it has neither.
+fn held_speed_range(tr: &Track) -> (f64, f64) {
+    let range = |v: &mut dyn Iterator<Item = f64>| v.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let stated = range(&mut tr.speed_kmh.iter().copied());
+    if stated.0.is_finite() || tr.source != Some(Distance::Odometer) || tr.len() < 2 {
+        return stated;
+    }
+    let span = 2.0 * track::ODOMETER_SPAN_M;
+    let mut spans = Vec::new();
+    let mut lo = 0;
+    while lo + 1 < tr.len() {
+        let hi = tr.distance_m.partition_point(|&d| d < tr.distance_m[lo] + span).clamp(lo + 1, tr.len() - 1);
+        // A last span shorter than half of one reads the odometer's rounding more than the speed.
+        let (dd, dt) = (tr.distance_m[hi] - tr.distance_m[lo], tr.time_s[hi] - tr.time_s[lo]);
+        if dt > 0.0 && (dd >= 0.5 * span || (lo == 0 && hi + 1 == tr.len())) {
+            spans.push(dd / dt * 3.6);
+        }
+        lo = hi;
+    }
+    range(&mut spans.into_iter())
+}
+
 /// A statistic on the held stretch's grid (`held_trace`) read at each held sample.
 fn on_held_samples(tr: &Track, trace: &Trace, v: f64, z: &[f64]) -> Vec<f64> {
     on_held_range(tr, trace, v, z, 0..tr.len())
@@ -457,9 +481,10 @@ impl<'a> Scanner<'a> {
             // come of a record fed in any blocks).
             let core_end_s = tr.time_s[(core_hi - tr.start).min(tr.len()) - 1] - tr.time_s[0];
             // The templates are the wheelset's response at one speed, on a grid laid at the
-            // held stretch's mean: not read where its speeds (a speed column's) spread more
-            // than the reader's speed tolerance about it.
-            let (slow, fast) = tr.speed_kmh.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            // held stretch's mean: not read where its speeds (a speed column's, else an
+            // odometer's, read over each span of track it reads a speed over) spread more than
+            // the reader's speed tolerance about it.
+            let (slow, fast) = held_speed_range(tr);
             let steady = |v: f64| !(slow.is_finite() && fast.is_finite()) || (fast - slow) <= LENGTH_TOLERANCE * v;
             grid.as_ref().filter(|(_, v)| steady(*v)).and_then(|(trace, v)| {
                 let keep = trace.index_of(core_end_s * v / 3.6 + CONTEXT_M).map_or(trace.len(), |k| k + 1);
@@ -590,6 +615,28 @@ mod tests {
         r.aba_left = Some(x);
         r.speed_kmh = Some(300.0);
         r
+    }
+
+    /// An odometer-only record (no speed stated) read at one steady speed has the templates
+    /// read along it (each event carries their statistic); one whose odometer shows the train
+    /// speeding up by a fifth over the held stretch does not: the templates are the response at
+    /// one speed.
+    #[test]
+    fn the_templates_are_read_only_where_an_odometer_reads_a_steady_speed() {
+        let n = 400_000;
+        let at: Vec<usize> = (1..8).map(|k| k * 50_000).collect();
+        for (accel, read) in [(0.0, true), (0.2, false)] {
+            let mut rec = impacts(n, &at);
+            rec.speed_kmh = None;
+            // 300 km/h at the start, 300·(1 + accel) at the end, speed linear in time.
+            let (v0, t_end) = (300.0 / 3.6, (n - 1) as f64 / 25_600.0);
+            let pos: Vec<f64> = rec.time_s.iter().map(|t| v0 * (t + 0.5 * accel * t * t / t_end)).collect();
+            rec.extra.push(("position_m".to_string(), pos));
+            let (events, _, scanned) = scan_record(&rec, &ScanOptions::default(), None).unwrap();
+            assert_eq!(scanned.distance, Distance::Odometer);
+            assert!(!events.is_empty());
+            assert!(events.iter().all(|e| e.template_z.is_some() == read), "accel {accel}: {:?}", events.iter().map(|e| e.template_z.is_some()).collect::<Vec<_>>());
+        }
     }
 
     #[test]
