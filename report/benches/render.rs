@@ -17,7 +17,7 @@ use weldcheck_assess::calibration::MasterLine;
 use weldcheck_assess::fit::LineFit;
 use weldcheck_assess::study::{FORCE_LIMIT_KN, REFERENCE_LAW};
 use weldcheck_assess::assessment::Status;
-use weldcheck_report::run_map::{DETAIL_PANELS, EnvelopeBuilder};
+use weldcheck_report::run_map::{DETAIL_PANELS, EnvelopeBuilder, status_rank};
 use weldcheck_report::{
     EventDetail, EventRail, RailEnvelope, RunEvent, RunMap, draw_run_map, worst_events,
 };
@@ -143,6 +143,7 @@ fn run_envelopes(seconds: f64) -> (RailEnvelope, RailEnvelope) {
 
 fn run_map(left: RailEnvelope, right: RailEnvelope) -> RunMap {
     let statuses = [Some(Status::Exceeds), Some(Status::NotAssessable), None];
+    let status = |k: usize| if k % 20 < 3 { statuses[k % 20] } else { Some(Status::Ok) };
     let events: Vec<RunEvent> = (0..640)
         .map(|k| {
             let x = 40.0 + 78.0 * k as f64;
@@ -150,7 +151,8 @@ fn run_map(left: RailEnvelope, right: RailEnvelope) -> RunMap {
                 position_m: x,
                 time_s: x / (300.0 / 3.6),
                 rail: if k % 3 == 1 { EventRail::Both } else { EventRail::Left },
-                status: if k % 20 < 3 { statuses[k % 20] } else { Some(Status::Ok) },
+                status: status(k),
+                rank: status_rank(status(k)),
                 severity: Some(60.0 + (k % 37) as f64 * 4.0),
                 label: "+0.30 mm convex L, 180 kN".into(),
                 why: String::new(),

@@ -17,7 +17,7 @@ use std::process::ExitCode;
 use weldcheck_assess::assessment::Status;
 use weldcheck_assess::study::FORCE_LIMIT_KN;
 use weldcheck_record::{ReadOptions, Side, read_record};
-use weldcheck_report::run_map::{DETAIL_PANELS, EnvelopeBuilder};
+use weldcheck_report::run_map::{DETAIL_PANELS, EnvelopeBuilder, status_rank};
 use weldcheck_report::{EventDetail, EventRail, RunEvent, RunMap, draw_run_map, worst_events};
 
 /// Half the length of track a detail panel shows, m.
@@ -131,15 +131,17 @@ fn events_of(welds: &[WeldRow], speed_ms: f64, t0: f64) -> Vec<RunEvent> {
                     .join(" / ")
                     + " mm"
             };
+            let status = Some(if force > FORCE_LIMIT_KN {
+                Status::Exceeds
+            } else {
+                Status::Ok
+            });
             RunEvent {
                 position_m: first.position_m,
                 time_s: t0 + first.position_m / speed_ms,
                 rail,
-                status: Some(if force > FORCE_LIMIT_KN {
-                    Status::Exceeds
-                } else {
-                    Status::Ok
-                }),
+                status,
+                rank: status_rank(status),
                 severity: Some(force),
                 label: format!("{heights} {}, {force:.0} kN", first.class),
                 why: String::new(),

@@ -50,7 +50,7 @@ pub use calibration_report::{
 pub use error::ReportError;
 pub use layout::{PageLayout, Panel, PanelKind, Rect};
 pub use run_map::{
-    EventDetail, EventRail, RailEnvelope, RunEvent, RunMap, draw_run_map, worst_events,
+    EventDetail, EventRail, RailEnvelope, RunEvent, RunMap, draw_run_map, status_rank, worst_events,
 };
 pub use record_report::{
     Caption, DEFAULT_MAX_FREQUENCY_HZ, RecordReport, render_record_report,

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use image::RgbImage;
 use weldcheck_assess::assessment::Status;
-use weldcheck_report::run_map::{DEFAULT_ENVELOPE_BINS, DETAIL_PANELS, EnvelopeBuilder};
+use weldcheck_report::run_map::{DEFAULT_ENVELOPE_BINS, DETAIL_PANELS, EnvelopeBuilder, status_rank};
 use weldcheck_report::{
     EventDetail, EventRail, RailEnvelope, Rect, ReportError, RunEvent, RunMap, draw_run_map,
     worst_events,
@@ -118,6 +118,7 @@ fn event(position_m: f64, speed_kmh: f64, status: Option<Status>, force_kn: f64)
         time_s: position_m / (speed_kmh / 3.6),
         rail: EventRail::Left,
         status,
+        rank: status_rank(status),
         severity: Some(force_kn),
         label: format!("+0.30 mm convex L, {force_kn:.0} kN"),
         why: String::new(),

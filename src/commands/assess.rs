@@ -264,7 +264,8 @@ fn assess_one(input: Input, path: &Path, model: &Model, cal: &Calibration, opts:
     Ok((judged.events, judged.no_event, judged.unjudged))
 }
 
-/// An event as the run map shows it: its status, ranked by the larger side's max force.
+/// An event as the run map shows it: its status, ranked as the text's worst-first order ranks
+/// it, then by the larger side's max force.
 fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
     let r = &a.assessment;
     let v = &r.detection;
@@ -277,6 +278,7 @@ fn map_event(a: &Assessed) -> crate::commands::run_map::MapEvent {
         position_m: a.position_m,
         side: crate::commands::run_map::MapEvent::weld_rails(v.label),
         status: Some(r.status),
+        rank: worst_rank(r),
         severity: force,
         label: format!("{}{}", crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, force), advice(r)),
         why: crate::commands::run_map::MapEvent::why(&reasons),
@@ -295,21 +297,27 @@ fn advice(r: &RecordAssessment) -> &'static str {
     }
 }
 
-/// The events, worst first: exceeding, then not assessable, then ok (those a slower train can
-/// take over the limit, "grind it", before those whose force interval reaches it, "watch",
-/// before the rest); each by the larger side's max force, then along the record.
-fn worst_first(events: &[Assessed]) -> Vec<&Assessed> {
-    let rank = |a: &RecordAssessment| match (a.status, advice(a)) {
+/// Where an assessment ranks in the worst-first order, lower first: exceeding, not assessable,
+/// then ok: a slower train can take it over the limit ("grind it"), its force interval reaches
+/// the limit ("watch"), the rest. The text table and the run map's detail panels both follow it.
+fn worst_rank(a: &RecordAssessment) -> u8 {
+    match (a.status, advice(a)) {
         (Status::Exceeds, _) => 0,
         (Status::NotAssessable, _) => 1,
         (Status::Ok, ": grind it") => 2,
         (Status::Ok, ": watch") => 3,
         (Status::Ok, _) => 4,
-    };
+    }
+}
+
+/// The events, worst first: exceeding, then not assessable, then ok (those a slower train can
+/// take over the limit, "grind it", before those whose force interval reaches it, "watch",
+/// before the rest); each by the larger side's max force, then along the record.
+fn worst_first(events: &[Assessed]) -> Vec<&Assessed> {
     let force = |a: &Assessed| a.assessment.sides().map(|(_, s)| s.max_force_kn).fold(f64::NEG_INFINITY, f64::max);
     let mut v: Vec<&Assessed> = events.iter().collect();
     v.sort_by(|a, b| {
-        rank(&a.assessment).cmp(&rank(&b.assessment)).then(force(b).total_cmp(&force(a))).then(a.event.cmp(&b.event))
+        worst_rank(&a.assessment).cmp(&worst_rank(&b.assessment)).then(force(b).total_cmp(&force(a))).then(a.event.cmp(&b.event))
     });
     v
 }

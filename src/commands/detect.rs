@@ -184,12 +184,14 @@ fn detect_record(input: Input, path: &Path, model: &Model, cal: &Calibration, pn
 fn map_event(d: &Detected) -> crate::commands::run_map::MapEvent {
     let v = &d.verdict;
     let severity = [v.left_delta_mm, v.right_delta_mm].into_iter().flatten().map(f64::abs).reduce(f64::max);
+    // No force: a judged event is marked "detected"; one the detector cannot judge as not assessable.
+    let status = (v.status == Judgement::NotAssessable).then_some(weldcheck_assess::assessment::Status::NotAssessable);
     crate::commands::run_map::MapEvent {
         time_s: d.time_s,
         position_m: d.position_m,
         side: crate::commands::run_map::MapEvent::weld_rails(v.label),
-        // No force: a judged event is marked "detected"; one the detector cannot judge as not assessable.
-        status: (v.status == Judgement::NotAssessable).then_some(weldcheck_assess::assessment::Status::NotAssessable),
+        status,
+        rank: weldcheck_report::run_map::status_rank(status),
         severity,
         label: crate::commands::run_map::MapEvent::label(v.left_delta_mm, v.right_delta_mm, &v.class, None),
         why: crate::commands::run_map::MapEvent::why(&v.reasons),

@@ -27,6 +27,9 @@ pub struct MapEvent {
     /// `None` for a judged `detect` event (no force, no status); `NotAssessable` for one the
     /// detector cannot judge.
     pub status: Option<Status>,
+    /// Where it ranks among the worst, lower first ([`RunEvent::rank`]: the text table's
+    /// worst-first order).
+    pub rank: u8,
     /// Max force (kN) for `assess`, the larger |δ| (mm) for `detect`.
     pub severity: Option<f64>,
     pub label: String,
@@ -99,6 +102,7 @@ pub fn draw(path: &Path, name: &str, record: Option<&Record>, trace: &[TracePoin
                 _ => EventRail::Both,
             },
             status: e.status,
+            rank: e.rank,
             severity: e.severity,
             label: e.label,
             why: e.why,

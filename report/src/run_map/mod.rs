@@ -87,7 +87,12 @@ pub struct RunEvent {
     pub rail: EventRail,
     /// The assessment's status; `None` for an event without a verdict (a detect-only scan).
     pub status: Option<Status>,
-    /// Orders events of the same status, larger is worse: the estimated max contact force (kN)
+    /// Where it ranks among the worst, lower first, before its severity: [`status_rank`] of
+    /// its status, or the finer rank of the text table's worst-first order (`assess`: an `ok`
+    /// weld a slower train can take over the limit before one whose force interval reaches it,
+    /// before the rest), so the map details the events the table lists first.
+    pub rank: u8,
+    /// Orders events of the same rank, larger is worse: the estimated max contact force (kN)
     /// of an assessed event, |δ| (mm) of a detect-only one. `None` ranks last.
     pub severity: Option<f64>,
     /// What the map and the detail panel say of it ("+0.31 mm convex L, 182 kN").
@@ -192,7 +197,9 @@ const NO_DETAIL_HEIGHT: u32 = 90;
 const DETAIL_COLUMNS: u32 = 2;
 
 /// Status from worst to least urgent: exceeds, not assessable (someone must look), ok, none.
-fn status_rank(status: Option<Status>) -> u8 {
+/// The rank of a status among the worst, lower first: exceeds, not assessable, ok, detected
+/// (no status).
+pub fn status_rank(status: Option<Status>) -> u8 {
     match status {
         Some(Status::Exceeds) => 0,
         Some(Status::NotAssessable) => 1,
@@ -201,14 +208,15 @@ fn status_rank(status: Option<Status>) -> u8 {
     }
 }
 
-/// The indices of the `count` worst events, worst first: by status (exceeds, not assessable,
-/// ok, detected), then by severity (larger first, none last), then along the track.
+/// The indices of the `count` worst events, worst first: by rank ([`RunEvent::rank`]: by
+/// status, exceeds, not assessable, ok, detected, or the text's finer order), then by severity
+/// (larger first, none last), then along the track.
 pub fn worst_events(events: &[RunEvent], count: usize) -> Vec<usize> {
     let mut order: Vec<usize> = (0..events.len()).collect();
     order.sort_by(|&a, &b| {
         let (ea, eb) = (&events[a], &events[b]);
-        status_rank(ea.status)
-            .cmp(&status_rank(eb.status))
+        ea.rank
+            .cmp(&eb.rank)
             .then_with(|| match (ea.severity, eb.severity) {
                 (Some(x), Some(y)) => y.total_cmp(&x),
                 (Some(_), None) => std::cmp::Ordering::Less,
@@ -447,6 +455,7 @@ mod tests {
             time_s: position_m / 80.0,
             rail: EventRail::Left,
             status,
+            rank: status_rank(status),
             severity,
             label: String::new(),
             why: String::new(),
@@ -479,6 +488,16 @@ mod tests {
         assert_eq!(worst_events(&events, 10), vec![4, 1, 3, 0, 6, 5, 2]);
         assert_eq!(worst_events(&events, 2), vec![4, 1]);
         assert!(worst_events(&[], 4).is_empty());
+    }
+
+    /// A finer rank (the text's worst-first order: an `ok` weld to grind before one to watch)
+    /// comes before the force: the map details the events the table lists first.
+    #[test]
+    fn a_finer_rank_comes_before_the_force() {
+        let mut watch = event(10.0, Some(Status::Ok), Some(168.0));
+        let mut grind = event(20.0, Some(Status::Ok), Some(120.0));
+        (watch.rank, grind.rank) = (3, 2);
+        assert_eq!(worst_events(&[watch, grind, event(30.0, Some(Status::Exceeds), Some(171.0))], 3), vec![2, 1, 0]);
     }
 
     #[test]
