@@ -306,27 +306,20 @@ fn held_trace(tr: &mut Track) -> Option<(Trace, f64)> {
 }
 
 /// The slowest and fastest speeds of the held stretch, km/h: its speed column's, else (an
-/// odometer without a speed stated) the speeds its odometer reads over consecutive spans of
-/// twice [`track::ODOMETER_SPAN_M`]; infinite (no reading) where it has neither.
+/// odometer without a speed stated) what its odometer reads ([`Track::odometer_speed_kmh`])
+/// every twice [`track::ODOMETER_SPAN_M`] along it (at its middle when it is shorter);
+/// infinite (no reading) where it has neither.
 fn held_speed_range(tr: &Track) -> (f64, f64) {
     let range = |v: &mut dyn Iterator<Item = f64>| v.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     let stated = range(&mut tr.speed_kmh.iter().copied());
-    if stated.0.is_finite() || tr.source != Some(Distance::Odometer) || tr.len() < 2 {
+    let (Some(&first), Some(&last)) = (tr.distance_m.first(), tr.distance_m.last()) else { return stated };
+    if stated.0.is_finite() || tr.source != Some(Distance::Odometer) {
         return stated;
     }
-    let span = 2.0 * track::ODOMETER_SPAN_M;
-    let mut spans = Vec::new();
-    let mut lo = 0;
-    while lo + 1 < tr.len() {
-        let hi = tr.distance_m.partition_point(|&d| d < tr.distance_m[lo] + span).clamp(lo + 1, tr.len() - 1);
-        // A last span shorter than half of one reads the odometer's rounding more than the speed.
-        let (dd, dt) = (tr.distance_m[hi] - tr.distance_m[lo], tr.time_s[hi] - tr.time_s[lo]);
-        if dt > 0.0 && (dd >= 0.5 * span || (lo == 0 && hi + 1 == tr.len())) {
-            spans.push(dd / dt * 3.6);
-        }
-        lo = hi;
-    }
-    range(&mut spans.into_iter())
+    let step = 2.0 * track::ODOMETER_SPAN_M;
+    let n = ((last - first) / step).floor().max(1.0) as usize;
+    let at = |k: usize| if n == 1 { 0.5 * (first + last) } else { first + track::ODOMETER_SPAN_M + k as f64 * step };
+    range(&mut (0..n).filter_map(|k| tr.odometer_speed_kmh(at(k))))
 }
 
 /// A statistic on the held stretch's grid (`held_trace`) read at each held sample.
