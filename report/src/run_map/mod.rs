@@ -196,9 +196,8 @@ const DETAIL_HEIGHT: u32 = 330;
 const NO_DETAIL_HEIGHT: u32 = 90;
 const DETAIL_COLUMNS: u32 = 2;
 
-/// Status from worst to least urgent: exceeds, not assessable (someone must look), ok, none.
-/// The rank of a status among the worst, lower first: exceeds, not assessable, ok, detected
-/// (no status).
+/// The rank of a status among the worst, lower first: exceeds, not assessable (someone must
+/// look), ok, detected (no status).
 pub fn status_rank(status: Option<Status>) -> u8 {
     match status {
         Some(Status::Exceeds) => 0,
